@@ -1,0 +1,77 @@
+"""The ``foon-drake`` command line.
+
+Each pipeline stage registers its own sub-commands through a ``register(subparsers)`` function
+in a small ``commands`` module, so this file only wires them together. Drake-level commands
+import pydrake lazily, inside the command, so the task-level commands start fast.
+
+Exit status: 0 success, 1 no plan / goal not reached, 2 bad input (one line on stderr).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from foon_drake import __version__
+from foon_drake.errors import FoonError, InputError
+
+# Modules that contribute sub-commands, in the order they appear in ``--help``.
+COMMAND_MODULES = (
+    "foon_drake.foon.commands",
+    "foon_drake.workcell.commands",
+    "foon_drake.motion.commands",
+    "foon_drake.execute.commands",
+)
+
+EXIT_OK = 0
+EXIT_NO_RESULT = 1
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports usage errors as one line and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        raise SystemExit(EXIT_BAD_INPUT)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="foon-drake",
+        description="Learn assembly FOONs from non-expert demonstrations and run them on a YuMi.",
+    )
+    parser.add_argument("--version", action="version", version=f"foon-drake {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    subparsers.required = True
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:  # a stage that is not built yet
+            if exc.name != name:
+                raise
+            continue
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        sys.stderr.write(f"foon-drake: error: {exc}\n")
+        return EXIT_BAD_INPUT
+    except FoonError as exc:
+        sys.stderr.write(f"foon-drake: {exc}\n")
+        return EXIT_NO_RESULT
+    except KeyboardInterrupt:
+        sys.stderr.write("foon-drake: interrupted\n")
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
