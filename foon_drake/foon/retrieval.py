@@ -1,0 +1,496 @@
+"""Optimal task-tree retrieval (paper section IV): the best assembly process for a goal.
+
+Two methods, same answer on the paper's experiment:
+
+``exact`` (default)
+    A* over world states (the grid), exact and fast. Costs are ``-log W_FU``, so the most
+    weighted process (eq. 2-3) is the cheapest path from the empty grid to exactly the goal
+    grid. Exactness rests on three facts, each checked by property tests:
+
+    1. *Relevance.* Every execution of a process that ends in exactly the goal grid outputs a
+       goal node or a node a later execution consumes (a unit never re-emits its input, and
+       nothing leaves the grid). So only units in the backward closure of the goal nodes can
+       appear. Units that put more of a part type in the grid than the goal holds are dead
+       too: parts never go back to the stock.
+    2. *Admissible heuristic.* ``h(W)`` is a relaxed cost: grid nodes present in ``W`` and
+       stock nodes are free (and reusable), every other node costs the cheapest
+       ``(c(u) + sum of its inputs' costs) / k(u)`` over its producers ``u`` with ``k(u)``
+       outputs (Knuth's generalised Dijkstra with the unit cost split over its outputs).
+       Each real execution's cost flows to its outputs, each output instance is consumed at
+       most once, so the sum over the goal nodes never exceeds the real remaining cost.
+       The heuristic is computed incrementally from a precomputed "nothing present" table:
+       only nodes downstream of what ``W`` holds are revisited.
+    3. *A\\* with re-opening* on lexicographic keys (cost, executions, unit ranks): the
+       first goal popped is optimal, ties go to fewer executions, then to the smallest
+       sequence of canonical unit ranks (a documented, merge-order-independent order).
+
+    Costs are integers (nano-units of ``-log W``) so equal products tie exactly.
+
+``paper``
+    Algorithm 2 as published: candidate producers per input that are not ancestors, the
+    Cartesian product (all task trees), integrated weight over the distinct units of a tree,
+    argmax over the trees that turn into an executable process. Exponential; it stops with
+    :class:`~foon_drake.errors.SearchLimitError` past ``max_trees``.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections import Counter
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+
+from foon_drake.errors import SearchLimitError
+from foon_drake.foon.graph import Foon
+from foon_drake.foon.model import CELLS, AssemblyState, Component, FunctionalUnit, ObjectState
+from foon_drake.foon.process import NotExecutable, Plan, goal_nodes, replay_process
+from foon_drake.foon.weights import WeightTable
+
+COST_SCALE = 1e9  # integer cost units per unit of -log W
+_CELL = {cell: i for i, cell in enumerate(CELLS)}
+_EMPTY: tuple[Component, ...] = ((),) * len(CELLS)
+DEFAULT_MAX_TREES = 200_000
+DEFAULT_MAX_EXPANSIONS = 2_000_000
+
+
+@dataclass
+class RetrievalResult:
+    """What a retrieval found, and how much work it took."""
+
+    method: str
+    plan: Plan | None
+    seconds: float = 0.0
+    trees_enumerated: int | None = None  # the paper's method only
+    best_tree_executable: bool | None = None  # paper: was the best-weighted tree executable?
+    expansions: int | None = None  # exact: A* states expanded
+    reason: str | None = None  # why there is no plan
+    stats: dict = field(default_factory=dict)
+
+
+# -- relevance -------------------------------------------------------------------------------
+
+
+def _fits(component: Component, budget: Counter) -> bool:
+    return all(budget[p] >= n for p, n in Counter(component).items())
+
+
+def relevant_units(foon: Foon, goal: AssemblyState) -> list[FunctionalUnit]:
+    """Units that can appear in a process ending in exactly ``goal`` (backward closure of
+    the goal nodes, without units whose outputs hold more parts than the goal)."""
+    budget = Counter(goal.part_counts())
+    seen_nodes = set(goal_nodes(goal))
+    queue = list(seen_nodes)
+    units: dict[FunctionalUnit, None] = {}
+    while queue:
+        node = queue.pop()
+        for unit in foon.producers.get(node, ()):
+            if unit in units or not all(_fits(o.component, budget) for o in unit.outputs):
+                continue
+            units[unit] = None
+            for needed in unit.grid_inputs:
+                if needed not in seen_nodes:
+                    seen_nodes.add(needed)
+                    queue.append(needed)
+    return sorted(units)
+
+
+# -- the compiled problem --------------------------------------------------------------------
+
+
+@dataclass(frozen=True, slots=True)
+class _Op:
+    """A relevant unit compiled for the search."""
+
+    rank: int
+    unit: FunctionalUnit
+    cost: int
+    needs: tuple[tuple[int, Component], ...]  # cell -> component it must hold
+    empties: tuple[int, ...]  # cells that must be empty
+    writes: tuple[tuple[int, Component], ...]  # cell -> component afterwards (() = empty)
+    adds: str | None  # part type taken from the stock, if any
+    in_ids: tuple[int, ...]  # relaxed-graph node ids of the grid inputs
+    out_ids: tuple[int, ...]
+
+
+def _compile(unit: FunctionalUnit, rank: int, cost: int, node_id: dict) -> _Op:
+    needs = tuple(sorted((_CELL[n.location], n.component) for n in unit.grid_inputs))
+    need_cells = {c for c, _ in needs}
+    writes = {c: () for c in need_cells}
+    for n in unit.outputs:
+        writes[_CELL[n.location]] = n.component
+    empties = tuple(sorted(c for c in writes if c not in need_cells))
+    stock = [n.component[0] for n in unit.inputs if n.in_stock]
+    return _Op(rank, unit, cost, needs, empties, tuple(sorted(writes.items())),
+               stock[0] if stock else None,
+               tuple(node_id[n] for n in unit.grid_inputs),
+               tuple(node_id[n] for n in sorted(unit.outputs)))
+
+
+class _Problem:
+    """Everything the A* search needs, built once per (FOON, goal, weights)."""
+
+    def __init__(self, foon: Foon, goal: AssemblyState, weights: WeightTable):
+        self.goal = goal
+        self.goal_state = _state_of(goal)
+        self.budget = Counter(goal.part_counts())
+        units = relevant_units(foon, goal)
+        nodes = sorted({n for u in units for n in (*u.grid_inputs, *u.outputs)}
+                       | set(goal_nodes(goal)))
+        self.node_id = {n: i for i, n in enumerate(nodes)}
+        self.nodes = nodes
+        self.goal_ids = tuple(self.node_id[n] for n in sorted(goal_nodes(goal)))
+        self.ops = [
+            _compile(u, rank, round(weights.of(u).cost * COST_SCALE), self.node_id)
+            for rank, u in enumerate(units)
+        ]
+        self.consumers: list[list[_Op]] = [[] for _ in nodes]
+        for op in self.ops:
+            for i in set(op.in_ids):
+                self.consumers[i].append(op)
+        # successors: ops keyed by their first needed (cell, component), or by target cell
+        self.by_need: dict[tuple[int, Component], list[_Op]] = {}
+        self.by_empty_cell: dict[int, list[_Op]] = {}
+        for op in self.ops:
+            if op.needs:
+                self.by_need.setdefault(op.needs[0], []).append(op)
+            else:
+                self.by_empty_cell.setdefault(op.empties[0], []).append(op)
+        self.base = self._relax({})
+
+    # relaxed costs ------------------------------------------------------------------------
+    def _relax(self, present: dict[int, float], base: list[float] | None = None):
+        """Knuth-style label correction; ``present`` nodes cost 0. Returns the value table
+        (a full list when ``base`` is None, else a dict of values that differ from base)."""
+        inf = math.inf
+        if base is None:
+            val: list[float] | dict = [inf] * len(self.nodes)
+            get = val.__getitem__
+            heap = []
+            for op in self.ops:
+                if not op.in_ids:
+                    self._offer(op, 0.0, val, heap, get)
+        else:
+            val = {}
+
+            def get(i: int) -> float:
+                return val.get(i, base[i])
+
+            heap = []
+        for i in present:
+            if get(i) > 0.0:
+                val[i] = 0.0
+                heap.append((0.0, i))
+        heapq.heapify(heap)
+        while heap:
+            v, i = heapq.heappop(heap)
+            if v > get(i):
+                continue
+            for op in self.consumers[i]:
+                total = 0.0
+                for j in op.in_ids:
+                    total += get(j)
+                if total < inf:
+                    self._offer(op, total, val, heap, get)
+        return val
+
+    @staticmethod
+    def _offer(op: _Op, inputs_cost: float, val, heap, get) -> None:
+        candidate = (op.cost + inputs_cost) / len(op.out_ids)
+        for o in op.out_ids:
+            # a decrease below 1e-3 cost units is noise; the margin in heuristic() covers it
+            if candidate < get(o) - 1e-3:
+                val[o] = candidate
+                heapq.heappush(heap, (candidate, o))
+
+    def heuristic(self, state: tuple[Component, ...]) -> float:
+        """Admissible lower bound on the remaining cost (math.inf for a dead state)."""
+        present = {}
+        for cell, comp in enumerate(state):
+            if comp:
+                node = self.node_id.get(ObjectState(comp, CELLS[cell]))
+                if node is None:
+                    return math.inf  # nothing relevant can ever consume it
+                if node not in self.goal_ids or self.goal_state[cell] != comp:
+                    if not self.consumers[node]:
+                        return math.inf  # a leftover that can never be removed
+                present[node] = 0.0
+        changed = self._relax(present, self.base)
+        base = self.base
+        total = 0.0
+        for g in self.goal_ids:
+            if g not in present:
+                total += changed.get(g, base[g])
+        if total == math.inf:
+            return total
+        return max(0.0, math.floor(total - 1.0))  # integer, one unit below (float safety)
+
+    # transitions --------------------------------------------------------------------------
+    def successors(self, state: tuple[Component, ...]) -> Iterator[tuple[_Op, tuple]]:
+        candidates: list[_Op] = []
+        for cell, comp in enumerate(state):
+            if comp:
+                candidates.extend(self.by_need.get((cell, comp), ()))
+            else:
+                candidates.extend(self.by_empty_cell.get(cell, ()))
+        for op in candidates:
+            if any(state[c] != comp for c, comp in op.needs):
+                continue
+            if any(state[c] for c in op.empties):
+                continue
+            if op.adds is not None and sum(comp.count(op.adds) for comp in state) >= \
+                    self.budget[op.adds]:
+                continue
+            new = list(state)
+            for c, comp in op.writes:
+                new[c] = comp
+            yield op, tuple(new)
+
+
+def _state_of(grid: AssemblyState) -> tuple[Component, ...]:
+    state = list(_EMPTY)
+    for cell, comp in grid.cells:
+        state[_CELL[cell]] = comp
+    return tuple(state)
+
+
+# -- exact retrieval -------------------------------------------------------------------------
+
+
+def retrieve_exact(foon: Foon, goal: AssemblyState, weights: WeightTable,
+                   max_expansions: int = DEFAULT_MAX_EXPANSIONS) -> RetrievalResult:
+    """The best assembly process for ``goal`` in ``foon`` (exact; see the module doc)."""
+    started = time.perf_counter()
+    problem = _Problem(foon, goal, weights)
+    start = _EMPTY
+    h0 = problem.heuristic(start)
+    expansions = 0
+    if h0 == math.inf:
+        return RetrievalResult("exact", None, time.perf_counter() - started, expansions=0,
+                               reason=diagnose(foon, goal),
+                               stats={"relevant_units": len(problem.ops)})
+    best: dict[tuple, tuple[int, int, tuple[int, ...]]] = {start: (0, 0, ())}
+    heap = [(int(h0), 0, (), 0, start)]
+    found: tuple[int, ...] | None = None
+    while heap:
+        _f, count, ranks, g, state = heapq.heappop(heap)
+        if best.get(state) != (g, count, ranks):
+            continue  # stale entry
+        if state == problem.goal_state:
+            found = ranks
+            break
+        expansions += 1
+        if expansions > max_expansions:
+            raise SearchLimitError(f"exact retrieval expanded more than {max_expansions} "
+                                   "world states")
+        for op, new in problem.successors(state):
+            key = (g + op.cost, count + 1, (*ranks, op.rank))
+            old = best.get(new)
+            if old is not None and old <= key:
+                continue
+            h = problem.heuristic(new)
+            if h == math.inf:
+                continue
+            best[new] = key
+            heapq.heappush(heap, (key[0] + int(h), key[1], key[2], key[0], new))
+    seconds = time.perf_counter() - started
+    stats = {"relevant_units": len(problem.ops), "states_seen": len(best)}
+    if found is None:
+        return RetrievalResult("exact", None, seconds, expansions=expansions,
+                               reason=diagnose(foon, goal), stats=stats)
+    plan = replay_process([problem.ops[r].unit for r in found], goal, weights)
+    return RetrievalResult("exact", plan, seconds, expansions=expansions, stats=stats)
+
+
+# -- diagnostics -----------------------------------------------------------------------------
+
+
+def diagnose(foon: Foon, goal: AssemblyState) -> str:
+    """Say why no process reaches ``goal``: which goal or input nodes nothing produces."""
+    producible = _producible(foon)
+    missing_goals = [n for n in sorted(goal_nodes(goal)) if n not in producible]
+    if not missing_goals:
+        return (f"every goal node of [{goal.label}] can be produced, but no sequence of units "
+                "replays from the empty grid to exactly the goal grid")
+    # Walk back from the missing goals to the nodes that no unit outputs at all.
+    roots: set[ObjectState] = set()
+    seen = set(missing_goals)
+    queue = list(missing_goals)
+    while queue:
+        node = queue.pop()
+        makers = foon.producers.get(node, ())
+        if not makers:
+            roots.add(node)
+        for unit in makers:
+            for needed in unit.grid_inputs:
+                if needed not in producible and needed not in seen:
+                    seen.add(needed)
+                    queue.append(needed)
+    goals = ", ".join(n.label for n in missing_goals)
+    text = f"no process reaches the goal: nothing can produce goal node(s) {goals}"
+    extra = sorted(roots - set(missing_goals))
+    if extra:
+        text += f"; no unit outputs input node(s) {', '.join(n.label for n in extra)}"
+    return text
+
+
+def _producible(foon: Foon) -> set[ObjectState]:
+    """Nodes some chain of units can make from the stock alone (relaxed reachability)."""
+    made: set[ObjectState] = set()
+    waiting = {u: len(u.grid_inputs) for u in foon}
+    queue = [u for u, n in waiting.items() if n == 0]
+    while queue:
+        unit = queue.pop()
+        for out in unit.outputs:
+            if out not in made:
+                made.add(out)
+                for consumer in foon.consumers.get(out, ()):
+                    waiting[consumer] -= 1  # inputs are distinct nodes
+                    if waiting[consumer] == 0:
+                        queue.append(consumer)
+    return made
+
+
+# -- the paper's Algorithm 2 -----------------------------------------------------------------
+
+Tree = tuple[FunctionalUnit, tuple["Tree", ...]]
+
+
+def _trees(foon: Foon, node: ObjectState, ancestors: frozenset[FunctionalUnit]) \
+        -> Iterator[Tree]:
+    """Every task tree producing ``node`` whose units are not ancestors of the need."""
+    for unit in foon.producers.get(node, ()):
+        if unit in ancestors:
+            continue
+        below = ancestors | {unit}
+        for children in _products(foon, unit.grid_inputs, below):
+            yield unit, children
+
+
+def _products(foon: Foon, needs: Sequence[ObjectState],
+              ancestors: frozenset[FunctionalUnit]) -> Iterator[tuple[Tree, ...]]:
+    if not needs:
+        yield ()
+        return
+    for first in _trees(foon, needs[0], ancestors):
+        for rest in _products(foon, needs[1:], ancestors):
+            yield (first, *rest)
+
+
+def _tree_units(forest: Sequence[Tree]) -> tuple[set[FunctionalUnit], dict]:
+    units: set[FunctionalUnit] = set()
+    preds: dict[FunctionalUnit, set[FunctionalUnit]] = {}
+    stack = list(forest)
+    while stack:
+        unit, children = stack.pop()
+        units.add(unit)
+        deps = preds.setdefault(unit, set())
+        for child in children:
+            deps.add(child[0])
+            stack.append(child)
+    return units, preds
+
+
+def execution_order(units: set[FunctionalUnit], preds: dict, goal: AssemblyState) \
+        -> list[FunctionalUnit] | None:
+    """A topological order of the tree's distinct units (producers first) that replays from
+    the empty grid to exactly ``goal``; ``None`` if there is none."""
+    from foon_drake.foon.world import apply_unit
+
+    ordered = sorted(units)
+    target = dict(goal.cells)
+    failed: set = set()
+
+    def search(done: frozenset, grid: dict, seq: list) -> list | None:
+        if len(done) == len(ordered):
+            return list(seq) if grid == target else None
+        memo = (done, tuple(sorted(grid.items())))
+        if memo in failed:
+            return None
+        for unit in ordered:
+            if unit in done or not preds.get(unit, set()) <= done:
+                continue
+            after = apply_unit(grid, unit)
+            if after is None:
+                continue
+            seq.append(unit)
+            result = search(done | {unit}, after, seq)
+            if result is not None:
+                return result
+            seq.pop()
+        failed.add(memo)
+        return None
+
+    return search(frozenset(), {}, [])
+
+
+def retrieve_paper(foon: Foon, goal: AssemblyState, weights: WeightTable,
+                   max_trees: int = DEFAULT_MAX_TREES) -> RetrievalResult:
+    """Algorithm 2 + eq. 2-3 as published, with an execution-order check per tree."""
+    started = time.perf_counter()
+    needs = sorted(goal_nodes(goal))
+    count = 0
+    best_key = None
+    best_order: list[FunctionalUnit] | None = None
+    top_weight = -1.0
+    top_executable: bool | None = None
+    rank = {u: i for i, u in enumerate(sorted(foon))}
+    for forest in _products(foon, needs, frozenset()):
+        count += 1
+        if count > max_trees:
+            raise SearchLimitError(
+                f"the paper's Algorithm 2 enumerated more than {max_trees} task trees; "
+                "use --method exact (or raise --max-trees)")
+        units, preds = _tree_units(forest)
+        weight = math.prod(weights.of(u).weight for u in units)
+        order = None
+        if best_key is None or weight >= best_key[0] - 1e-12 or weight > top_weight:
+            order = execution_order(units, preds, goal)
+        if weight > top_weight + 1e-12:
+            top_weight = weight
+            top_executable = order is not None
+        if order is None:
+            continue
+        key = (weight, -len(units), tuple(-r for r in sorted(rank[u] for u in units)))
+        if best_key is None or _better(key, best_key):
+            best_key, best_order = key, order
+    seconds = time.perf_counter() - started
+    if best_order is None:
+        reason = diagnose(foon, goal) if count == 0 else (
+            f"none of the {count} task trees turns into an executable process")
+        return RetrievalResult("paper", None, seconds, trees_enumerated=count,
+                               best_tree_executable=top_executable, reason=reason)
+    try:
+        plan = replay_process(best_order, goal, weights)
+    except NotExecutable as exc:  # pragma: no cover - execution_order checked it
+        raise AssertionError(str(exc)) from exc
+    return RetrievalResult("paper", plan, seconds, trees_enumerated=count,
+                           best_tree_executable=top_executable)
+
+
+def _better(a: tuple, b: tuple) -> bool:
+    """Higher weight (beyond float noise) first, then fewer units, then unit ranks."""
+    if abs(a[0] - b[0]) > 1e-12 * max(a[0], b[0]):
+        return a[0] > b[0]
+    return a[1:] > b[1:]
+
+
+def retrieve(foon: Foon, goal: AssemblyState, weights: WeightTable, method: str = "exact",
+             **limits) -> RetrievalResult:
+    if method == "exact":
+        return retrieve_exact(foon, goal, weights, **limits)
+    if method == "paper":
+        return retrieve_paper(foon, goal, weights, **limits)
+    raise ValueError(f"unknown retrieval method {method!r} (exact or paper)")
+
+
+__all__ = [
+    "RetrievalResult",
+    "diagnose",
+    "execution_order",
+    "relevant_units",
+    "retrieve",
+    "retrieve_exact",
+    "retrieve_paper",
+]
