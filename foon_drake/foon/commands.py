@@ -1,0 +1,171 @@
+"""Task-level sub-commands: ``learn``, ``convert``, ``show``, ``plan``, ``reproduce``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from foon_drake.atomic import write_text_atomic
+from foon_drake.errors import InputError, NoPlanError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("learn", help="merge demonstrations / FOONs into a universal FOON")
+    p.add_argument("inputs", nargs="+", metavar="INPUT",
+                   help="demonstration .yaml, FOON .json or public FOON text .txt")
+    p.add_argument("-o", "--output", help="write the universal FOON (.json, .txt, .graphml)")
+    p.add_argument("--json", action="store_true", help="print one JSON object with counts")
+    p.set_defaults(func=cmd_learn)
+
+    p = subparsers.add_parser("convert", help="convert a FOON between file formats")
+    p.add_argument("input")
+    p.add_argument("output")
+    p.set_defaults(func=cmd_convert)
+
+    p = subparsers.add_parser("show", help="draw a demonstration's subgraph or a FOON")
+    p.add_argument("inputs", nargs="+", metavar="INPUT")
+    p.add_argument("-o", "--output", required=True, help="figure file (.svg or .png)")
+    p.add_argument("--no-assembly", action="store_true", help="hide assembly-state nodes")
+    p.add_argument("--title")
+    p.set_defaults(func=cmd_show)
+
+    p = subparsers.add_parser("plan", help="retrieve the best assembly process for a goal")
+    p.add_argument("goal", help="goal file (task: and goal:)")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--demos", nargs="+", metavar="DEMO", help="demonstrations to learn from")
+    src.add_argument("--foon", help="a universal FOON (.json or .txt)")
+    p.add_argument("--weights", help="weight table (default plans/weights/paper.yaml)")
+    p.add_argument("--method", choices=("exact", "paper"), default="exact")
+    p.add_argument("--max-trees", type=int, default=None,
+                   help="limit of the paper's tree enumeration")
+    p.add_argument("--json", action="store_true", help="print exactly one JSON object")
+    p.add_argument("-o", "--output", help="also write the JSON plan to this file")
+    p.set_defaults(func=cmd_plan)
+
+    p = subparsers.add_parser("reproduce", help="the paper's task-level experiment, Tables I-III")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("-o", "--output-dir", help="also write the tables and Figs. 11 and 13 here")
+    p.add_argument("--weights", help="weight table (default plans/weights/paper.yaml)")
+    p.add_argument("--method", choices=("exact", "paper"), default="exact")
+    p.set_defaults(func=cmd_reproduce)
+
+
+def _weights(path: str | None):
+    from foon_drake.foon.weights import load_weight_table, paper_weights
+
+    return load_weight_table(path) if path else paper_weights()
+
+
+def _print_json(data: object) -> None:
+    sys.stdout.write(json.dumps(data, indent=1) + "\n")
+
+
+def cmd_learn(args: argparse.Namespace) -> int:
+    from foon_drake.foon.io import WRITE_SUFFIXES, load_and_merge, save_foon
+    from foon_drake.foon.report import format_counts
+
+    if args.output and Path(args.output).suffix.lower() not in WRITE_SUFFIXES:
+        raise InputError(f"unknown output type (expected {', '.join(WRITE_SUFFIXES)})",
+                         args.output)
+    foon = load_and_merge(args.inputs)
+    if args.output:
+        save_foon(foon, args.output)
+    if args.json:
+        _print_json({**foon.counts(), "inputs": list(args.inputs), "output": args.output})
+    else:
+        print(f"universal FOON from {len(args.inputs)} input(s): {format_counts(foon)}")
+        for unit in foon.units:
+            print(f"  {unit.motion.label:<38} {unit.motion.kind.value:<26} "
+                  f"[{', '.join(foon.sources(unit))}]")
+        if args.output:
+            print(f"written to {args.output}")
+    return 0
+
+
+def cmd_convert(args: argparse.Namespace) -> int:
+    from foon_drake.foon.io import WRITE_SUFFIXES, load_foon, save_foon
+
+    if Path(args.output).suffix.lower() not in WRITE_SUFFIXES:
+        raise InputError(f"unknown output type (expected {', '.join(WRITE_SUFFIXES)})",
+                         args.output)
+    save_foon(load_foon(args.input), args.output)
+    return 0
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    from foon_drake.foon.draw import draw_foon
+    from foon_drake.foon.io import load_and_merge
+
+    if Path(args.output).suffix.lower() not in (".svg", ".png"):
+        raise InputError("the figure must be .svg or .png", args.output)
+    foon = load_and_merge(args.inputs)
+    title = args.title or ", ".join(Path(p).stem for p in args.inputs)
+    draw_foon(foon, args.output, title=title, show_assembly=not args.no_assembly)
+    return 0
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from foon_drake.foon.demo import load_goal
+    from foon_drake.foon.io import load_and_merge, load_foon
+    from foon_drake.foon.report import format_counts, format_plan, retrieval_json
+    from foon_drake.foon.retrieval import retrieve
+
+    goal = load_goal(args.goal)
+    weights = _weights(args.weights)
+    foon = load_and_merge(args.demos) if args.demos else load_foon(args.foon)
+    limits = {"max_trees": args.max_trees} if args.method == "paper" and args.max_trees else {}
+    result = retrieve(foon, goal.state, weights, args.method, **limits)
+    data = retrieval_json(goal.task, goal.state, foon, result)
+    if args.output:
+        write_text_atomic(args.output, json.dumps(data, indent=1) + "\n")
+    if args.json:
+        _print_json(data)
+    else:
+        print(f"task {goal.task}: goal [{goal.state.label}]")
+        print(f"universal FOON: {format_counts(foon)}")
+        how = (f"{result.trees_enumerated} task trees enumerated"
+               if result.trees_enumerated is not None else f"{result.expansions} states expanded")
+        print(f"method {result.method}: {how} in {result.seconds * 1000:.1f} ms")
+        if result.plan is not None:
+            print(format_plan(result.plan, foon))
+    if result.plan is None:
+        raise NoPlanError(result.reason or "no plan")
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from foon_drake.foon.experiment import format_tables, run_reproduction, weight_differences
+    from foon_drake.paths import plans_dir
+
+    rep = run_reproduction(plans_dir(), _weights(args.weights), args.method)
+    text = format_tables(rep)
+    if args.output_dir:
+        _write_reproduction(rep, text, Path(args.output_dir))
+    if args.json:
+        _print_json(rep.to_json())
+    else:
+        print(text)
+        worst = weight_differences(rep)
+        print(f"\nlargest weight difference to the paper: {worst['processes']:.4f} over every "
+              f"process, {worst['averages']:.4f} in the paper's average columns")
+    return 0
+
+
+def _write_reproduction(rep, text: str, out: Path) -> None:
+    from foon_drake.foon.draw import draw_foon
+    from foon_drake.foon.graph import Foon
+
+    out.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(out / "tables.txt", text + "\n")
+    write_text_atomic(out / "reproduce.json", json.dumps(rep.to_json(), indent=1) + "\n")
+    figures = {"fig11_optimal_stacking.svg": (3, "stacking", "Fig. 11: optimal stacking"),
+               "fig13_optimal_shape.svg": (3, "shape", "Fig. 13: optimal shape constructing"),
+               "fig9_stage1_universal_foon.svg": (1, None, "Fig. 9: stage-1 universal FOON")}
+    for name, (stage, task, title) in figures.items():
+        foon = rep.foons[stage]
+        if task is not None:
+            plan = rep.results[(stage, task)].plan
+            foon = Foon({u: foon.observations(u) for u in plan.units})
+        draw_foon(foon, out / name, title=title)

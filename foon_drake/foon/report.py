@@ -1,0 +1,91 @@
+"""Plain-data views of plans and FOONs for JSON output and human-readable summaries."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from foon_drake.foon.graph import Foon
+from foon_drake.foon.model import Action, AssemblyState
+from foon_drake.foon.process import Plan, PlanStep
+from foon_drake.foon.retrieval import RetrievalResult
+
+
+def grid_json(state: AssemblyState) -> dict[str, list[str]]:
+    return {cell: list(comp) for cell, comp in state.cells}
+
+
+def step_json(step: PlanStep, foon: Foon | None) -> dict[str, Any]:
+    """One execution, keyed like a demonstration step (``part``/``from``/``to``/``at``)."""
+    m = step.unit.motion
+    entry: dict[str, Any] = {"action": m.action.value}
+    if m.action is Action.PICK_PLACE:
+        entry.update({"part": m.parts[0], "from": m.source, "to": m.target})
+    elif m.action is Action.SWITCH:
+        entry.update({"at": m.source, "parts": list(m.parts)})
+    else:
+        entry.update({"from": m.source, "to": m.target, "parts": list(m.parts)})
+    entry.update({
+        "onto": list(m.onto),
+        "kind": m.kind.value,
+        "inputs": [n.label for n in sorted(step.unit.inputs)],
+        "outputs": [n.label for n in sorted(step.unit.outputs)],
+        "before": grid_json(step.before),
+        "after": grid_json(step.after),
+        "success_rate": step.weight.success_rate,
+        "efficiency": step.weight.efficiency,
+        "weight": step.weight.weight,
+        "weight_source": step.weight.source,
+        "sources": foon.sources(step.unit) if foon is not None and step.unit in foon else [],
+    })
+    return entry
+
+
+def plan_json(plan: Plan | None, foon: Foon | None) -> dict[str, Any] | None:
+    if plan is None:
+        return None
+    return {
+        "functional_units": len(plan),
+        "distinct_units": plan.distinct_units,
+        "success_rate": plan.success_rate,
+        "efficiency": plan.efficiency,
+        "integrated_weight": plan.integrated_weight,
+        "steps": [step_json(s, foon) for s in plan.steps],
+    }
+
+
+def retrieval_json(task: str, goal: AssemblyState, foon: Foon, result: RetrievalResult) \
+        -> dict[str, Any]:
+    counts = foon.counts()
+    return {
+        "task": task,
+        "goal": grid_json(goal),
+        "foon": {k: counts[k] for k in ("object_state_nodes", "assembly_state_nodes",
+                                          "motion_nodes", "functional_units")},
+        "method": result.method,
+        "trees_enumerated": result.trees_enumerated,
+        "best_tree_executable": result.best_tree_executable,
+        "expansions": result.expansions,
+        "seconds": result.seconds,
+        "reason": result.reason,
+        "plan": plan_json(result.plan, foon),
+    }
+
+
+def format_plan(plan: Plan, foon: Foon | None = None) -> str:
+    lines = []
+    for i, step in enumerate(plan.steps, start=1):
+        w = step.weight
+        src = f"  [from {', '.join(foon.sources(step.unit))}]" if foon is not None \
+            and step.unit in foon else ""
+        lines.append(f"{i:>3}. {step.unit.motion.label:<38} W_SR={w.success_rate:.3f} "
+                     f"W_e={w.efficiency:.3f} ({w.source}){src}")
+    lines.append(f"     {len(plan)} units: W_SR={plan.success_rate:.3f} "
+                 f"W_e={plan.efficiency:.3f} W_I={plan.integrated_weight:.3f}")
+    return "\n".join(lines)
+
+
+def format_counts(foon: Foon) -> str:
+    c = foon.counts()
+    return (f"{c['object_state_nodes']} object-state nodes, {c['assembly_state_nodes']} "
+            f"assembly-state nodes, {c['motion_nodes']} motion nodes, "
+            f"{c['functional_units']} functional units")
