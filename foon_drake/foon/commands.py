@@ -13,8 +13,12 @@ from foon_drake.errors import InputError, NoPlanError
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("learn", help="merge demonstrations / FOONs into a universal FOON")
-    p.add_argument("inputs", nargs="+", metavar="INPUT",
-                   help="demonstration .yaml, FOON .json or public FOON text .txt")
+    p.add_argument(
+        "inputs",
+        nargs="+",
+        metavar="INPUT",
+        help="demonstration .yaml, FOON .json or public FOON text .txt",
+    )
     p.add_argument("-o", "--output", help="write the universal FOON (.json, .txt, .graphml)")
     p.add_argument("--json", action="store_true", help="print one JSON object with counts")
     p.set_defaults(func=cmd_learn)
@@ -38,8 +42,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     src.add_argument("--foon", help="a universal FOON (.json or .txt)")
     p.add_argument("--weights", help="weight table (default plans/weights/paper.yaml)")
     p.add_argument("--method", choices=("exact", "paper"), default="exact")
-    p.add_argument("--max-trees", type=int, default=None,
-                   help="limit of the paper's tree enumeration")
+    p.add_argument(
+        "--max-trees", type=int, default=None, help="limit of the paper's tree enumeration"
+    )
     p.add_argument("--json", action="store_true", help="print exactly one JSON object")
     p.add_argument("-o", "--output", help="also write the JSON plan to this file")
     p.set_defaults(func=cmd_plan)
@@ -67,8 +72,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
     from foon_drake.foon.report import format_counts
 
     if args.output and Path(args.output).suffix.lower() not in WRITE_SUFFIXES:
-        raise InputError(f"unknown output type (expected {', '.join(WRITE_SUFFIXES)})",
-                         args.output)
+        raise InputError(f"unknown output type (expected {', '.join(WRITE_SUFFIXES)})", args.output)
     foon = load_and_merge(args.inputs)
     if args.output:
         save_foon(foon, args.output)
@@ -77,8 +81,10 @@ def cmd_learn(args: argparse.Namespace) -> int:
     else:
         print(f"universal FOON from {len(args.inputs)} input(s): {format_counts(foon)}")
         for unit in foon.units:
-            print(f"  {unit.motion.label:<38} {unit.motion.kind.value:<26} "
-                  f"[{', '.join(foon.sources(unit))}]")
+            print(
+                f"  {unit.motion.label:<38} {unit.motion.kind.value:<26} "
+                f"[{', '.join(foon.sources(unit))}]"
+            )
         if args.output:
             print(f"written to {args.output}")
     return 0
@@ -88,8 +94,7 @@ def cmd_convert(args: argparse.Namespace) -> int:
     from foon_drake.foon.io import WRITE_SUFFIXES, load_foon, save_foon
 
     if Path(args.output).suffix.lower() not in WRITE_SUFFIXES:
-        raise InputError(f"unknown output type (expected {', '.join(WRITE_SUFFIXES)})",
-                         args.output)
+        raise InputError(f"unknown output type (expected {', '.join(WRITE_SUFFIXES)})", args.output)
     save_foon(load_foon(args.input), args.output)
     return 0
 
@@ -125,8 +130,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
     else:
         print(f"task {goal.task}: goal [{goal.state.label}]")
         print(f"universal FOON: {format_counts(foon)}")
-        how = (f"{result.trees_enumerated} task trees enumerated"
-               if result.trees_enumerated is not None else f"{result.expansions} states expanded")
+        how = (
+            f"{result.trees_enumerated} task trees enumerated"
+            if result.trees_enumerated is not None
+            else f"{result.expansions} states expanded"
+        )
         print(f"method {result.method}: {how} in {result.seconds * 1000:.1f} ms")
         if result.plan is not None:
             print(format_plan(result.plan, foon))
@@ -148,8 +156,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     else:
         print(text)
         worst = weight_differences(rep)
-        print(f"\nlargest weight difference to the paper: {worst['processes']:.4f} over every "
-              f"process, {worst['averages']:.4f} in the paper's average columns")
+        print(
+            f"\nlargest weight difference to the paper: {worst['processes']:.4f} over every "
+            f"process, {worst['averages']:.4f} in the paper's average columns"
+        )
     return 0
 
 
@@ -160,9 +170,11 @@ def _write_reproduction(rep, text: str, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     write_text_atomic(out / "tables.txt", text + "\n")
     write_text_atomic(out / "reproduce.json", json.dumps(rep.to_json(), indent=1) + "\n")
-    figures = {"fig11_optimal_stacking.svg": (3, "stacking", "Fig. 11: optimal stacking"),
-               "fig13_optimal_shape.svg": (3, "shape", "Fig. 13: optimal shape constructing"),
-               "fig9_stage1_universal_foon.svg": (1, None, "Fig. 9: stage-1 universal FOON")}
+    figures = {
+        "fig11_optimal_stacking.svg": (3, "stacking", "Fig. 11: optimal stacking"),
+        "fig13_optimal_shape.svg": (3, "shape", "Fig. 13: optimal shape constructing"),
+        "fig9_stage1_universal_foon.svg": (1, None, "Fig. 9: stage-1 universal FOON"),
+    }
     for name, (stage, task, title) in figures.items():
         foon = rep.foons[stage]
         if task is not None:

@@ -141,8 +141,9 @@ def parse_goal(value: Any, source: str, node: yaml.Node | None = None) -> Assemb
             raise InputError(f"goal: {cell} must list at least one part", source, where)
         for part in parts:
             if part not in PARTS:
-                raise InputError(f"goal: unknown part {part!r} at {cell} (parts are O1-O5)",
-                                 source, where)
+                raise InputError(
+                    f"goal: unknown part {part!r} at {cell} (parts are O1-O5)", source, where
+                )
         grid[cell] = tuple(parts)
     return AssemblyState.from_mapping(grid)
 
@@ -169,8 +170,11 @@ def load_goal(path: str | os.PathLike[str]) -> Goal:
         raise InputError(f"unknown key {unknown[0]!r}", source, _at(_child(node, unknown[0])))
     if "goal" not in data:
         raise InputError("missing key 'goal'", source)
-    return Goal(_task_name(data, source, node), parse_goal(data["goal"], source,
-                                                           _child(node, "goal")), source)
+    return Goal(
+        _task_name(data, source, node),
+        parse_goal(data["goal"], source, _child(node, "goal")),
+        source,
+    )
 
 
 # -- demonstrations --------------------------------------------------------------------------
@@ -179,21 +183,26 @@ def load_goal(path: str | os.PathLike[str]) -> Goal:
 def _parse_step(raw: Any, index: int, source: str, node: yaml.Node | None) -> Step:
     where = f"line {_line(node)}, step {index}" if node is not None else f"step {index}"
     if not isinstance(raw, Mapping):
-        raise InputError("a step must be a mapping like {action: pick_place, part: O1, to: G1}",
-                         source, where)
+        raise InputError(
+            "a step must be a mapping like {action: pick_place, part: O1, to: G1}", source, where
+        )
     action_name = raw.get("action")
     try:
         action = Action(action_name)
     except ValueError:
         known = ", ".join(a.value for a in Action)
-        raise InputError(f"unknown action {action_name!r} (known: {known})", source,
-                         where) from None
+        raise InputError(
+            f"unknown action {action_name!r} (known: {known})", source, where
+        ) from None
     required = STEP_KEYS[action]
     allowed = {"action", *required, *OPTIONAL_STEP_KEYS.get(action, ())}
     for key in raw:
         if key not in allowed:
-            raise InputError(f"{action.value} takes no key {key!r} (it takes "
-                             f"{', '.join(required)})", source, where)
+            raise InputError(
+                f"{action.value} takes no key {key!r} (it takes {', '.join(required)})",
+                source,
+                where,
+            )
     for key in required:
         if key not in raw:
             raise InputError(f"{action.value} needs key {key!r}", source, where)
@@ -202,12 +211,14 @@ def _parse_step(raw: Any, index: int, source: str, node: yaml.Node | None) -> St
         if part not in PARTS:
             raise InputError(f"unknown part {part!r} (parts are O1-O5)", source, where)
         if raw.get("from", "stock") != "stock":
-            raise InputError(f"pick_place takes parts from 'stock', not {raw['from']!r}",
-                             source, where)
+            raise InputError(
+                f"pick_place takes parts from 'stock', not {raw['from']!r}", source, where
+            )
     for key in ("from", "to", "at"):
         if key in raw and key in required and raw[key] not in CELLS:
-            raise InputError(f"unknown cell {raw[key]!r} for {key!r} (cells are G1-G9)",
-                             source, where)
+            raise InputError(
+                f"unknown cell {raw[key]!r} for {key!r} (cells are G1-G9)", source, where
+            )
     return Step(
         action=action,
         part=part if action is Action.PICK_PLACE else None,
@@ -217,8 +228,9 @@ def _parse_step(raw: Any, index: int, source: str, node: yaml.Node | None) -> St
     )
 
 
-def parse_demonstration(data: Any, source: str = "<string>",
-                        node: yaml.Node | None = None) -> Demonstration:
+def parse_demonstration(
+    data: Any, source: str = "<string>", node: yaml.Node | None = None
+) -> Demonstration:
     data = _require_mapping(data, source, "'task', 'goal' and 'steps'")
     unknown = sorted(set(data) - {"task", "goal", "steps"})
     if unknown:
@@ -230,8 +242,9 @@ def parse_demonstration(data: Any, source: str = "<string>",
     steps_node = _child(node, "steps")
     raw_steps = data.get("steps")
     if not isinstance(raw_steps, list) or not raw_steps:
-        raise InputError("missing key 'steps' (a non-empty list of manipulations)", source,
-                         _at(steps_node))
+        raise InputError(
+            "missing key 'steps' (a non-empty list of manipulations)", source, _at(steps_node)
+        )
     item_nodes = steps_node.value if isinstance(steps_node, yaml.SequenceNode) else []
     steps = tuple(
         _parse_step(raw, i + 1, source, item_nodes[i] if i < len(item_nodes) else None)
@@ -266,8 +279,9 @@ def replay(demo: Demonstration) -> list[tuple[FunctionalUnit, Observation]]:
         where = f"line {step.line}, step {index}" if step.line else f"step {index}"
         before = AssemblyState.from_mapping(grid)
         try:
-            unit, grid = observe_step(grid, step.action, part=step.part, source=step.source,
-                                      target=step.target)
+            unit, grid = observe_step(
+                grid, step.action, part=step.part, source=step.source, target=step.target
+            )
         except StepImpossible as exc:
             raise InputError(f"{step.action.value}: {exc}", demo.source, where) from None
         after = AssemblyState.from_mapping(grid)
@@ -276,7 +290,9 @@ def replay(demo: Demonstration) -> list[tuple[FunctionalUnit, Observation]]:
     if final != demo.goal:
         raise InputError(
             f"the demonstration ends in [{final.label}], not in its goal [{demo.goal.label}]",
-            demo.source, f"step {len(demo.steps)}")
+            demo.source,
+            f"step {len(demo.steps)}",
+        )
     return result
 
 

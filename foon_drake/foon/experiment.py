@@ -27,16 +27,21 @@ from foon_drake.foon.weights import WeightTable
 
 STACKING_DEMOS = ("stacking_1", "stacking_2", "stacking_3")
 SHAPE_DEMOS = ("shape_1", "shape_2", "shape_3")
-STAGES = {1: STACKING_DEMOS, 2: (*STACKING_DEMOS, "shape_1"),
-          3: (*STACKING_DEMOS, *SHAPE_DEMOS)}
+STAGES = {1: STACKING_DEMOS, 2: (*STACKING_DEMOS, "shape_1"), 3: (*STACKING_DEMOS, *SHAPE_DEMOS)}
 
 # The paper's published values: (units, success rate, efficiency, integrated weight).
 PAPER_TABLE1 = {
     1: {"counts": (13, 12, 12), "stacking": (4, 0.693, 0.690, 0.478), "shape": None},
-    2: {"counts": (16, 16, 16), "stacking": (3, 0.770, 0.812, 0.625),
-        "shape": (5, 0.694, 0.621, 0.432)},
-    3: {"counts": (18, 24, 24), "stacking": (3, 0.770, 0.812, 0.625),
-        "shape": (4, 0.772, 0.772, 0.595)},
+    2: {
+        "counts": (16, 16, 16),
+        "stacking": (3, 0.770, 0.812, 0.625),
+        "shape": (5, 0.694, 0.621, 0.432),
+    },
+    3: {
+        "counts": (18, 24, 24),
+        "stacking": (3, 0.770, 0.812, 0.625),
+        "shape": (4, 0.772, 0.772, 0.595),
+    },
 }
 PAPER_TABLE2 = {  # shape constructing
     "demos": [(5, 0.694, 0.621, 0.432), (5, 0.694, 0.656, 0.456), (6, 0.696, 0.696, 0.485)],
@@ -54,8 +59,12 @@ FIELDS = ("functional_units", "success_rate", "efficiency", "integrated_weight")
 def plan_summary(plan: Plan | None) -> dict[str, Any] | None:
     if plan is None:
         return None
-    return {"functional_units": len(plan), "success_rate": plan.success_rate,
-            "efficiency": plan.efficiency, "integrated_weight": plan.integrated_weight}
+    return {
+        "functional_units": len(plan),
+        "success_rate": plan.success_rate,
+        "efficiency": plan.efficiency,
+        "integrated_weight": plan.integrated_weight,
+    }
 
 
 def _paper_dict(values: tuple | None) -> dict[str, float] | None:
@@ -73,12 +82,14 @@ class Reproduction:
     def table1(self) -> list[dict[str, Any]]:
         rows = []
         for stage in self.stages:
-            rows.append({
-                "stage": stage["stage"],
-                **stage["counts"],
-                "stacking": plan_summary(self.results[(stage["stage"], "stacking")].plan),
-                "shape": plan_summary(self.results[(stage["stage"], "shape")].plan),
-            })
+            rows.append(
+                {
+                    "stage": stage["stage"],
+                    **stage["counts"],
+                    "stacking": plan_summary(self.results[(stage["stage"], "stacking")].plan),
+                    "shape": plan_summary(self.results[(stage["stage"], "shape")].plan),
+                }
+            )
         return rows
 
     def _demo_table(self, names: tuple[str, ...], task: str) -> dict[str, Any]:
@@ -99,41 +110,57 @@ class Reproduction:
             "table2": self.table2(),
             "table3": self.table3(),
             "paper": {
-                "table1": [{"stage": s, "object_state_nodes": v["counts"][0],
-                            "motion_nodes": v["counts"][1], "functional_units": v["counts"][2],
-                            "stacking": _paper_dict(v["stacking"]),
-                            "shape": _paper_dict(v["shape"])}
-                           for s, v in PAPER_TABLE1.items()],
-                "table2": {"demos": [_paper_dict(d) for d in PAPER_TABLE2["demos"]],
-                           "average": _paper_dict(PAPER_TABLE2["average"]),
-                           "optimized": _paper_dict(PAPER_TABLE2["optimized"])},
-                "table3": {"demos": [_paper_dict(d) for d in PAPER_TABLE3["demos"]],
-                           "average": _paper_dict(PAPER_TABLE3["average"]),
-                           "optimized": _paper_dict(PAPER_TABLE3["optimized"])},
+                "table1": [
+                    {
+                        "stage": s,
+                        "object_state_nodes": v["counts"][0],
+                        "motion_nodes": v["counts"][1],
+                        "functional_units": v["counts"][2],
+                        "stacking": _paper_dict(v["stacking"]),
+                        "shape": _paper_dict(v["shape"]),
+                    }
+                    for s, v in PAPER_TABLE1.items()
+                ],
+                "table2": {
+                    "demos": [_paper_dict(d) for d in PAPER_TABLE2["demos"]],
+                    "average": _paper_dict(PAPER_TABLE2["average"]),
+                    "optimized": _paper_dict(PAPER_TABLE2["optimized"]),
+                },
+                "table3": {
+                    "demos": [_paper_dict(d) for d in PAPER_TABLE3["demos"]],
+                    "average": _paper_dict(PAPER_TABLE3["average"]),
+                    "optimized": _paper_dict(PAPER_TABLE3["optimized"]),
+                },
             },
         }
 
 
-def run_reproduction(plans_dir: Path, weights: WeightTable, method: str = "exact") \
-        -> Reproduction:
+def run_reproduction(plans_dir: Path, weights: WeightTable, method: str = "exact") -> Reproduction:
     demos: dict[str, Demonstration] = {
         n: load_demonstration(plans_dir / "demos" / f"{n}.yaml")
         for n in (*STACKING_DEMOS, *SHAPE_DEMOS)
     }
-    goals = {t: load_goal(plans_dir / "tasks" / f"{t}.yaml").state
-             for t in ("stacking", "shape")}
+    goals = {t: load_goal(plans_dir / "tasks" / f"{t}.yaml").state for t in ("stacking", "shape")}
     subgraphs = {n: subgraph(d) for n, d in demos.items()}
-    demo_plans = {n: replay_process(demonstrated_process(d), d.goal, weights)
-                  for n, d in demos.items()}
+    demo_plans = {
+        n: replay_process(demonstrated_process(d), d.goal, weights) for n, d in demos.items()
+    }
     stages, foons, results = [], {}, {}
     for stage, names in STAGES.items():
         foon = merge(*(subgraphs[n] for n in names))
         foons[stage] = foon
         counts = foon.counts()
-        stages.append({"stage": stage, "demos": list(names), "counts": {
-            "object_state_nodes": counts["object_state_nodes"],
-            "motion_nodes": counts["motion_nodes"],
-            "functional_units": counts["functional_units"]}})
+        stages.append(
+            {
+                "stage": stage,
+                "demos": list(names),
+                "counts": {
+                    "object_state_nodes": counts["object_state_nodes"],
+                    "motion_nodes": counts["motion_nodes"],
+                    "functional_units": counts["functional_units"],
+                },
+            }
+        )
         for task, goal in goals.items():
             results[(stage, task)] = retrieve(foon, goal, weights, method)
     return Reproduction(stages, demo_plans, goals, foons, results)
@@ -166,10 +193,24 @@ def _rows_to_text(header: list[str], rows: list[list[str]]) -> str:
 def format_tables(rep: Reproduction) -> str:
     """Tables I-III as text: each cell ``ours (paper, ours-paper)``; ``!`` marks a cell
     that differs by more than the paper's rounding."""
-    out = ["Table I - assembly process optimisation at each stage of the universal FOON",
-           "cells: ours (paper, ours - paper); ! marks a difference above 0.001"]
-    header = ["stage", "object states", "motions", "units", "stacking: units", "W_SR",
-              "W_e", "W_I", "shape: units", "W_SR", "W_e", "W_I"]
+    out = [
+        "Table I - assembly process optimisation at each stage of the universal FOON",
+        "cells: ours (paper, ours - paper); ! marks a difference above 0.001",
+    ]
+    header = [
+        "stage",
+        "object states",
+        "motions",
+        "units",
+        "stacking: units",
+        "W_SR",
+        "W_e",
+        "W_I",
+        "shape: units",
+        "W_SR",
+        "W_e",
+        "W_I",
+    ]
     rows = []
     for row in rep.table1():
         paper = PAPER_TABLE1[row["stage"]]
@@ -181,20 +222,35 @@ def format_tables(rep: Reproduction) -> str:
             ours = row[task]
             theirs = paper[task]
             for j, key in enumerate(FIELDS):
-                cells.append(_cell(None if ours is None else ours[key],
-                                   None if theirs is None else theirs[j], 3 if j else 0))
+                cells.append(
+                    _cell(
+                        None if ours is None else ours[key],
+                        None if theirs is None else theirs[j],
+                        3 if j else 0,
+                    )
+                )
         rows.append(cells)
     out.append(_rows_to_text(header, rows))
     for title, table, paper in (
-        ("Table II - raw demonstrations vs optimised solution, shape constructing",
-         rep.table2(), PAPER_TABLE2),
-        ("Table III - raw demonstrations vs optimised solution, stacking",
-         rep.table3(), PAPER_TABLE3),
+        (
+            "Table II - raw demonstrations vs optimised solution, shape constructing",
+            rep.table2(),
+            PAPER_TABLE2,
+        ),
+        (
+            "Table III - raw demonstrations vs optimised solution, stacking",
+            rep.table3(),
+            PAPER_TABLE3,
+        ),
     ):
         out += ["", title]
         header = ["item", "1st", "2nd", "3rd", "average", "optimised"]
-        names = {"functional_units": "No. of actions", "success_rate": "success rate",
-                 "efficiency": "efficient weight", "integrated_weight": "integrated weight"}
+        names = {
+            "functional_units": "No. of actions",
+            "success_rate": "success rate",
+            "efficiency": "efficient weight",
+            "integrated_weight": "integrated weight",
+        }
         rows = []
         for j, key in enumerate(FIELDS):
             cells = [names[key]]

@@ -84,7 +84,9 @@ class Foon:
 
     @cached_property
     def assembly_states(self) -> frozenset[AssemblyState]:
-        return frozenset(s for obs in self._units.values() for o in obs for s in (o.before, o.after))
+        return frozenset(
+            s for obs in self._units.values() for o in obs for s in (o.before, o.after)
+        )
 
     @cached_property
     def producers(self) -> dict[ObjectState, tuple[FunctionalUnit, ...]]:

@@ -42,8 +42,9 @@ def load_foon(path: str | os.PathLike[str]) -> Foon:
         from foon_drake.foon.textformat import loads_text
 
         return loads_text(_read_text(p), str(p))
-    raise InputError(f"unknown input type {suffix or '(none)'!r} (expected "
-                     f"{', '.join(READ_SUFFIXES)})", str(p))
+    raise InputError(
+        f"unknown input type {suffix or '(none)'!r} (expected {', '.join(READ_SUFFIXES)})", str(p)
+    )
 
 
 def load_and_merge(paths: Iterable[str | os.PathLike[str]]) -> Foon:
@@ -70,6 +71,8 @@ def save_foon(foon: Foon, path: str | os.PathLike[str]) -> None:
     """Write ``foon`` in the format named by the extension, atomically."""
     p = Path(path)
     if p.suffix.lower() not in WRITE_SUFFIXES:
-        raise InputError(f"unknown output type {p.suffix or '(none)'!r} (expected "
-                         f"{', '.join(WRITE_SUFFIXES)})", str(p))
+        raise InputError(
+            f"unknown output type {p.suffix or '(none)'!r} (expected {', '.join(WRITE_SUFFIXES)})",
+            str(p),
+        )
     write_text_atomic(p, format_foon(foon, p.suffix))

@@ -44,8 +44,14 @@ def _grid_json(state: AssemblyState) -> dict[str, list[str]]:
 def unit_to_json(unit: FunctionalUnit) -> dict[str, Any]:
     m = unit.motion
     return {
-        "motion": {"action": m.action.value, "parts": list(m.parts), "from": m.source,
-                   "to": m.target, "onto": list(m.onto), "kind": m.kind.value},
+        "motion": {
+            "action": m.action.value,
+            "parts": list(m.parts),
+            "from": m.source,
+            "to": m.target,
+            "onto": list(m.onto),
+            "kind": m.kind.value,
+        },
         "inputs": [n.label for n in sorted(unit.inputs)],
         "outputs": [n.label for n in sorted(unit.outputs)],
     }
@@ -56,13 +62,21 @@ def foon_to_json(foon: Foon) -> dict[str, Any]:
     for unit, observations in foon.items():
         entry = unit_to_json(unit)
         entry["observations"] = [
-            {"demo": o.demo, "step": o.step, "before": _grid_json(o.before),
-             "after": _grid_json(o.after)}
+            {
+                "demo": o.demo,
+                "step": o.step,
+                "before": _grid_json(o.before),
+                "after": _grid_json(o.after),
+            }
             for o in sorted(observations)
         ]
         units.append(entry)
-    return {"format": FORMAT_NAME, "version": FORMAT_VERSION, "counts": foon.counts(),
-            "units": units}
+    return {
+        "format": FORMAT_NAME,
+        "version": FORMAT_VERSION,
+        "counts": foon.counts(),
+        "units": units,
+    }
 
 
 def dumps(foon: Foon) -> str:
@@ -97,15 +111,24 @@ class _Reader:
             raise self.fail("a unit must be an object", where)
         try:
             m = entry["motion"]
-            motion = Motion(Action(m["action"]), self.parts(m["parts"], where), m["from"],
-                            m["to"], self.parts(m.get("onto", []), where))
+            motion = Motion(
+                Action(m["action"]),
+                self.parts(m["parts"], where),
+                m["from"],
+                m["to"],
+                self.parts(m.get("onto", []), where),
+            )
             if motion.source not in LOCATIONS or motion.target not in LOCATIONS:
                 raise self.fail(f"unknown location in motion {m!r}", where)
             inputs = frozenset(self.node(t, where) for t in entry["inputs"])
             outputs = frozenset(self.node(t, where) for t in entry["outputs"])
             observations = [
-                Observation(str(o["demo"]), int(o["step"]), self.grid(o["before"], where),
-                            self.grid(o["after"], where))
+                Observation(
+                    str(o["demo"]),
+                    int(o["step"]),
+                    self.grid(o["before"], where),
+                    self.grid(o["after"], where),
+                )
                 for o in entry.get("observations", [])
             ]
         except KeyError as exc:
@@ -131,12 +154,10 @@ def loads(text: str, source: str = "<string>") -> Foon:
     except json.JSONDecodeError as exc:
         raise reader.fail(f"malformed JSON: {exc.msg}", f"line {exc.lineno}") from None
     if not isinstance(data, dict) or data.get("format") != FORMAT_NAME:
-        raise reader.fail(f"not a {FORMAT_NAME} FOON file (missing \"format\": "
-                          f"\"{FORMAT_NAME}\")")
+        raise reader.fail(f'not a {FORMAT_NAME} FOON file (missing "format": "{FORMAT_NAME}")')
     version = data.get("version")
     if version != FORMAT_VERSION:
-        raise reader.fail(f"unsupported format version {version!r} (this reads "
-                          f"{FORMAT_VERSION})")
+        raise reader.fail(f"unsupported format version {version!r} (this reads {FORMAT_VERSION})")
     units = data.get("units")
     if not isinstance(units, list):
         raise reader.fail("missing key 'units'")

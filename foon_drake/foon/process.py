@@ -66,8 +66,12 @@ def goal_nodes(goal: AssemblyState) -> frozenset[ObjectState]:
     return goal.object_states()
 
 
-def replay_process(units: Sequence[FunctionalUnit], goal: AssemblyState, weights: WeightTable,
-                   start: AssemblyState | None = None) -> Plan:
+def replay_process(
+    units: Sequence[FunctionalUnit],
+    goal: AssemblyState,
+    weights: WeightTable,
+    start: AssemblyState | None = None,
+) -> Plan:
     """Replay ``units`` from ``start`` (the empty grid); raise :class:`NotExecutable` unless
     every unit can run where it stands and the final grid is exactly ``goal``."""
     grid: dict[str, Component] = dict(start.cells) if start else {}
@@ -76,8 +80,9 @@ def replay_process(units: Sequence[FunctionalUnit], goal: AssemblyState, weights
         before = AssemblyState.from_mapping(grid)
         after = apply_unit(grid, unit)
         if after is None:
-            raise NotExecutable(f"step {index} ({unit.motion.label}) cannot run in "
-                                f"[{before.label}]")
+            raise NotExecutable(
+                f"step {index} ({unit.motion.label}) cannot run in [{before.label}]"
+            )
         grid = after
         steps.append(PlanStep(unit, weights.of(unit), before, AssemblyState.from_mapping(grid)))
     final = AssemblyState.from_mapping(grid)

@@ -24,19 +24,21 @@ def step_json(step: PlanStep, foon: Foon | None) -> dict[str, Any]:
         entry.update({"at": m.source, "parts": list(m.parts)})
     else:
         entry.update({"from": m.source, "to": m.target, "parts": list(m.parts)})
-    entry.update({
-        "onto": list(m.onto),
-        "kind": m.kind.value,
-        "inputs": [n.label for n in sorted(step.unit.inputs)],
-        "outputs": [n.label for n in sorted(step.unit.outputs)],
-        "before": grid_json(step.before),
-        "after": grid_json(step.after),
-        "success_rate": step.weight.success_rate,
-        "efficiency": step.weight.efficiency,
-        "weight": step.weight.weight,
-        "weight_source": step.weight.source,
-        "sources": foon.sources(step.unit) if foon is not None and step.unit in foon else [],
-    })
+    entry.update(
+        {
+            "onto": list(m.onto),
+            "kind": m.kind.value,
+            "inputs": [n.label for n in sorted(step.unit.inputs)],
+            "outputs": [n.label for n in sorted(step.unit.outputs)],
+            "before": grid_json(step.before),
+            "after": grid_json(step.after),
+            "success_rate": step.weight.success_rate,
+            "efficiency": step.weight.efficiency,
+            "weight": step.weight.weight,
+            "weight_source": step.weight.source,
+            "sources": foon.sources(step.unit) if foon is not None and step.unit in foon else [],
+        }
+    )
     return entry
 
 
@@ -53,14 +55,22 @@ def plan_json(plan: Plan | None, foon: Foon | None) -> dict[str, Any] | None:
     }
 
 
-def retrieval_json(task: str, goal: AssemblyState, foon: Foon, result: RetrievalResult) \
-        -> dict[str, Any]:
+def retrieval_json(
+    task: str, goal: AssemblyState, foon: Foon, result: RetrievalResult
+) -> dict[str, Any]:
     counts = foon.counts()
     return {
         "task": task,
         "goal": grid_json(goal),
-        "foon": {k: counts[k] for k in ("object_state_nodes", "assembly_state_nodes",
-                                          "motion_nodes", "functional_units")},
+        "foon": {
+            k: counts[k]
+            for k in (
+                "object_state_nodes",
+                "assembly_state_nodes",
+                "motion_nodes",
+                "functional_units",
+            )
+        },
         "method": result.method,
         "trees_enumerated": result.trees_enumerated,
         "best_tree_executable": result.best_tree_executable,
@@ -75,17 +85,26 @@ def format_plan(plan: Plan, foon: Foon | None = None) -> str:
     lines = []
     for i, step in enumerate(plan.steps, start=1):
         w = step.weight
-        src = f"  [from {', '.join(foon.sources(step.unit))}]" if foon is not None \
-            and step.unit in foon else ""
-        lines.append(f"{i:>3}. {step.unit.motion.label:<38} W_SR={w.success_rate:.3f} "
-                     f"W_e={w.efficiency:.3f} ({w.source}){src}")
-    lines.append(f"     {len(plan)} units: W_SR={plan.success_rate:.3f} "
-                 f"W_e={plan.efficiency:.3f} W_I={plan.integrated_weight:.3f}")
+        src = (
+            f"  [from {', '.join(foon.sources(step.unit))}]"
+            if foon is not None and step.unit in foon
+            else ""
+        )
+        lines.append(
+            f"{i:>3}. {step.unit.motion.label:<38} W_SR={w.success_rate:.3f} "
+            f"W_e={w.efficiency:.3f} ({w.source}){src}"
+        )
+    lines.append(
+        f"     {len(plan)} units: W_SR={plan.success_rate:.3f} "
+        f"W_e={plan.efficiency:.3f} W_I={plan.integrated_weight:.3f}"
+    )
     return "\n".join(lines)
 
 
 def format_counts(foon: Foon) -> str:
     c = foon.counts()
-    return (f"{c['object_state_nodes']} object-state nodes, {c['assembly_state_nodes']} "
-            f"assembly-state nodes, {c['motion_nodes']} motion nodes, "
-            f"{c['functional_units']} functional units")
+    return (
+        f"{c['object_state_nodes']} object-state nodes, {c['assembly_state_nodes']} "
+        f"assembly-state nodes, {c['motion_nodes']} motion nodes, "
+        f"{c['functional_units']} functional units"
+    )

@@ -122,10 +122,17 @@ def _compile(unit: FunctionalUnit, rank: int, cost: int, node_id: dict) -> _Op:
         writes[_CELL[n.location]] = n.component
     empties = tuple(sorted(c for c in writes if c not in need_cells))
     stock = [n.component[0] for n in unit.inputs if n.in_stock]
-    return _Op(rank, unit, cost, needs, empties, tuple(sorted(writes.items())),
-               stock[0] if stock else None,
-               tuple(node_id[n] for n in unit.grid_inputs),
-               tuple(node_id[n] for n in sorted(unit.outputs)))
+    return _Op(
+        rank,
+        unit,
+        cost,
+        needs,
+        empties,
+        tuple(sorted(writes.items())),
+        stock[0] if stock else None,
+        tuple(node_id[n] for n in unit.grid_inputs),
+        tuple(node_id[n] for n in sorted(unit.outputs)),
+    )
 
 
 class _Problem:
@@ -136,8 +143,9 @@ class _Problem:
         self.goal_state = _state_of(goal)
         self.budget = Counter(goal.part_counts())
         units = relevant_units(foon, goal)
-        nodes = sorted({n for u in units for n in (*u.grid_inputs, *u.outputs)}
-                       | set(goal_nodes(goal)))
+        nodes = sorted(
+            {n for u in units for n in (*u.grid_inputs, *u.outputs)} | set(goal_nodes(goal))
+        )
         self.node_id = {n: i for i, n in enumerate(nodes)}
         self.nodes = nodes
         self.goal_ids = tuple(self.node_id[n] for n in sorted(goal_nodes(goal)))
@@ -212,9 +220,9 @@ class _Problem:
                 node = self.node_id.get(ObjectState(comp, CELLS[cell]))
                 if node is None:
                     return math.inf  # nothing relevant can ever consume it
-                if node not in self.goal_ids or self.goal_state[cell] != comp:
-                    if not self.consumers[node]:
-                        return math.inf  # a leftover that can never be removed
+                leftover = node not in self.goal_ids
+                if leftover and not self.consumers[node]:
+                    return math.inf  # a leftover that can never be removed
                 present[node] = 0.0
         changed = self._relax(present, self.base)
         base = self.base
@@ -239,8 +247,10 @@ class _Problem:
                 continue
             if any(state[c] for c in op.empties):
                 continue
-            if op.adds is not None and sum(comp.count(op.adds) for comp in state) >= \
-                    self.budget[op.adds]:
+            if (
+                op.adds is not None
+                and sum(comp.count(op.adds) for comp in state) >= self.budget[op.adds]
+            ):
                 continue
             new = list(state)
             for c, comp in op.writes:
@@ -258,8 +268,12 @@ def _state_of(grid: AssemblyState) -> tuple[Component, ...]:
 # -- exact retrieval -------------------------------------------------------------------------
 
 
-def retrieve_exact(foon: Foon, goal: AssemblyState, weights: WeightTable,
-                   max_expansions: int = DEFAULT_MAX_EXPANSIONS) -> RetrievalResult:
+def retrieve_exact(
+    foon: Foon,
+    goal: AssemblyState,
+    weights: WeightTable,
+    max_expansions: int = DEFAULT_MAX_EXPANSIONS,
+) -> RetrievalResult:
     """The best assembly process for ``goal`` in ``foon`` (exact; see the module doc)."""
     started = time.perf_counter()
     problem = _Problem(foon, goal, weights)
@@ -267,9 +281,14 @@ def retrieve_exact(foon: Foon, goal: AssemblyState, weights: WeightTable,
     h0 = problem.heuristic(start)
     expansions = 0
     if h0 == math.inf:
-        return RetrievalResult("exact", None, time.perf_counter() - started, expansions=0,
-                               reason=diagnose(foon, goal),
-                               stats={"relevant_units": len(problem.ops)})
+        return RetrievalResult(
+            "exact",
+            None,
+            time.perf_counter() - started,
+            expansions=0,
+            reason=diagnose(foon, goal),
+            stats={"relevant_units": len(problem.ops)},
+        )
     best: dict[tuple, tuple[int, int, tuple[int, ...]]] = {start: (0, 0, ())}
     heap = [(int(h0), 0, (), 0, start)]
     found: tuple[int, ...] | None = None
@@ -282,8 +301,9 @@ def retrieve_exact(foon: Foon, goal: AssemblyState, weights: WeightTable,
             break
         expansions += 1
         if expansions > max_expansions:
-            raise SearchLimitError(f"exact retrieval expanded more than {max_expansions} "
-                                   "world states")
+            raise SearchLimitError(
+                f"exact retrieval expanded more than {max_expansions} world states"
+            )
         for op, new in problem.successors(state):
             key = (g + op.cost, count + 1, (*ranks, op.rank))
             old = best.get(new)
@@ -297,8 +317,9 @@ def retrieve_exact(foon: Foon, goal: AssemblyState, weights: WeightTable,
     seconds = time.perf_counter() - started
     stats = {"relevant_units": len(problem.ops), "states_seen": len(best)}
     if found is None:
-        return RetrievalResult("exact", None, seconds, expansions=expansions,
-                               reason=diagnose(foon, goal), stats=stats)
+        return RetrievalResult(
+            "exact", None, seconds, expansions=expansions, reason=diagnose(foon, goal), stats=stats
+        )
     plan = replay_process([problem.ops[r].unit for r in found], goal, weights)
     return RetrievalResult("exact", plan, seconds, expansions=expansions, stats=stats)
 
@@ -311,8 +332,10 @@ def diagnose(foon: Foon, goal: AssemblyState) -> str:
     producible = _producible(foon)
     missing_goals = [n for n in sorted(goal_nodes(goal)) if n not in producible]
     if not missing_goals:
-        return (f"every goal node of [{goal.label}] can be produced, but no sequence of units "
-                "replays from the empty grid to exactly the goal grid")
+        return (
+            f"every goal node of [{goal.label}] can be produced, but no sequence of units "
+            "replays from the empty grid to exactly the goal grid"
+        )
     # Walk back from the missing goals to the nodes that no unit outputs at all.
     roots: set[ObjectState] = set()
     seen = set(missing_goals)
@@ -357,8 +380,7 @@ def _producible(foon: Foon) -> set[ObjectState]:
 Tree = tuple[FunctionalUnit, tuple["Tree", ...]]
 
 
-def _trees(foon: Foon, node: ObjectState, ancestors: frozenset[FunctionalUnit]) \
-        -> Iterator[Tree]:
+def _trees(foon: Foon, node: ObjectState, ancestors: frozenset[FunctionalUnit]) -> Iterator[Tree]:
     """Every task tree producing ``node`` whose units are not ancestors of the need."""
     for unit in foon.producers.get(node, ()):
         if unit in ancestors:
@@ -368,8 +390,9 @@ def _trees(foon: Foon, node: ObjectState, ancestors: frozenset[FunctionalUnit]) 
             yield unit, children
 
 
-def _products(foon: Foon, needs: Sequence[ObjectState],
-              ancestors: frozenset[FunctionalUnit]) -> Iterator[tuple[Tree, ...]]:
+def _products(
+    foon: Foon, needs: Sequence[ObjectState], ancestors: frozenset[FunctionalUnit]
+) -> Iterator[tuple[Tree, ...]]:
     if not needs:
         yield ()
         return
@@ -392,8 +415,9 @@ def _tree_units(forest: Sequence[Tree]) -> tuple[set[FunctionalUnit], dict]:
     return units, preds
 
 
-def execution_order(units: set[FunctionalUnit], preds: dict, goal: AssemblyState) \
-        -> list[FunctionalUnit] | None:
+def execution_order(
+    units: set[FunctionalUnit], preds: dict, goal: AssemblyState
+) -> list[FunctionalUnit] | None:
     """A topological order of the tree's distinct units (producers first) that replays from
     the empty grid to exactly ``goal``; ``None`` if there is none."""
     from foon_drake.foon.world import apply_unit
@@ -425,9 +449,17 @@ def execution_order(units: set[FunctionalUnit], preds: dict, goal: AssemblyState
     return search(frozenset(), {}, [])
 
 
-def retrieve_paper(foon: Foon, goal: AssemblyState, weights: WeightTable,
-                   max_trees: int = DEFAULT_MAX_TREES) -> RetrievalResult:
-    """Algorithm 2 + eq. 2-3 as published, with an execution-order check per tree."""
+def retrieve_paper(
+    foon: Foon,
+    goal: AssemblyState,
+    weights: WeightTable,
+    max_trees: int = DEFAULT_MAX_TREES,
+    max_seconds: float | None = None,
+) -> RetrievalResult:
+    """Algorithm 2 + eq. 2-3 as published, with an execution-order check per tree.
+
+    Stops with :class:`SearchLimitError` past ``max_trees`` trees or ``max_seconds``.
+    """
     started = time.perf_counter()
     needs = sorted(goal_nodes(goal))
     count = 0
@@ -441,7 +473,17 @@ def retrieve_paper(foon: Foon, goal: AssemblyState, weights: WeightTable,
         if count > max_trees:
             raise SearchLimitError(
                 f"the paper's Algorithm 2 enumerated more than {max_trees} task trees; "
-                "use --method exact (or raise --max-trees)")
+                "use --method exact (or raise --max-trees)"
+            )
+        if (
+            max_seconds is not None
+            and count % 256 == 0
+            and time.perf_counter() - started > max_seconds
+        ):
+            raise SearchLimitError(
+                f"the paper's Algorithm 2 ran past {max_seconds:g} s after {count} task trees; "
+                "use --method exact"
+            )
         units, preds = _tree_units(forest)
         weight = math.prod(weights.of(u).weight for u in units)
         order = None
@@ -457,16 +499,26 @@ def retrieve_paper(foon: Foon, goal: AssemblyState, weights: WeightTable,
             best_key, best_order = key, order
     seconds = time.perf_counter() - started
     if best_order is None:
-        reason = diagnose(foon, goal) if count == 0 else (
-            f"none of the {count} task trees turns into an executable process")
-        return RetrievalResult("paper", None, seconds, trees_enumerated=count,
-                               best_tree_executable=top_executable, reason=reason)
+        reason = (
+            diagnose(foon, goal)
+            if count == 0
+            else (f"none of the {count} task trees turns into an executable process")
+        )
+        return RetrievalResult(
+            "paper",
+            None,
+            seconds,
+            trees_enumerated=count,
+            best_tree_executable=top_executable,
+            reason=reason,
+        )
     try:
         plan = replay_process(best_order, goal, weights)
     except NotExecutable as exc:  # pragma: no cover - execution_order checked it
         raise AssertionError(str(exc)) from exc
-    return RetrievalResult("paper", plan, seconds, trees_enumerated=count,
-                           best_tree_executable=top_executable)
+    return RetrievalResult(
+        "paper", plan, seconds, trees_enumerated=count, best_tree_executable=top_executable
+    )
 
 
 def _better(a: tuple, b: tuple) -> bool:
@@ -476,8 +528,9 @@ def _better(a: tuple, b: tuple) -> bool:
     return a[1:] > b[1:]
 
 
-def retrieve(foon: Foon, goal: AssemblyState, weights: WeightTable, method: str = "exact",
-             **limits) -> RetrievalResult:
+def retrieve(
+    foon: Foon, goal: AssemblyState, weights: WeightTable, method: str = "exact", **limits
+) -> RetrievalResult:
     if method == "exact":
         return retrieve_exact(foon, goal, weights, **limits)
     if method == "paper":

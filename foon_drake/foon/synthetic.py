@@ -17,8 +17,13 @@ from foon_drake.foon.graph import Foon, merge
 from foon_drake.foon.model import CELLS, PARTS, Action, AssemblyState, Component
 
 
-def random_goal(rng: random.Random, max_stacks: int = 3, max_height: int = 3,
-                max_parts: int = 5, parts: tuple[str, ...] = PARTS) -> AssemblyState:
+def random_goal(
+    rng: random.Random,
+    max_stacks: int = 3,
+    max_height: int = 3,
+    max_parts: int = 5,
+    parts: tuple[str, ...] = PARTS,
+) -> AssemblyState:
     """A random goal: 1..max_stacks stacks of 1..max_height parts, at most max_parts parts."""
     stacks = rng.randint(1, max_stacks)
     cells = rng.sample(CELLS, stacks)
@@ -113,21 +118,24 @@ class _Builder:
         return self.steps
 
 
-def random_demonstration(rng: random.Random, goal: AssemblyState, name: str = "synthetic",
-                         sloppiness: float = 0.6) -> Demonstration:
+def random_demonstration(
+    rng: random.Random, goal: AssemblyState, name: str = "synthetic", sloppiness: float = 0.6
+) -> Demonstration:
     """A non-expert demonstration that ends in ``goal`` (``sloppiness`` in [0, 1])."""
     steps = _Builder(rng, goal, sloppiness).run()
     return Demonstration("synthetic", goal, tuple(steps), f"<{name}>", name)
 
 
-def random_demonstrations(rng: random.Random, goals: list[AssemblyState], count: int,
-                          sloppiness: float = 0.6) -> Iterator[Demonstration]:
+def random_demonstrations(
+    rng: random.Random, goals: list[AssemblyState], count: int, sloppiness: float = 0.6
+) -> Iterator[Demonstration]:
     for i in range(count):
         yield random_demonstration(rng, goals[i % len(goals)], f"synthetic_{i}", sloppiness)
 
 
-def synthetic_foon(seed: int, demos: int, goals: int = 4, **goal_options) -> tuple[
-        Foon, list[AssemblyState]]:
+def synthetic_foon(
+    seed: int, demos: int, goals: int = 4, **goal_options
+) -> tuple[Foon, list[AssemblyState]]:
     """A universal FOON merged from ``demos`` synthetic demonstrations over ``goals`` goals."""
     from foon_drake.foon.demo import subgraph
 
@@ -135,3 +143,45 @@ def synthetic_foon(seed: int, demos: int, goals: int = 4, **goal_options) -> tup
     targets = [random_goal(rng, **goal_options) for _ in range(goals)]
     foon = merge(*(subgraph(d) for d in random_demonstrations(rng, targets, demos)))
     return foon, targets
+
+
+def random_walk_demonstration(
+    rng: random.Random, steps: int, name: str = "walk", parts: tuple[str, ...] = PARTS
+) -> Demonstration:
+    """Random possible manipulations from the empty grid; the goal is wherever it ends.
+
+    Not goal-directed: these make large, varied FOONs for the merge benchmark and noise for
+    retrieval tests.
+    """
+    grid: dict[str, Component] = {}
+    out: list[Step] = []
+    for _ in range(steps):
+        options = [Action.PICK_PLACE] * 3
+        if grid:
+            options += [Action.MOVE, Action.MOVE_TOP]
+        tall = sorted(c for c, s in grid.items() if len(s) >= 2)
+        if tall:
+            options.append(Action.SWITCH)
+        action = rng.choice(options)
+        if action is Action.PICK_PLACE:
+            part, cell = rng.choice(parts), rng.choice(CELLS)
+            out.append(Step(action, part=part, source="stock", target=cell))
+            grid[cell] = (*grid.get(cell, ()), part)
+        elif action is Action.SWITCH:
+            cell = rng.choice(tall)
+            s = grid[cell]
+            grid[cell] = (*s[:-2], s[-1], s[-2])
+            out.append(Step(action, source=cell, target=cell))
+        else:
+            source = rng.choice(sorted(grid))
+            target = rng.choice([c for c in CELLS if c != source])
+            stack = grid.pop(source)
+            top_only = action is Action.MOVE_TOP and len(stack) > 1
+            moved = stack[-1:] if top_only else stack
+            if top_only:
+                grid[source] = stack[:-1]
+            grid[target] = (*grid.get(target, ()), *moved)
+            out.append(
+                Step(Action.MOVE_TOP if top_only else Action.MOVE, source=source, target=target)
+            )
+    return Demonstration("walk", AssemblyState.from_mapping(grid), tuple(out), f"<{name}>", name)

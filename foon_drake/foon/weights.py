@@ -143,8 +143,10 @@ def _probability(value: Any, source: str, where: str | None, key: str) -> float:
 def _pair(raw: Any, source: str, where: str | None, key: str) -> tuple[float, float]:
     if not isinstance(raw, Mapping) or set(raw) != {"success_rate", "efficiency"}:
         raise InputError(f"{key} must be {{success_rate: x, efficiency: y}}", source, where)
-    return (_probability(raw["success_rate"], source, where, f"{key}.success_rate"),
-            _probability(raw["efficiency"], source, where, f"{key}.efficiency"))
+    return (
+        _probability(raw["success_rate"], source, where, f"{key}.success_rate"),
+        _probability(raw["efficiency"], source, where, f"{key}.efficiency"),
+    )
 
 
 def parse_weight_table(data: Any, source: str, node=None) -> WeightTable:
@@ -161,8 +163,9 @@ def parse_weight_table(data: Any, source: str, node=None) -> WeightTable:
     for kind, raw in raw_defaults.items():
         where = _at(_child(dnode, str(kind)))
         if kind not in STEP_KINDS:
-            raise InputError(f"unknown step kind {kind!r} (known: {', '.join(STEP_KINDS)})",
-                             source, where)
+            raise InputError(
+                f"unknown step kind {kind!r} (known: {', '.join(STEP_KINDS)})", source, where
+            )
         defaults[kind] = _pair(raw, source, where, f"defaults.{kind}")
     missing = [k for k in STEP_KINDS if k not in defaults]
     if missing:
@@ -197,8 +200,9 @@ def _parse_override(raw: Any, source: str, where: str) -> Override:
     match = []
     for key, value in raw["match"].items():
         if key not in MATCH_KEYS:
-            raise InputError(f"unknown match key {key!r} (known: {', '.join(MATCH_KEYS)})",
-                             source, where)
+            raise InputError(
+                f"unknown match key {key!r} (known: {', '.join(MATCH_KEYS)})", source, where
+            )
         text = ",".join(value) if isinstance(value, list) else str(value)
         if key in ("from", "to") and text not in LOCATIONS:
             raise InputError(f"unknown location {text!r} in match", source, where)
@@ -211,10 +215,16 @@ def _parse_override(raw: Any, source: str, where: str) -> Override:
         match.append((key, text))
     if "success_rate" not in raw and "efficiency" not in raw:
         raise InputError("an override must set success_rate and/or efficiency", source, where)
-    sr = _probability(raw["success_rate"], source, where, "success_rate") \
-        if "success_rate" in raw else None
-    eff = _probability(raw["efficiency"], source, where, "efficiency") \
-        if "efficiency" in raw else None
+    sr = (
+        _probability(raw["success_rate"], source, where, "success_rate")
+        if "success_rate" in raw
+        else None
+    )
+    eff = (
+        _probability(raw["efficiency"], source, where, "efficiency")
+        if "efficiency" in raw
+        else None
+    )
     origin = f"{os.path.basename(source)}:{where}"
     if raw.get("note"):
         origin += f" ({raw['note']})"
