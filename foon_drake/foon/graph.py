@@ -25,8 +25,6 @@ from foon_drake.foon.model import AssemblyState, FunctionalUnit, ObjectState, Ob
 class Foon:
     """An immutable FOON value. Build one with :func:`merge` or :meth:`from_units`."""
 
-    __slots__ = ("__dict__", "_units")
-
     def __init__(self, units: Mapping[FunctionalUnit, Iterable[Observation]] | None = None):
         self._units: dict[FunctionalUnit, frozenset[Observation]] = {
             unit: frozenset(obs) for unit, obs in (units or {}).items()

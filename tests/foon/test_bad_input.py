@@ -185,3 +185,30 @@ def test_no_traceback_from_the_real_command(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr
     assert Path(demo).name in proc.stderr
+
+
+@pytest.mark.parametrize(
+    ("edit", "message"),
+    [
+        (lambda t: t.rstrip().rsplit("//", 1)[0], "line"),  # truncated: last unit lacks //
+        (lambda t: t.replace("M1\t", "M1 garbage\t", 1).replace("pick_place", "juggle", 1), "line"),
+        (lambda t: t.replace("[G1]", "[G42]", 1), "line"),
+    ],
+    ids=["truncated", "garbled_motion", "unknown_cell"],
+)
+def test_bad_foon_text_via_cli(tmp_path, capsys, edit, message):
+    good = tmp_path / "good.txt"
+    assert (
+        main(
+            ["learn", *[str(p) for p in sorted((PLANS / "demos").glob("*.yaml"))], "-o", str(good)]
+        )
+        == 0
+    )
+    capsys.readouterr()
+    bad = tmp_path / "bad.txt"
+    bad.write_text(edit(good.read_text()))
+    out = tmp_path / "out.json"
+    code, _, err = _run(capsys, ["convert", str(bad), str(out)])
+    assert code == 2
+    assert str(bad) in err and message in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
