@@ -68,6 +68,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except FoonError as exc:
         sys.stderr.write(f"foon-drake: {exc}\n")
         return EXIT_NO_RESULT
+    except BrokenPipeError:  # e.g. piped into `head`: not an error of ours
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
     except KeyboardInterrupt:
         sys.stderr.write("foon-drake: interrupted\n")
         return 130

@@ -21,6 +21,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("-o", "--output", help="write the universal FOON (.json, .txt, .graphml)")
     p.add_argument("--json", action="store_true", help="print one JSON object with counts")
+    p.add_argument(
+        "--weights", help="weight table shown per unit (default plans/weights/paper.yaml)"
+    )
     p.set_defaults(func=cmd_learn)
 
     p = subparsers.add_parser("convert", help="convert a FOON between file formats")
@@ -74,15 +77,33 @@ def cmd_learn(args: argparse.Namespace) -> int:
     if args.output and Path(args.output).suffix.lower() not in WRITE_SUFFIXES:
         raise InputError(f"unknown output type (expected {', '.join(WRITE_SUFFIXES)})", args.output)
     foon = load_and_merge(args.inputs)
+    weights = _weights(args.weights)
     if args.output:
         save_foon(foon, args.output)
     if args.json:
-        _print_json({**foon.counts(), "inputs": list(args.inputs), "output": args.output})
+        units = []
+        for unit in foon.units:
+            w = weights.of(unit)
+            units.append(
+                {
+                    "unit": unit.label,
+                    "kind": unit.motion.kind.value,
+                    "sources": foon.sources(unit),
+                    "success_rate": w.success_rate,
+                    "efficiency": w.efficiency,
+                    "weight_source": w.source,
+                }
+            )
+        _print_json(
+            {**foon.counts(), "inputs": list(args.inputs), "output": args.output, "units": units}
+        )
     else:
         print(f"universal FOON from {len(args.inputs)} input(s): {format_counts(foon)}")
         for unit in foon.units:
+            w = weights.of(unit)
             print(
                 f"  {unit.motion.label:<38} {unit.motion.kind.value:<26} "
+                f"W_SR={w.success_rate:.2f} W_e={w.efficiency:.2f}  "
                 f"[{', '.join(foon.sources(unit))}]"
             )
         if args.output:
