@@ -380,25 +380,54 @@ def _producible(foon: Foon) -> set[ObjectState]:
 Tree = tuple[FunctionalUnit, tuple["Tree", ...]]
 
 
-def _trees(foon: Foon, node: ObjectState, ancestors: frozenset[FunctionalUnit]) -> Iterator[Tree]:
-    """Every task tree producing ``node`` whose units are not ancestors of the need."""
-    for unit in foon.producers.get(node, ()):
-        if unit in ancestors:
-            continue
-        below = ancestors | {unit}
-        for children in _products(foon, unit.grid_inputs, below):
-            yield unit, children
+class _TreeEnumerator:
+    """Algorithm 2's candidate expansion as generators, with a depth and a time limit.
 
+    Each *need* (an input node occurrence) takes every producer that is not an ancestor of
+    it; a tree deeper than ``max_depth`` units or a run past ``deadline`` stops the search
+    with :class:`SearchLimitError` instead of exhausting the stack or the clock.
+    """
 
-def _products(
-    foon: Foon, needs: Sequence[ObjectState], ancestors: frozenset[FunctionalUnit]
-) -> Iterator[tuple[Tree, ...]]:
-    if not needs:
-        yield ()
-        return
-    for first in _trees(foon, needs[0], ancestors):
-        for rest in _products(foon, needs[1:], ancestors):
-            yield (first, *rest)
+    def __init__(self, foon: Foon, max_depth: int, deadline: float | None):
+        self.foon = foon
+        self.max_depth = max_depth
+        self.deadline = deadline
+        self.ticks = 0
+
+    def _tick(self, depth: int) -> None:
+        if depth > self.max_depth:
+            raise SearchLimitError(
+                f"the paper's Algorithm 2 reached task trees deeper than "
+                f"{self.max_depth} units; use --method exact"
+            )
+        self.ticks += 1
+        if (
+            self.deadline is not None
+            and self.ticks % 1024 == 0
+            and time.perf_counter() > self.deadline
+        ):
+            raise SearchLimitError("the paper's Algorithm 2 ran out of time; use --method exact")
+
+    def trees(self, node: ObjectState, ancestors: frozenset[FunctionalUnit]) -> Iterator[Tree]:
+        """Every task tree producing ``node`` whose units are not ancestors of the need."""
+        self._tick(len(ancestors))
+        for unit in self.foon.producers.get(node, ()):
+            if unit in ancestors:
+                continue
+            below = ancestors | {unit}
+            for children in self.products(unit.grid_inputs, below):
+                yield unit, children
+
+    def products(
+        self, needs: Sequence[ObjectState], ancestors: frozenset[FunctionalUnit]
+    ) -> Iterator[tuple[Tree, ...]]:
+        """The Cartesian product of the needs' candidate trees."""
+        if not needs:
+            yield ()
+            return
+        for first in self.trees(needs[0], ancestors):
+            for rest in self.products(needs[1:], ancestors):
+                yield (first, *rest)
 
 
 def _tree_units(forest: Sequence[Tree]) -> tuple[set[FunctionalUnit], dict]:
@@ -455,12 +484,16 @@ def retrieve_paper(
     weights: WeightTable,
     max_trees: int = DEFAULT_MAX_TREES,
     max_seconds: float | None = None,
+    max_depth: int = 100,
 ) -> RetrievalResult:
     """Algorithm 2 + eq. 2-3 as published, with an execution-order check per tree.
 
-    Stops with :class:`SearchLimitError` past ``max_trees`` trees or ``max_seconds``.
+    Stops with :class:`SearchLimitError` past ``max_trees`` trees, ``max_seconds`` or trees
+    deeper than ``max_depth`` units.
     """
     started = time.perf_counter()
+    deadline = None if max_seconds is None else started + max_seconds
+    enumerator = _TreeEnumerator(foon, max_depth, deadline)
     needs = sorted(goal_nodes(goal))
     count = 0
     best_key = None
@@ -468,21 +501,12 @@ def retrieve_paper(
     top_weight = -1.0
     top_executable: bool | None = None
     rank = {u: i for i, u in enumerate(sorted(foon))}
-    for forest in _products(foon, needs, frozenset()):
+    for forest in enumerator.products(needs, frozenset()):
         count += 1
         if count > max_trees:
             raise SearchLimitError(
                 f"the paper's Algorithm 2 enumerated more than {max_trees} task trees; "
                 "use --method exact (or raise --max-trees)"
-            )
-        if (
-            max_seconds is not None
-            and count % 256 == 0
-            and time.perf_counter() - started > max_seconds
-        ):
-            raise SearchLimitError(
-                f"the paper's Algorithm 2 ran past {max_seconds:g} s after {count} task trees; "
-                "use --method exact"
             )
         units, preds = _tree_units(forest)
         weight = math.prod(weights.of(u).weight for u in units)
