@@ -22,6 +22,7 @@ from foon_drake.foon.demo import (
 from foon_drake.foon.graph import Foon, merge
 from foon_drake.foon.model import AssemblyState
 from foon_drake.foon.process import Plan, replay_process
+from foon_drake.foon.report import plan_summary
 from foon_drake.foon.retrieval import RetrievalResult, retrieve
 from foon_drake.foon.weights import WeightTable
 
@@ -54,17 +55,6 @@ PAPER_TABLE3 = {  # stacking
     "optimized": (3, 0.770, 0.812, 0.625),
 }
 FIELDS = ("functional_units", "success_rate", "efficiency", "integrated_weight")
-
-
-def plan_summary(plan: Plan | None) -> dict[str, Any] | None:
-    if plan is None:
-        return None
-    return {
-        "functional_units": len(plan),
-        "success_rate": plan.success_rate,
-        "efficiency": plan.efficiency,
-        "integrated_weight": plan.integrated_weight,
-    }
 
 
 def _paper_dict(values: tuple | None) -> dict[str, float] | None:

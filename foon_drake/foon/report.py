@@ -42,15 +42,24 @@ def step_json(step: PlanStep, foon: Foon | None) -> dict[str, Any]:
     return entry
 
 
-def plan_json(plan: Plan | None, foon: Foon | None) -> dict[str, Any] | None:
+def plan_summary(plan: Plan | None) -> dict[str, Any] | None:
+    """Units, W_SR, W_e and W_I of a process (a row of the paper's tables)."""
     if plan is None:
         return None
     return {
         "functional_units": len(plan),
-        "distinct_units": plan.distinct_units,
         "success_rate": plan.success_rate,
         "efficiency": plan.efficiency,
         "integrated_weight": plan.integrated_weight,
+    }
+
+
+def plan_json(plan: Plan | None, foon: Foon | None) -> dict[str, Any] | None:
+    if plan is None:
+        return None
+    return {
+        **plan_summary(plan),
+        "distinct_units": plan.distinct_units,
         "steps": [step_json(s, foon) for s in plan.steps],
     }
 
