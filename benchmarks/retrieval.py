@@ -27,19 +27,24 @@ from foon_drake.foon.synthetic import random_demonstration, random_goal, random_
 from foon_drake.foon.weights import paper_weights
 
 
-def build(size: int, goals: int, rng: random.Random):
+def build(size: int, goals: int, rng: random.Random, kind: str):
+    """``mixed``: goal-directed non-expert demos of ``goals`` goals interleaved with random
+    walks; ``walks``: random walks only, the goals being where walks ended (adversarial:
+    up to 8 parts, thousands of relevant units per goal)."""
     targets = [random_goal(rng) for _ in range(goals)]
     subs, units, i = [], set(), 0
+    walks = []
     while len(units) < size:
-        if i % 2 == 0:
+        if kind == "mixed" and i % 2 == 0:
             demo = random_demonstration(rng, targets[(i // 2) % goals], f"d{i}", rng.random())
         else:
             demo = random_walk_demonstration(rng, 8, f"w{i}")
+            walks.append(demo.goal)
         sub = subgraph(demo)
         subs.append(sub)
         units.update(sub.units)
         i += 1
-    return merge(*subs), targets
+    return merge(*subs), (targets if kind == "mixed" else walks[:goals])
 
 
 def main() -> None:
@@ -50,6 +55,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--paper-seconds", type=float, default=20.0)
     ap.add_argument("--max-trees", type=int, default=2_000_000)
+    ap.add_argument("--kind", choices=("mixed", "walks"), default="mixed")
     args = ap.parse_args()
     weights = paper_weights()
     print(
@@ -63,9 +69,10 @@ def main() -> None:
         "| median paper/exact time | same optimum |"
     )
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    paper_alive = True
     for size in args.sizes:
         rng = random.Random(args.seed + size)
-        foon, targets = build(size, args.goals, rng)
+        foon, targets = build(size, args.goals, rng, args.kind)
         exact_t, exps, paper_t, trees, ratios = [], [], [], [], []
         same, finished = 0, 0
         for goal in targets[: args.queries]:
@@ -73,6 +80,8 @@ def main() -> None:
             exact = retrieve_exact(foon, goal, weights)
             exact_t.append(time.perf_counter() - t)
             exps.append(exact.expansions)
+            if not paper_alive:
+                continue
             try:
                 t = time.perf_counter()
                 paper = retrieve_paper(
@@ -89,6 +98,8 @@ def main() -> None:
             ew = exact.plan.integrated_weight if exact.plan else 0.0
             assert ew >= pw * (1 - 1e-9), (ew, pw)
             same += abs(ew - pw) <= 1e-12 * max(ew, 1e-300)
+        finished_cell = f"{finished}/{len(exact_t)}" if paper_alive else "not run"
+        paper_alive = finished > 0  # once it finishes nothing, larger FOONs are hopeless
         med = statistics.median
         paper_cells = (
             (
@@ -100,9 +111,10 @@ def main() -> None:
         )
         print(
             f"| {len(foon)} | {med(exact_t):.4f} | {max(exact_t):.4f} | {med(exps):.0f} / "
-            f"{max(exps)} | {finished}/{len(exact_t)} | {paper_cells} |",
+            f"{max(exps)} | {finished_cell} | {paper_cells} |",
             flush=True,
         )
+    print("\nThe paper's method is not run past the first size where it finished no goal.")
 
 
 if __name__ == "__main__":

@@ -39,7 +39,7 @@ import heapq
 import math
 import time
 from collections import Counter
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 
 from foon_drake.errors import SearchLimitError
@@ -165,74 +165,74 @@ class _Problem:
                 self.by_need.setdefault(op.needs[0], []).append(op)
             else:
                 self.by_empty_cell.setdefault(op.empties[0], []).append(op)
-        self.base = self._relax({})
+        self.base = self._relax(())
+        self.h_cache: dict[tuple, float] = {}
 
     # relaxed costs ------------------------------------------------------------------------
-    def _relax(self, present: dict[int, float], base: list[float] | None = None):
-        """Knuth-style label correction; ``present`` nodes cost 0. Returns the value table
-        (a full list when ``base`` is None, else a dict of values that differ from base)."""
+    def _relax(self, present: Iterable[int], base: list[float] | None = None) -> list[float]:
+        """Knuth-style label correction; ``present`` nodes cost 0. Starts from ``base`` (the
+        nothing-present table) or from scratch, and returns the full value table."""
         inf = math.inf
+        consumers = self.consumers
         if base is None:
-            val: list[float] | dict = [inf] * len(self.nodes)
-            get = val.__getitem__
-            heap = []
-            for op in self.ops:
-                if not op.in_ids:
-                    self._offer(op, 0.0, val, heap, get)
+            val = [inf] * len(self.nodes)
+            heap: list[tuple[float, int]] = []
+            seeds = [op for op in self.ops if not op.in_ids]
         else:
-            val = {}
-
-            def get(i: int) -> float:
-                return val.get(i, base[i])
-
+            val = list(base)
             heap = []
+            seeds = ()
         for i in present:
-            if get(i) > 0.0:
+            if val[i] > 0.0:
                 val[i] = 0.0
                 heap.append((0.0, i))
+        for op in seeds:
+            candidate = op.cost / len(op.out_ids)
+            for o in op.out_ids:
+                if candidate < val[o]:
+                    val[o] = candidate
+                    heap.append((candidate, o))
         heapq.heapify(heap)
         while heap:
             v, i = heapq.heappop(heap)
-            if v > get(i):
+            if v > val[i]:
                 continue
-            for op in self.consumers[i]:
-                total = 0.0
+            for op in consumers[i]:
+                total = op.cost
                 for j in op.in_ids:
-                    total += get(j)
-                if total < inf:
-                    self._offer(op, total, val, heap, get)
+                    total += val[j]
+                if total == inf:
+                    continue
+                candidate = total / len(op.out_ids)
+                for o in op.out_ids:
+                    # a decrease below 1e-3 cost units is noise; heuristic() keeps a margin
+                    if candidate < val[o] - 1e-3:
+                        val[o] = candidate
+                        heapq.heappush(heap, (candidate, o))
         return val
-
-    @staticmethod
-    def _offer(op: _Op, inputs_cost: float, val, heap, get) -> None:
-        candidate = (op.cost + inputs_cost) / len(op.out_ids)
-        for o in op.out_ids:
-            # a decrease below 1e-3 cost units is noise; the margin in heuristic() covers it
-            if candidate < get(o) - 1e-3:
-                val[o] = candidate
-                heapq.heappush(heap, (candidate, o))
 
     def heuristic(self, state: tuple[Component, ...]) -> float:
         """Admissible lower bound on the remaining cost (math.inf for a dead state)."""
-        present = {}
+        cached = self.h_cache.get(state)
+        if cached is not None:
+            return cached
+        present = []
         for cell, comp in enumerate(state):
             if comp:
                 node = self.node_id.get(ObjectState(comp, CELLS[cell]))
                 if node is None:
                     return math.inf  # nothing relevant can ever consume it
-                leftover = node not in self.goal_ids
-                if leftover and not self.consumers[node]:
+                if node not in self.goal_ids and not self.consumers[node]:
                     return math.inf  # a leftover that can never be removed
-                present[node] = 0.0
-        changed = self._relax(present, self.base)
-        base = self.base
+                present.append(node)
+        val = self._relax(present, self.base)
         total = 0.0
         for g in self.goal_ids:
             if g not in present:
-                total += changed.get(g, base[g])
-        if total == math.inf:
-            return total
-        return max(0.0, math.floor(total - 1.0))  # integer, one unit below (float safety)
+                total += val[g]
+        h = total if total == math.inf else max(0.0, math.floor(total - 1.0))  # float margin
+        self.h_cache[state] = h
+        return h
 
     # transitions --------------------------------------------------------------------------
     def successors(self, state: tuple[Component, ...]) -> Iterator[tuple[_Op, tuple]]:
