@@ -61,7 +61,7 @@ def main() -> None:
     print(
         f"machine: {platform.machine()}, Python {platform.python_version()}, "
         f"{args.queries} goals per size, paper's method capped at {args.paper_seconds:g} s "
-        f"per goal"
+        f"per goal, FOONs of kind {args.kind!r}"
     )
     print(
         "| units | exact median (s) | exact max (s) | A* expansions median / max "

@@ -22,6 +22,10 @@ assert not leaked, leaked
 
 def test_task_level_and_cli_plan_import_no_drake():
     demos = [str(p) for p in sorted((PLANS / "demos").glob("*.yaml"))]
-    proc = subprocess.run([sys.executable, "-c", CHECK, str(PLANS / "tasks" / "stacking.yaml"),
-                           *demos], capture_output=True, text=True, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-c", CHECK, str(PLANS / "tasks" / "stacking.yaml"), *demos],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert proc.returncode == 0, proc.stderr[-2000:]

@@ -112,3 +112,20 @@ def test_reproduce_cli_text_is_side_by_side(capsys):
     out = capsys.readouterr().out
     assert "Table I" in out and "Table II" in out and "Table III" in out
     assert "0.625 (0.625" in out and "19 (18, +1 !)" in out
+
+
+def test_reproduce_writes_tables_and_figures(tmp_path, capsys):
+    assert main(["reproduce", "-o", str(tmp_path)]) == 0
+    capsys.readouterr()
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {
+        "tables.txt",
+        "reproduce.json",
+        "fig11_optimal_stacking.svg",
+        "fig13_optimal_shape.svg",
+        "fig9_stage1_universal_foon.svg",
+    } <= names
+    fig11 = (tmp_path / "fig11_optimal_stacking.svg").read_text()
+    assert "<svg" in fig11 and "O3O2O1" in fig11  # the goal component is labelled
+    data = json.loads((tmp_path / "reproduce.json").read_text())
+    assert data["table3"]["optimized"]["functional_units"] == 3

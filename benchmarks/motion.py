@@ -1,0 +1,134 @@
+"""Motion benchmark: plan the paper's optimal stacking and shape plans on the YuMi.
+
+Reports planning time per motion node (median, p90), TOPPRA time per segment, and the
+duration of the chosen trajectories against three references, summed over each step's
+segments: the bang-bang lower bound (per joint, rest to rest), the optimiser's own duration
+(KinematicTrajectoryOptimization, free segments only) and the joint-space straight line timed
+by one common trapezoid per segment (the classic point-to-point move).
+
+    python benchmarks/motion.py [--workers 2] [--write]
+
+Prints a Markdown section; ``--write`` replaces the "## Motion" section of docs/benchmarks.md
+(and nothing else in that file).
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import json
+import os
+import platform
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+TASKS = ("stacking", "shape")
+
+
+def task_plan(task: str) -> dict:
+    demos = sorted(glob.glob(str(REPO / "plans" / "demos" / "*.yaml")))
+    task_file = str(REPO / f"plans/tasks/{task}.yaml")
+    out = subprocess.run(
+        [sys.executable, "-m", "foon_drake", "plan", task_file, "--demos", *demos, "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=REPO,
+    )
+    return json.loads(out.stdout)
+
+
+def run(workers: int) -> str:
+    from foon_drake.motion.planner import plan_motions
+    from foon_drake.workcell.layout import load_layout
+
+    layout = load_layout()
+    rows, plan_times, toppra_times = [], [], []
+    totals = []
+    for task in TASKS:
+        start = time.perf_counter()
+        timed = plan_motions(task_plan(task), layout, workers=workers, progress=False)
+        wall = time.perf_counter() - start
+        totals.append((task, wall, timed.total_duration, timed.ok))
+        for s in timed.steps:
+            plan_times.append(s.planning_seconds)
+            if not s.ok:
+                rows.append(f"| {task} | {s.label()} | failed: {s.reason} | | | | |")
+                continue
+            segs = s.chosen.segments
+            toppra_times += [g.toppra_seconds for g in segs if g.kind != "grip"]
+            lb = sum(g.lower_bound for g in segs)
+            trap = sum(g.trapezoid for g in segs)
+            free = [g for g in segs if g.kind == "free"]
+            ours_free = sum(g.duration for g in free)
+            opt_free = sum(g.optimiser_duration or 0.0 for g in free)
+            rows.append(
+                f"| {task} | {s.step.index + 1}: {s.step.action} {','.join(s.step.parts)} "
+                f"{s.step.source}->{s.step.target} ({s.chosen.name}) | {s.duration:.3f} | "
+                f"{lb:.3f} ({s.duration / lb:.3f}x) | {ours_free:.3f} vs {opt_free:.3f} | "
+                f"{trap:.3f} ({s.duration / trap:.3f}x) | {s.planning_seconds:.2f} |"
+            )
+    pt = np.array(plan_times)
+    tt = np.array(toppra_times) * 1000
+    lines = [
+        "## Motion",
+        "",
+        f"`python benchmarks/motion.py --workers {workers} --write` "
+        f"({platform.machine()}, {os.cpu_count()} cores shared with other work, "
+        f"{time.strftime('%Y-%m-%d')}).",
+        "",
+        "Duration of the chosen trajectory of each motion node vs: the sum of its segments'"
+        " bang-bang lower bounds; on the free (optimised) segments, TOPPRA's time-optimal"
+        " duration vs the optimiser's own duration (KinematicTrajectoryOptimization's"
+        " duration variable, not rest-to-rest); the joint-space line with one common"
+        " trapezoid per segment (the same waypoints).",
+        "",
+        "| task | motion node (chosen candidate) | duration s | bang-bang bound s |"
+        " free segments: TOPPRA vs optimiser s | line + trapezoid s | planning s |",
+        "|---|---|---|---|---|---|---|",
+        *rows,
+        "",
+        f"Planning time per motion node: median {np.median(pt):.2f} s, p90 "
+        f"{np.percentile(pt, 90):.2f} s ({len(pt)} nodes, {workers} worker(s)). TOPPRA per "
+        f"segment: median {np.median(tt):.1f} ms, p90 {np.percentile(tt, 90):.1f} ms.",
+        "",
+        *[
+            f"- {task}: planned in {wall:.1f} s, {dur:.3f} s of motion, "
+            f"{'all steps valid' if ok else 'NOT all steps valid'}"
+            for task, wall, dur, ok in totals
+        ],
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def write_section(text: str, path: Path = REPO / "docs" / "benchmarks.md") -> None:
+    """Replace (or append) the '## Motion' section, leaving the rest of the file alone."""
+    from foon_drake.atomic import write_text_atomic
+
+    old = path.read_text(encoding="utf-8") if path.exists() else "# Benchmarks\n\n"
+    pattern = re.compile(r"^## Motion\n.*?(?=^## |\Z)", re.S | re.M)
+    new = pattern.sub(lambda _m: text, old) if pattern.search(old) else old.rstrip() + "\n\n" + text
+    write_text_atomic(path, new)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
+    args = parser.parse_args()
+    text = run(args.workers)
+    print(text)
+    if args.write:
+        write_section(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
