@@ -6,7 +6,9 @@ segments: the bang-bang lower bound (per joint, rest to rest), the optimiser's o
 (KinematicTrajectoryOptimization, free segments only) and the joint-space straight line timed
 by one common trapezoid per segment (the classic point-to-point move).
 
-    python benchmarks/motion.py [--workers 2] [--write]
+    python benchmarks/motion.py [--workers 1 2] [--write]
+
+The detailed table is from the first ``--workers`` value; planning times are given for each.
 
 Prints a Markdown section; ``--write`` replaces the "## Motion" section of docs/benchmarks.md
 (and nothing else in that file).
@@ -44,18 +46,32 @@ def task_plan(task: str) -> dict:
     return json.loads(out.stdout)
 
 
-def run(workers: int) -> str:
+def run(workers_list: list[int]) -> str:
     from foon_drake.motion.planner import plan_motions
     from foon_drake.workcell.layout import load_layout
 
     layout = load_layout()
     rows, plan_times, toppra_times = [], [], []
     totals = []
-    for task in TASKS:
-        start = time.perf_counter()
-        timed = plan_motions(task_plan(task), layout, workers=workers, progress=False)
-        wall = time.perf_counter() - start
-        totals.append((task, wall, timed.total_duration, timed.ok))
+    timing_rows = []
+    plans = {task: task_plan(task) for task in TASKS}
+    for workers in workers_list:
+        node_times, walls = [], {}
+        for task in TASKS:
+            start = time.perf_counter()
+            timed = plan_motions(plans[task], layout, workers=workers, progress=False)
+            walls[task] = time.perf_counter() - start
+            node_times += [s.planning_seconds for s in timed.steps]
+            if workers == workers_list[0]:
+                totals.append((task, walls[task], timed.total_duration, timed.ok, timed))
+        nt = np.array(node_times)
+        timing_rows.append(
+            f"| {workers} | {np.median(nt):.2f} | {np.percentile(nt, 90):.2f} | "
+            + " | ".join(f"{walls[t]:.1f}" for t in TASKS)
+            + " |"
+        )
+    workers = workers_list[0]
+    for task, _wall, _dur, _ok, timed in totals:
         for s in timed.steps:
             plan_times.append(s.planning_seconds)
             if not s.ok:
@@ -79,7 +95,7 @@ def run(workers: int) -> str:
     lines = [
         "## Motion",
         "",
-        f"`python benchmarks/motion.py --workers {workers} --write` "
+        f"`python benchmarks/motion.py --workers {' '.join(map(str, workers_list))} --write` "
         f"({platform.machine()}, {os.cpu_count()} cores shared with other work, "
         f"{time.strftime('%Y-%m-%d')}).",
         "",
@@ -94,14 +110,20 @@ def run(workers: int) -> str:
         "|---|---|---|---|---|---|---|",
         *rows,
         "",
-        f"Planning time per motion node: median {np.median(pt):.2f} s, p90 "
-        f"{np.percentile(pt, 90):.2f} s ({len(pt)} nodes, {workers} worker(s)). TOPPRA per "
-        f"segment: median {np.median(tt):.1f} ms, p90 {np.percentile(tt, 90):.1f} ms.",
+        f"Planning time per motion node (table above, {workers} worker(s)): median "
+        f"{np.median(pt):.2f} s, p90 {np.percentile(pt, 90):.2f} s ({len(pt)} nodes). TOPPRA "
+        f"per segment: median {np.median(tt):.1f} ms, p90 {np.percentile(tt, 90):.1f} ms.",
+        "",
+        "| workers | median s per node | p90 s per node | "
+        + " | ".join(f"{t} plan s" for t in TASKS)
+        + " |",
+        "|---|---|---|" + "---|" * len(TASKS),
+        *timing_rows,
         "",
         *[
             f"- {task}: planned in {wall:.1f} s, {dur:.3f} s of motion, "
             f"{'all steps valid' if ok else 'NOT all steps valid'}"
-            for task, wall, dur, ok in totals
+            for task, wall, dur, ok, _timed in totals
         ],
         "",
     ]
@@ -120,7 +142,7 @@ def write_section(text: str, path: Path = REPO / "docs" / "benchmarks.md") -> No
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     args = parser.parse_args()
     text = run(args.workers)

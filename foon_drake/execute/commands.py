@@ -1,0 +1,156 @@
+"""Execution sub-commands: ``simulate`` (a TIMED.json), ``run`` (a goal) and ``demo``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_FAILED = 0, 1
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "simulate",
+        help="execute a timed plan in the Drake physics simulation and check the outcome",
+        description=(
+            "Simulate TIMED.json (from 'foon-drake motion') with contact: blocks are free "
+            "bodies held by friction. Writes DIR/<task>.html (standalone Meshcat replay), "
+            "joint and timeline PNGs and DIR/<task>_result.json. Exit 0 only when every goal "
+            "part is within tolerance of its place and no stock part moved."
+        ),
+    )
+    p.add_argument("timed", metavar="TIMED.json")
+    p.add_argument("-o", "--output-dir", help="output folder (default: <TIMED stem>_sim/)")
+    p.add_argument(
+        "--kinematic",
+        action="store_true",
+        help="playback only: no physics, held parts follow the gripper (preview)",
+    )
+    p.add_argument(
+        "--meshcat",
+        action="store_true",
+        help="serve a live Meshcat view on localhost and print its URL",
+    )
+    p.add_argument("--layout", help="workcell YAML (default: the file's layout or plans/)")
+    p.add_argument("--config", help="simulation YAML (default plans/simulation.yaml)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_simulate)
+
+    p = subparsers.add_parser(
+        "run",
+        help="goal to simulated assembly: learn, retrieve, plan trajectories, simulate",
+    )
+    p.add_argument("goal", metavar="GOAL.yaml")
+    p.add_argument("--demos", nargs="+", required=True, metavar="DEMO")
+    p.add_argument("-o", "--output-dir", default="run_out")
+    p.add_argument("--weights", help="weight table (default plans/weights/paper.yaml)")
+    p.add_argument("--kinematic", action="store_true", help="playback instead of physics")
+    p.add_argument("--meshcat", action="store_true", help="live Meshcat view on localhost")
+    p.add_argument("--config", help="simulation YAML (default plans/simulation.yaml)")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_run)
+
+    p = subparsers.add_parser(
+        "demo",
+        help="the paper's experiment end to end: Tables I-III, both tasks simulated",
+    )
+    p.add_argument("-o", "--output-dir", default="demo_out")
+    p.add_argument("--kinematic", action="store_true", help="playback instead of physics")
+    p.add_argument("--meshcat", action="store_true", help="live Meshcat view on localhost")
+    p.add_argument("--config", help="simulation YAML (default plans/simulation.yaml)")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_demo)
+
+
+def resolve_layout(explicit: str | None, from_file: str | None, timed_path: Path):
+    """The workcell: ``--layout``, else the file's ``layout`` (relative to the file, the
+    current folder or the repository), else plans/workcell.yaml."""
+    from foon_drake.paths import repo_root
+    from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
+
+    if explicit:
+        return load_layout(explicit)
+    if from_file:
+        for base in (timed_path.parent, Path.cwd(), repo_root()):
+            candidate = base / from_file
+            if candidate.is_file():
+                return load_layout(candidate)
+    return load_layout(DEFAULT_LAYOUT)
+
+
+def print_result(result, files=None, out=sys.stdout) -> None:
+    """A short human summary of a run."""
+    from foon_drake.execute.pipeline import summary_lines
+
+    out.write("\n".join(summary_lines(result, files)) + "\n")
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from foon_drake.execute.config import load_config
+    from foon_drake.execute.recording import write_run
+    from foon_drake.execute.simulate import make_meshcat, run_timed
+    from foon_drake.execute.timed import load_timed
+
+    path = Path(args.timed)
+    timed = load_timed(path)
+    layout = resolve_layout(args.layout, timed.layout, path)
+    cfg = load_config(args.config)
+    out = Path(args.output_dir) if args.output_dir else path.with_name(f"{path.stem}_sim")
+    meshcat = None
+    if args.meshcat:
+        meshcat = make_meshcat()
+        print(f"Meshcat (live view): {meshcat.web_url()}", flush=True)
+    result, meshcat = run_timed(
+        layout,
+        timed,
+        cfg,
+        kinematic=args.kinematic,
+        meshcat=meshcat,
+        progress=not args.no_progress,
+    )
+    files = write_run(out, timed, result, meshcat)
+    print_result(result, files)
+    if not result.goal_reached:
+        sys.stderr.write(f"foon-drake: goal not reached: {result.outcome.reason}\n")
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from foon_drake.execute.pipeline import run_goal
+
+    report = run_goal(
+        args.goal,
+        args.demos,
+        Path(args.output_dir),
+        weights=args.weights,
+        kinematic=args.kinematic,
+        live=args.meshcat,
+        config=args.config,
+        progress=not args.no_progress,
+    )
+    if not report["goal_reached"]:
+        sys.stderr.write(f"foon-drake: goal not reached: {report['reason']}\n")
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from foon_drake.execute.pipeline import run_demo
+
+    report = run_demo(
+        Path(args.output_dir),
+        kinematic=args.kinematic,
+        live=args.meshcat,
+        config=args.config,
+        progress=not args.no_progress,
+    )
+    failed = [t["task"] for t in report["tasks"] if not t["goal_reached"]]
+    if failed:
+        reasons = "; ".join(
+            f"{t['task']}: {t['reason']}" for t in report["tasks"] if not t["goal_reached"]
+        )
+        sys.stderr.write(f"foon-drake: goal not reached: {reasons}\n")
+        return EXIT_FAILED
+    return EXIT_OK

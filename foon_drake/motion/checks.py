@@ -1,0 +1,160 @@
+"""The dense acceptance test of a timed segment (the optimiser's own success flag is not
+trusted, design/drake-notes.md).
+
+Collision: signed distances of every unfiltered pair at samples no more than ``max_tcp_step``
+of TCP travel apart; a pair listed in ``allowed`` (a held block and the surface it leaves or
+is put on) may touch within ``contact_tolerance``, every other pair keeps ``min_clearance``.
+Limits: joint positions, velocities and accelerations sampled every ``time_step`` (analytic
+derivatives), within ``limit_tolerance`` of the limits; endpoints exact.  Optionally the
+carried-parts friction ratio.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection
+from dataclasses import dataclass
+
+import numpy as np
+
+from foon_drake.motion.config import ChecksConfig
+from foon_drake.motion.situation import PlanningWorld
+
+CLEARANCE_CAP = 0.05  # m: distances above this are not computed (reported as the cap)
+
+
+@dataclass
+class CheckResult:
+    ok: bool
+    reason: str | None
+    collision_free: bool
+    min_clearance_m: float
+    max_velocity_ratio: float
+    max_acceleration_ratio: float
+    endpoint_error: float
+    max_friction_ratio: float | None = None
+    colliding_t: tuple[float, ...] = ()  # times on the trajectory where it collided
+    worst_pair: tuple[str, str] | None = None
+
+    def to_json(self) -> dict:
+        return {
+            "collision_free": self.collision_free,
+            "min_clearance_m": round(self.min_clearance_m, 6),
+            "max_velocity_ratio": round(self.max_velocity_ratio, 5),
+            "max_acceleration_ratio": round(self.max_acceleration_ratio, 5),
+        }
+
+
+def collision_times(world: PlanningWorld, traj, arm: str, max_step: float) -> np.ndarray:
+    """Times on ``traj`` with at most ``max_step`` TCP travel between neighbours."""
+    t0, t1 = traj.start_time(), traj.end_time()
+    ts = np.linspace(t0, t1, 41)
+    for _ in range(6):
+        pts = np.array([world.tcp_position(arm, traj.value(t).reshape(-1)) for t in ts])
+        gaps = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+        if np.all(gaps <= max_step):
+            return ts
+        extra = []
+        for i in np.nonzero(gaps > max_step)[0]:
+            k = int(np.ceil(gaps[i] / max_step))
+            extra.extend(np.linspace(ts[i], ts[i + 1], k + 1)[1:-1])
+        ts = np.sort(np.concatenate([ts, extra]))
+    return ts
+
+
+def check_clearance(
+    world: PlanningWorld,
+    qs: np.ndarray,
+    allowed: Collection[frozenset[str]],
+    contact_tolerance: float,
+    min_clearance: float = 0.0,
+) -> tuple[float, list[int], tuple[str, str] | None]:
+    """Smallest clearance over ``qs`` (rows) and the indices closer than ``min_clearance``
+    (or colliding, for the allowed pairs)."""
+    worst = CLEARANCE_CAP
+    bad = []
+    pair = None
+    for i, q in enumerate(qs):
+        for d, a, b in world.distances(q, CLEARANCE_CAP):
+            if frozenset((a, b)) in allowed:
+                if d < -contact_tolerance:
+                    bad.append(i)
+                    pair = (a, b)
+                continue
+            if d < worst:
+                worst = d
+                if d <= min_clearance:
+                    pair = (a, b)
+            if d <= min_clearance:
+                bad.append(i)
+    return worst, sorted(set(bad)), pair
+
+
+def check_segment(
+    world: PlanningWorld,
+    traj,
+    arm: str,
+    q_start: np.ndarray,
+    q_end: np.ndarray,
+    q_lower: np.ndarray,
+    q_upper: np.ndarray,
+    v_max: np.ndarray,
+    a_max: np.ndarray,
+    config: ChecksConfig,
+    *,
+    allowed: Collection[frozenset[str]] = (),
+    tcp_limit=None,
+) -> CheckResult:
+    """Check one timed segment densely (see the module docstring)."""
+    t0, t1 = traj.start_time(), traj.end_time()
+    ts = collision_times(world, traj, arm, config.max_tcp_step)
+    qs = np.array([traj.value(t).reshape(-1) for t in ts])
+    clearance, bad, pair = check_clearance(
+        world, qs, allowed, config.contact_tolerance, config.min_clearance
+    )
+    n = max(int(np.ceil((t1 - t0) / config.time_step)), 2)
+    tt = list(np.linspace(t0, t1, n + 1))
+    q = np.asarray(traj.vector_values(tt)).T
+    v = np.asarray(traj.MakeDerivative(1).vector_values(tt)).T
+    a = np.asarray(traj.MakeDerivative(2).vector_values(tt)).T
+    pos_ok = bool(np.all(q >= q_lower - 1e-7) and np.all(q <= q_upper + 1e-7))
+    vr = float(np.max(np.abs(v) / v_max))
+    ar = float(np.max(np.abs(a) / a_max))
+    end_err = float(
+        max(
+            np.max(np.abs(traj.value(t0).reshape(-1) - q_start)),
+            np.max(np.abs(traj.value(t1).reshape(-1) - q_end)),
+        )
+    )
+    friction = None
+    if tcp_limit is not None:
+        friction = max(
+            tcp_limit.horizontal_ratio(tcp_limit.inv_dyn(qi, vi, ai))
+            for qi, vi, ai in zip(q, v, a, strict=True)
+        )
+    tol = 1.0 + config.limit_tolerance
+    reason = None
+    if bad:
+        what = "collision" if clearance <= 0 else f"clearance {clearance * 1000:.1f} mm"
+        reason = f"{what} ({pair[0]} / {pair[1]})" if pair else what
+    elif not pos_ok:
+        reason = "joint position limit"
+    elif vr > tol:
+        reason = f"velocity limit x{vr:.3f}"
+    elif ar > tol:
+        reason = f"acceleration limit x{ar:.3f}"
+    elif end_err > config.endpoint_tolerance:
+        reason = f"endpoint error {end_err:.2e} rad"
+    elif friction is not None and friction > tol:
+        reason = f"carried parts would slide (x{friction:.3f})"
+    return CheckResult(
+        reason is None,
+        reason,
+        not bad,
+        clearance,
+        vr,
+        ar,
+        end_err,
+        friction,
+        tuple(float(ts[i]) for i in bad),
+        pair,
+    )

@@ -1,0 +1,136 @@
+"""CLI: ``foon-drake motion PLAN.json -o TIMED.json`` and ``foon-drake measure FOON -o W.yaml``.
+
+pydrake is imported lazily inside the commands so the task-level commands start fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from foon_drake.atomic import write_text_atomic
+from foon_drake.errors import InputError
+
+
+def register(subparsers) -> None:
+    p = subparsers.add_parser(
+        "motion", help="time-optimal collision-checked trajectories for a task plan (TIMED.json)"
+    )
+    p.add_argument("plan", help="PLAN.json: the output of `foon-drake plan ... --json`")
+    p.add_argument("-o", "--output", required=True, help="TIMED.json to write")
+    p.add_argument("--workers", type=int, default=1, help="processes for candidates (default 1)")
+    p.add_argument("--layout", default=None, help="workcell YAML (default plans/workcell.yaml)")
+    p.add_argument("--config", default=None, help="motion settings (default plans/motion.yaml)")
+    p.add_argument("--taught", default=None, help="folder of taught via-points (plans/taught)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
+    p.set_defaults(func=cmd_motion)
+
+    p = subparsers.add_parser(
+        "measure", help="plan every unit of a FOON on the robot and write measured weights"
+    )
+    p.add_argument("foon", nargs="+", help="a FOON file, or demonstrations to merge")
+    p.add_argument("-o", "--output", required=True, help="weight table YAML to write")
+    p.add_argument("--layout", default=None)
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--base", default=None, help="table whose defaults are copied (paper.yaml)")
+    p.add_argument(
+        "--mapping",
+        choices=("exp", "ratio"),
+        default="exp",
+        help="W_e from the duration T: exp(-T/tau) (default) or T_ref/T (docs/motion.md)",
+    )
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_measure)
+
+
+def _layout(path: str | None):
+    from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
+
+    return load_layout(path or DEFAULT_LAYOUT), str(path or "plans/workcell.yaml")
+
+
+def _workers(n: int) -> int:
+    if n < 1:
+        raise InputError(f"--workers must be at least 1, not {n}")
+    return n
+
+
+def cmd_motion(args: argparse.Namespace) -> int:
+    workers = _workers(args.workers)
+    try:
+        text = Path(args.plan).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror}", args.plan) from None
+    try:
+        plan = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"malformed JSON: {exc.msg}", args.plan, f"line {exc.lineno}") from None
+    from foon_drake.motion.config import DEFAULT_CONFIG, load_config
+    from foon_drake.motion.planner import plan_motions
+
+    layout, layout_path = _layout(args.layout)
+    config = load_config(args.config or DEFAULT_CONFIG)
+    timed = plan_motions(
+        plan,
+        layout,
+        workers=workers,
+        progress=not args.no_progress,
+        config=config,
+        taught_dir=args.taught,
+        layout_path=layout_path,
+        source=args.plan,
+    )
+    data = timed.to_json()
+    write_text_atomic(args.output, json.dumps(data) + "\n")
+    for s in timed.steps:
+        status = f"{s.duration:6.3f} s" if s.ok else "FAILED"
+        sys.stderr.write(
+            f"  {s.label():<44} {status}  ({s.chosen.name if s.chosen else s.reason}; "
+            f"planned in {s.planning_seconds:.2f} s)\n"
+        )
+    if not timed.ok:
+        sys.stderr.write(f"foon-drake: {timed.failure_line()}\n")
+        return 1
+    sys.stderr.write(
+        f"motion: {len(timed.steps)} steps, {timed.total_duration:.3f} s of motion, "
+        f"planned in {timed.planning_seconds:.1f} s -> {args.output}\n"
+    )
+    return 0
+
+
+def cmd_measure(args: argparse.Namespace) -> int:
+    import yaml
+
+    from foon_drake.foon.io import load_and_merge
+    from foon_drake.foon.weights import default_table_path
+    from foon_drake.motion.measure import (
+        measure_units,
+        weight_table_yaml,
+        weights_from_measurements,
+    )
+
+    workers = _workers(args.workers)
+    foon = load_and_merge(args.foon)
+    layout, _ = _layout(args.layout)
+    base_path = args.base or default_table_path()
+    try:
+        base = yaml.safe_load(Path(base_path).read_text(encoding="utf-8"))
+    except (OSError, yaml.YAMLError) as exc:
+        raise InputError(f"cannot read the base weight table: {exc}", base_path) from None
+    ms = measure_units(foon, layout, workers=workers, progress=not args.no_progress)
+    t_ref, weights = weights_from_measurements(ms, args.mapping)
+    doc = weight_table_yaml(base, ms, t_ref, weights, args.mapping)
+    header = (
+        "# Measured weights (foon-drake measure): every unit planned alone on the YuMi.\n"
+        "# W_SR = 1 with a valid trajectory, 0.01 without; W_e from the time-optimal duration\n"
+        "# (docs/motion.md, foon_drake/motion/measure.py).\n"
+    )
+    write_text_atomic(args.output, header + yaml.safe_dump(doc, sort_keys=False, width=200))
+    bad = sum(1 for m in ms if not m.ok)
+    sys.stderr.write(
+        f"measure: {len(ms)} units, {len(ms) - bad} executable, {bad} not; T_ref = "
+        f"{t_ref if t_ref is None else round(t_ref, 3)} s -> {args.output}\n"
+    )
+    return 0

@@ -1,0 +1,123 @@
+"""Motion-level settings from ``plans/motion.yaml`` (tolerances, candidates, safety factors)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from foon_drake.errors import InputError
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_CONFIG = REPO_ROOT / "plans" / "motion.yaml"
+
+
+@dataclass(frozen=True)
+class TrajoptConfig:
+    control_points: int = 8
+    collision_samples: int = 16
+    min_distance: float = 0.006
+    influence_offset: float = 0.02
+    major_iterations: int = 100
+    max_duration: float = 6.0
+    min_duration: float = 0.05
+    retries: int = 2
+    try_line: bool = True
+
+
+@dataclass(frozen=True)
+class TimingConfig:
+    gridpoints: int = 120
+    limit_margin: float = 0.97
+    friction_safety: float = 0.5
+    friction_polygon_sides: int = 8
+    gravity: float = 9.81
+
+
+@dataclass(frozen=True)
+class ChecksConfig:
+    max_tcp_step: float = 0.005
+    limit_tolerance: float = 0.01
+    contact_tolerance: float = 0.0005
+    min_clearance: float = 0.002
+    endpoint_tolerance: float = 1e-6
+    time_step: float = 0.002
+
+
+@dataclass(frozen=True)
+class CandidatesConfig:
+    grasp_yaws: int = 2
+    max_candidates: int = 8
+    ik_random_seeds: int = 1
+    ik_min_distance: float = 0.002
+    hold_height: float = 0.10
+    hold_offset: float = 0.10
+
+
+@dataclass(frozen=True)
+class OutputConfig:
+    rate_hz: float = 100.0
+
+
+@dataclass(frozen=True)
+class MotionConfig:
+    trajopt: TrajoptConfig = TrajoptConfig()
+    timing: TimingConfig = TimingConfig()
+    checks: ChecksConfig = ChecksConfig()
+    candidates: CandidatesConfig = CandidatesConfig()
+    output: OutputConfig = OutputConfig()
+
+
+def _section(cls: type, raw: Any, source: str, key: str):
+    if raw is None:
+        return cls()
+    if not isinstance(raw, dict):
+        raise InputError(f"{key}: expected a mapping", source)
+    known = {f.name: f for f in fields(cls)}
+    values = {}
+    for name, value in raw.items():
+        if name not in known:
+            raise InputError(f"{key}.{name}: unknown key (known: {', '.join(known)})", source)
+        default = known[name].default
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise InputError(f"{key}.{name}: expected true or false, got {value!r}", source)
+            values[name] = value
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(f"{key}.{name}: expected a number, got {value!r}", source)
+        if isinstance(default, int) and not isinstance(default, bool):
+            if int(value) != value:
+                raise InputError(f"{key}.{name}: expected an integer, got {value!r}", source)
+            value = int(value)
+        if value <= 0:
+            raise InputError(f"{key}.{name}: must be positive, got {value!r}", source)
+        values[name] = float(value) if isinstance(default, float) else value
+    return cls(**values)
+
+
+def load_config(path: str | Path = DEFAULT_CONFIG) -> MotionConfig:
+    """Read and validate the motion settings (one-line InputError on anything wrong)."""
+    source = str(path)
+    try:
+        data = yaml.safe_load(Path(path).read_text(encoding="utf-8")) or {}
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror}", source) from None
+    except yaml.YAMLError as exc:
+        raise InputError(f"malformed YAML: {str(exc).splitlines()[0]}", source) from None
+    if not isinstance(data, dict):
+        raise InputError("expected a mapping at the top level", source)
+    sections = {f.name: f.type for f in fields(MotionConfig)}
+    for key in data:
+        if key not in sections:
+            raise InputError(f"{key}: unknown section (known: {', '.join(sections)})", source)
+    classes = {
+        "trajopt": TrajoptConfig,
+        "timing": TimingConfig,
+        "checks": ChecksConfig,
+        "candidates": CandidatesConfig,
+        "output": OutputConfig,
+    }
+    return MotionConfig(**{k: _section(c, data.get(k), source, k) for k, c in classes.items()})

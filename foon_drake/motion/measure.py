@@ -1,0 +1,142 @@
+"""Measured weights: plan every unit of a FOON on the robot and turn the result into W_SR, W_e.
+
+Each unit is planned alone, in the world its inputs describe (its input stacks standing in
+their cells, everything else empty, the stock full), as a one-step plan.  W_SR = 1 when a
+valid trajectory exists, 0.01 when not (the paper's value for motions the robot cannot
+execute).  W_e from the time-optimal duration T, two mappings:
+
+* ``exp`` (default): W_e = exp(-T / tau), tau = T_ref / ln(1 / 0.95), T_ref the fastest
+  single-part pick-and-place (which so gets the paper's 0.95).  The product of W_e over a plan
+  is exp(-total time / tau): the integrated weight ranks plans by their total execution time
+  (among equally reliable ones), which is what "minimum execution time" should mean.
+* ``ratio``: W_e = T_ref / T clipped to (0, 1].  Per-unit ratios multiply, so a plan of more,
+  individually fast steps can beat a shorter plan (measured: the shape task, docs/motion.md).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from foon_drake.foon.graph import Foon
+from foon_drake.foon.model import Action, FunctionalUnit
+from foon_drake.motion.config import MotionConfig
+from foon_drake.workcell.layout import Workcell
+
+UNEXECUTABLE_SR = 0.01
+MIN_EFFICIENCY = 0.01
+
+
+@dataclass
+class UnitMeasurement:
+    unit: FunctionalUnit
+    ok: bool
+    duration: float | None
+    reason: str | None
+    planning_seconds: float
+
+
+def unit_step(unit: FunctionalUnit) -> tuple[dict[str, Any], dict[str, list[str]]]:
+    """A `plan --json`-style step for ``unit`` and the grid its inputs describe."""
+    m = unit.motion
+    cells = {n.location: list(n.component) for n in unit.grid_inputs}
+    step: dict[str, Any] = {"action": m.action.value, "before": cells, "onto": list(m.onto)}
+    if m.action is Action.PICK_PLACE:
+        step.update({"part": m.parts[0], "from": m.source, "to": m.target})
+    elif m.action is Action.SWITCH:
+        step.update({"at": m.source, "parts": list(m.parts)})
+    else:
+        step.update({"from": m.source, "to": m.target, "parts": list(m.parts)})
+    return step, cells
+
+
+def measure_units(
+    foon: Foon,
+    layout: Workcell,
+    *,
+    workers: int = 1,
+    progress: bool = False,
+    config: MotionConfig | None = None,
+) -> list[UnitMeasurement]:
+    """Plan each unit of ``foon`` alone (see the module docstring)."""
+    from foon_drake.errors import InputError
+    from foon_drake.motion.config import load_config
+    from foon_drake.motion.planner import plan_motions
+
+    config = config or load_config()  # once: a bad settings file is an error, not a weight
+    out = []
+    for unit in sorted(foon.units):
+        step, cells = unit_step(unit)
+        try:
+            timed = plan_motions(
+                {"task": unit.label, "plan": {"steps": [step]}},
+                layout,
+                workers=workers,
+                progress=progress,
+                config=config,
+                initial_cells=cells,
+            )
+        except InputError as exc:  # the unit cannot even start in this workcell
+            out.append(UnitMeasurement(unit, False, None, f"not executable here: {exc}", 0.0))
+            continue
+        s = timed.steps[0]
+        out.append(
+            UnitMeasurement(unit, s.ok, s.duration if s.ok else None, s.reason, s.planning_seconds)
+        )
+    return out
+
+
+REFERENCE_EFFICIENCY = 0.95  # W_e of the fastest pick-and-place under the exp mapping
+
+
+def weights_from_measurements(
+    ms: list[UnitMeasurement], mapping: str = "exp"
+) -> tuple[float | None, dict[str, tuple[float, float]]]:
+    """T_ref and {unit label: (W_SR, W_e)} (see the module docstring for the mappings)."""
+    if mapping not in ("exp", "ratio"):
+        raise ValueError(f"mapping must be 'exp' or 'ratio', not {mapping!r}")
+    refs = [
+        m.duration
+        for m in ms
+        if m.ok and m.unit.motion.action is Action.PICK_PLACE and m.duration is not None
+    ]
+    t_ref = min(refs) if refs else (min((m.duration for m in ms if m.ok), default=None))
+    tau = t_ref / math.log(1.0 / REFERENCE_EFFICIENCY) if t_ref else None
+    out = {}
+    for m in ms:
+        if m.ok and m.duration and t_ref:
+            eff = math.exp(-m.duration / tau) if mapping == "exp" else t_ref / m.duration
+            out[m.unit.label] = (1.0, max(MIN_EFFICIENCY, min(1.0, eff)))
+        else:
+            out[m.unit.label] = (UNEXECUTABLE_SR, MIN_EFFICIENCY)
+    return t_ref, out
+
+
+def weight_table_yaml(
+    defaults_doc: Mapping[str, Any],
+    ms: list[UnitMeasurement],
+    t_ref: float | None,
+    weights: dict,
+    mapping: str = "exp",
+) -> dict[str, Any]:
+    """A complete weight table: the defaults/overrides of ``defaults_doc`` plus ``units:``."""
+    units = []
+    for m in ms:
+        sr, eff = weights[m.unit.label]
+        note = f"T = {m.duration:.3f} s" if m.ok else f"not executable: {m.reason}"
+        units.append(
+            {"unit": m.unit.label, "success_rate": sr, "efficiency": round(eff, 4), "note": note}
+        )
+    return {
+        "description": (
+            f"measured by foon-drake measure: W_SR 1 / {UNEXECUTABLE_SR}, W_e = T_ref / T "
+            f"(T_ref = {t_ref:.3f} s, the fastest pick-and-place)"
+            if t_ref
+            else "measured"
+        ),
+        "defaults": dict(defaults_doc["defaults"]),
+        "overrides": list(defaults_doc.get("overrides") or []),
+        "units": units,
+    }

@@ -1,0 +1,158 @@
+"""Picklable timed segments (they cross process boundaries) and their Drake trajectories.
+
+A segment is one rest-to-rest motion of one arm (a B-spline path q(s) and a time scaling
+s(t) from TOPPRA), or a gripper move (a trapezoid of the finger opening at the gripper's own
+speed).  Paths are stored by their B-spline data and s(t) by its grid (t, s, s-dot), from
+which :meth:`Segment.trajectory` rebuilds the exact Drake trajectory.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from foon_drake.motion.bounds import rest_to_rest_time
+
+
+@dataclass
+class Segment:
+    """One timed piece of a motion."""
+
+    arm: str
+    kind: str  # "free" | "line" | "grip"
+    duration: float
+    label: str = ""
+    path_kind: str = ""  # "optimised" (KTO B-spline) | "line" (joint-space straight line)
+    # arm motion: B-spline path (full 14 positions) and its time scaling
+    order: int = 0
+    knots: np.ndarray | None = None
+    control_points: np.ndarray | None = None  # (n_cp, 14)
+    scaling_t: np.ndarray | None = None
+    scaling_s: np.ndarray | None = None
+    scaling_sd: np.ndarray | None = None
+    q_start: np.ndarray | None = None
+    q_end: np.ndarray | None = None
+    # gripper move: each finger's travel from -> to
+    finger_from: float = 0.0
+    finger_to: float = 0.0
+    finger_v: float = 0.025
+    finger_a: float = 0.5
+    # statistics
+    lower_bound: float = 0.0  # bang-bang bound of the segment
+    trapezoid: float = 0.0  # joint-space line timed by one common trapezoid
+    optimiser_duration: float | None = None
+    toppra_seconds: float = 0.0
+    trajopt_seconds: float = 0.0
+    checks: dict = field(default_factory=dict)
+    _cache: object = field(default=None, repr=False, compare=False)
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state["_cache"] = None
+        return state
+
+    def trajectory(self):
+        """The Drake trajectory q(t), t in [0, duration] (arm segments only)."""
+        if self._cache is None:
+            from pydrake.math import BsplineBasis
+            from pydrake.trajectories import (
+                BsplineTrajectory,
+                PathParameterizedTrajectory,
+                PiecewisePolynomial,
+            )
+
+            basis = BsplineBasis(self.order, list(self.knots))
+            path = BsplineTrajectory(basis, [c.reshape(-1, 1) for c in self.control_points])
+            scaling = PiecewisePolynomial.CubicHermite(
+                self.scaling_t, self.scaling_s.reshape(1, -1), self.scaling_sd.reshape(1, -1)
+            )
+            self._cache = PathParameterizedTrajectory(path, scaling)
+        return self._cache
+
+    def positions(self, t: np.ndarray) -> np.ndarray:
+        """Arm positions (rows, 14) at local times ``t`` (clipped to the segment)."""
+        t = np.clip(np.asarray(t, float), 0.0, self.duration)
+        if self.kind == "grip":
+            return np.tile(self.q_start, (len(t), 1))
+        return np.asarray(self.trajectory().vector_values(list(t))).T
+
+    def finger(self, t: np.ndarray) -> np.ndarray:
+        """Each finger's travel of this segment's arm at local times ``t`` (grip only)."""
+        return finger_profile(
+            np.asarray(t, float), self.finger_from, self.finger_to, self.finger_v, self.finger_a
+        )
+
+
+def segment_from_timing(
+    arm: str, kind: str, path, scaling_grid: tuple[np.ndarray, np.ndarray, np.ndarray], **stats
+) -> Segment:
+    """Store a Drake B-spline path and a TOPPRA grid as a picklable segment."""
+    basis = path.basis()
+    cps = np.array([np.asarray(c).reshape(-1) for c in path.control_points()])
+    t, s, sd = scaling_grid
+    seg = Segment(
+        arm=arm,
+        kind=kind,
+        duration=float(t[-1]),
+        order=basis.order(),
+        knots=np.asarray(basis.knots(), float),
+        control_points=cps,
+        scaling_t=np.asarray(t, float),
+        scaling_s=np.asarray(s, float),
+        scaling_sd=np.asarray(sd, float),
+        q_start=np.asarray(path.value(path.start_time())).reshape(-1),
+        q_end=np.asarray(path.value(path.end_time())).reshape(-1),
+        **stats,
+    )
+    return seg
+
+
+def grip_duration(distance: float, v: float, a: float) -> float:
+    return float(rest_to_rest_time(np.array([distance]), np.array([v]), np.array([a]))[0])
+
+
+def grip_segment(
+    arm: str, q: np.ndarray, start: float, end: float, v: float, a: float, label: str
+) -> Segment:
+    """Fingers from ``start`` to ``end`` (each finger's travel) at the gripper's speed."""
+    d = grip_duration(abs(end - start), v, a)
+    return Segment(
+        arm=arm,
+        kind="grip",
+        duration=d,
+        label=label,
+        q_start=np.asarray(q, float).copy(),
+        q_end=np.asarray(q, float).copy(),
+        finger_from=start,
+        finger_to=end,
+        finger_v=v,
+        finger_a=a,
+        lower_bound=d,
+        trapezoid=d,
+        optimiser_duration=d,
+    )
+
+
+def finger_profile(t: np.ndarray, start: float, end: float, v: float, a: float) -> np.ndarray:
+    """Rest-to-rest trapezoid (or triangle) from ``start`` to ``end``."""
+    d = abs(end - start)
+    sign = 1.0 if end >= start else -1.0
+    if d == 0:
+        return np.full_like(t, start)
+    total = grip_duration(d, v, a)
+    t = np.clip(t, 0.0, total)
+    if d <= v * v / a:  # triangle
+        vp = np.sqrt(d * a)
+        tp = vp / a
+        x = np.where(t <= tp, 0.5 * a * t**2, d - 0.5 * a * (total - t) ** 2)
+    else:
+        ta = v / a
+        x = np.where(
+            t <= ta,
+            0.5 * a * t**2,
+            np.where(
+                t <= total - ta, 0.5 * a * ta**2 + v * (t - ta), d - 0.5 * a * (total - t) ** 2
+            ),
+        )
+    return start + sign * x

@@ -1,0 +1,91 @@
+"""Taught via-points: joint configurations a user recorded (``plans/taught/*.yaml``).
+
+Format (angles in degrees, the 7 joints of one arm in URDF order 1, 2, 7, 3, 4, 5, 6)::
+
+    taught:
+      - name: high_r                 # unique in the file
+        arm: r                       # r | l
+        joints_deg: [10, -110, -120, 30, 0, 60, 0]
+        match: {action: pick_place, part: O3, to: G5}   # optional: which steps may use it
+
+Each matching via-point adds candidates whose transfer passes through it (a rest there).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import yaml
+
+from foon_drake.errors import InputError
+from foon_drake.motion.primitives import TaughtVia
+from foon_drake.workcell.model import arm_limits
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+DEFAULT_TAUGHT_DIR = REPO_ROOT / "plans" / "taught"
+MATCH_KEYS = ("action", "part", "to")
+
+
+def parse_taught(text: str, source: str) -> list[TaughtVia]:
+    """Parse one taught file; every problem is a one-line InputError naming the key."""
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise InputError(f"malformed YAML: {str(exc).splitlines()[0]}", source) from None
+    if (
+        not isinstance(data, dict)
+        or set(data) != {"taught"}
+        or not isinstance(data["taught"], list)
+    ):
+        raise InputError("expected a mapping with one key 'taught' holding a list", source)
+    out, names = [], set()
+    for i, raw in enumerate(data["taught"]):
+        key = f"taught[{i}]"
+        if not isinstance(raw, dict):
+            raise InputError(f"{key}: expected a mapping", source)
+        unknown = set(raw) - {"name", "arm", "joints_deg", "match"}
+        if unknown:
+            raise InputError(f"{key}: unknown key {sorted(unknown)[0]!r}", source)
+        for k in ("name", "arm", "joints_deg"):
+            if k not in raw:
+                raise InputError(f"{key}: missing key {k!r}", source)
+        name = raw["name"]
+        if not isinstance(name, str) or not name or name in names:
+            raise InputError(f"{key}.name: expected a unique non-empty string", source)
+        names.add(name)
+        arm = raw["arm"]
+        if arm not in ("r", "l"):
+            raise InputError(f"{key}.arm: must be 'r' or 'l', not {arm!r}", source)
+        q = raw["joints_deg"]
+        if (
+            not isinstance(q, list)
+            or len(q) != 7
+            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in q)
+        ):
+            raise InputError(f"{key}.joints_deg: expected 7 numbers (degrees)", source)
+        rad = tuple(math.radians(x) for x in q)
+        lim = arm_limits(arm)
+        for j, x in enumerate(rad):
+            if not lim["q_lower"][j] - 1e-9 <= x <= lim["q_upper"][j] + 1e-9:
+                raise InputError(
+                    f"{key}.joints_deg[{j}]: {q[j]} deg is outside the joint limits", source
+                )
+        match = raw.get("match") or {}
+        if not isinstance(match, dict) or set(match) - set(MATCH_KEYS):
+            raise InputError(f"{key}.match: keys must be among {', '.join(MATCH_KEYS)}", source)
+        out.append(
+            TaughtVia(name, arm, rad, match.get("action"), match.get("part"), match.get("to"))
+        )
+    return out
+
+
+def load_taught(directory: str | Path | None = None) -> list[TaughtVia]:
+    """Every via-point in ``directory``/*.yaml (default plans/taught; missing dir: none)."""
+    d = Path(directory) if directory is not None else DEFAULT_TAUGHT_DIR
+    if not d.is_dir():
+        return []
+    out = []
+    for path in sorted(d.glob("*.yaml")):
+        out += parse_taught(path.read_text(encoding="utf-8"), str(path))
+    return out

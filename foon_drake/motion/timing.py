@@ -1,0 +1,190 @@
+"""Time-optimal timing of a geometric path with TOPPRA (the ``toppra`` package).
+
+The path is the optimiser's B-spline itself (re-splining waypoints would change the path and
+could cut corners into collision, design/drake-notes.md).  toppra's own spline parametrizer
+overshoots the acceleration limits by ~9 %, so s(t) is built here from the grid points of
+``compute_parameterization``: constant path acceleration per grid interval, i.e. a cubic
+Hermite through (s_i, s-dot_i), wrapped in a Drake ``PathParameterizedTrajectory``.
+
+Carrying a component with loose parts on top adds a second-order constraint on the TCP's
+acceleration a = J q'(s) s-ddot + (J q''(s) + J-dot q'(s)) s-dot^2, linear in (s-ddot,
+s-dot^2): for every direction n_k of a polygon, n_k . a_xy <= safety mu (g + a_z) (the
+linearised friction cone of a loose block resting on the carried one).
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import toppra
+import toppra.algorithm
+import toppra.constraint
+from pydrake.trajectories import (
+    PathParameterizedTrajectory,
+    PiecewisePolynomial,
+    Trajectory,
+)
+
+from foon_drake.motion.config import TimingConfig
+
+logging.getLogger("toppra").setLevel(logging.ERROR)
+
+
+class DrakePath(toppra.interpolator.AbstractGeometricPath):
+    """A Drake trajectory (B-spline or line) q(s), s in [start, end], seen by toppra."""
+
+    def __init__(self, path: Trajectory):
+        self.path = path
+        self._d1 = path.MakeDerivative(1)
+        self._d2 = self._d1.MakeDerivative(1)
+        self._interval = np.array([path.start_time(), path.end_time()])
+
+    def __call__(self, path_positions, order: int = 0) -> np.ndarray:
+        traj = (self.path, self._d1, self._d2)[order]
+        if np.isscalar(path_positions):
+            return np.asarray(traj.value(float(path_positions))).reshape(-1)
+        ss = np.clip(np.asarray(path_positions, float), *self._interval)
+        return np.asarray(traj.vector_values(list(ss))).T
+
+    @property
+    def dof(self) -> int:
+        return self.path.rows()
+
+    @property
+    def path_interval(self) -> np.ndarray:
+        return self._interval
+
+
+@dataclass
+class TcpAccelerationLimit:
+    """Friction limit on the TCP acceleration of the arm that carries loose parts."""
+
+    plant: object  # MultibodyPlant
+    context: object  # its context
+    frame: object  # the TCP frame
+    mu: float
+    safety: float
+    gravity: float
+    sides: int = 8
+
+    def inv_dyn(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """TCP translational acceleration (world) for joint (q, q-dot, q-ddot)."""
+        from pydrake.multibody.tree import JacobianWrtVariable
+
+        p, c, f = self.plant, self.context, self.frame
+        p.SetPositions(c, q)
+        p.SetVelocities(c, v)
+        world = p.world_frame()
+        jac = p.CalcJacobianTranslationalVelocity(
+            c, JacobianWrtVariable.kV, f, [0, 0, 0], world, world
+        )
+        bias = p.CalcBiasTranslationalAcceleration(
+            c, JacobianWrtVariable.kV, f, [0, 0, 0], world, world
+        ).reshape(-1)
+        return jac @ a + bias
+
+    def matrix(self) -> tuple[np.ndarray, np.ndarray]:
+        """F, g of F w <= g: n_k . w_xy - safety mu w_z <= safety mu g for each side."""
+        # n_k . a <= r cos(pi/n) for n directions is the polygon *inscribed* in the circle of
+        # radius r, so every vertex (the largest |a_xy| allowed) stays within the friction cone.
+        k = self.safety * self.mu * math.cos(math.pi / self.sides)
+        rows = []
+        for i in range(self.sides):
+            th = 2 * math.pi * i / self.sides
+            rows.append([math.cos(th), math.sin(th), -k])
+        return np.array(rows), np.full(self.sides, k * self.gravity)
+
+    def horizontal_ratio(self, acc: np.ndarray) -> float:
+        """|a_xy| / (safety mu (g + a_z)): <= 1 means the loose parts stay put."""
+        cap = self.safety * self.mu * (self.gravity + acc[2])
+        return float(np.hypot(acc[0], acc[1]) / cap) if cap > 0 else math.inf
+
+    def constraint(self, dof: int):
+        f, g = self.matrix()
+        return toppra.constraint.SecondOrderConstraint(
+            self.inv_dyn,
+            lambda _q: f,
+            lambda _q: g,
+            dof,
+            discretization_scheme=toppra.constraint.DiscretizationType.Collocation,
+        )
+
+
+@dataclass
+class Timing:
+    """A timed segment: q(t) = path(s(t)), and how it was obtained."""
+
+    trajectory: PathParameterizedTrajectory
+    duration: float
+    seconds: float  # wall time of TOPPRA
+    gridpoints: int
+
+
+def _time_scaling(ss: np.ndarray, sd: np.ndarray) -> PiecewisePolynomial:
+    """s(t) with constant s-ddot on each grid interval (cubic Hermite through (s, s-dot))."""
+    sd = np.maximum(sd, 0.0)
+    ds = np.diff(ss)
+    dt = 2.0 * ds / np.maximum(sd[:-1] + sd[1:], 1e-12)
+    t = np.concatenate([[0.0], np.cumsum(dt)])
+    return PiecewisePolynomial.CubicHermite(t, ss.reshape(1, -1), sd.reshape(1, -1))
+
+
+def gridpoints_for(path: Trajectory, n: int) -> np.ndarray:
+    return np.linspace(path.start_time(), path.end_time(), max(n, 10) + 1)
+
+
+def parameterize(
+    path: Trajectory,
+    v_max: np.ndarray,
+    a_max: np.ndarray,
+    config: TimingConfig,
+    *,
+    tcp_limit: TcpAccelerationLimit | None = None,
+    gridpoints: np.ndarray | None = None,
+) -> Timing | None:
+    """Time-optimal rest-to-rest timing of ``path`` under joint velocity/acceleration limits
+    (times ``config.limit_margin``) and optionally the carried-parts friction limit.
+    Returns None when TOPPRA fails."""
+    start = time.perf_counter()
+    m = config.limit_margin
+    vlim = np.column_stack([-v_max * m, v_max * m])
+    alim = np.column_stack([-a_max * m, a_max * m])
+    constraints = [
+        toppra.constraint.JointVelocityConstraint(vlim),
+        toppra.constraint.JointAccelerationConstraint(
+            alim, discretization_scheme=toppra.constraint.DiscretizationType.Collocation
+        ),
+    ]
+    geo = DrakePath(path)
+    if tcp_limit is not None:
+        constraints.append(tcp_limit.constraint(geo.dof))
+    grid = gridpoints if gridpoints is not None else gridpoints_for(path, config.gridpoints)
+    algo = toppra.algorithm.TOPPRA(constraints, geo, gridpoints=grid)
+    try:
+        _sdd, sd, _v = algo.compute_parameterization(0.0, 0.0)
+    except Exception:
+        return None
+    if sd is None or not np.all(np.isfinite(sd)):
+        return None
+    scaling = _time_scaling(np.asarray(grid, float), np.asarray(sd, float))
+    traj = PathParameterizedTrajectory(path, scaling)
+    return Timing(traj, traj.end_time() - traj.start_time(), time.perf_counter() - start, len(grid))
+
+
+def drake_toppra_duration(
+    path: Trajectory, plant, v_max: np.ndarray, a_max: np.ndarray, gridpoints: np.ndarray
+) -> float | None:
+    """The same problem solved by Drake's own ``Toppra`` (a cross-check for tests)."""
+    from pydrake.multibody.optimization import Toppra
+
+    toppra_drake = Toppra(path, plant, gridpoints)
+    toppra_drake.AddJointVelocityLimit(-v_max, v_max)
+    toppra_drake.AddJointAccelerationLimit(-a_max, a_max)
+    s = toppra_drake.SolvePathParameterization()
+    if s is None:
+        return None
+    return float(s.end_time() - s.start_time())

@@ -1,0 +1,108 @@
+"""The main job with the real motion level: goal -> plan -> trajectories -> physics -> report."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+
+import pytest
+
+from .conftest import REPO, run_cli
+
+pytestmark = pytest.mark.drake
+
+HAVE_MOTION = importlib.util.find_spec("foon_drake.motion.planner") is not None
+
+
+@pytest.mark.skipif(
+    not HAVE_MOTION, reason="the motion level (foon_drake.motion.planner) is missing"
+)
+def test_run_goal_end_to_end_kinematic_preview(tmp_path):
+    """`run` wiring: learn, retrieve, motion level, playback (fast), report files."""
+    demos = sorted(str(p) for p in (REPO / "plans" / "demos").glob("*.yaml"))
+    proc = run_cli(
+        "run",
+        str(REPO / "plans" / "tasks" / "stacking.yaml"),
+        "--demos",
+        *demos,
+        "-o",
+        str(tmp_path),
+        "--kinematic",
+        "--no-progress",
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    report = json.loads((tmp_path / "report.json").read_text(encoding="utf-8"))
+    (task,) = report["tasks"]
+    assert task["task"] == "stacking" and task["goal_reached"]
+    assert task["mode"] == "kinematic (playback, no physics)"
+    assert task["integrated_weight"] == pytest.approx(0.625, abs=0.001)  # Table I, stage 3
+    assert [s["part"] for s in task["steps"]] == ["O1", "O2", "O3"]
+    placed = sorted((p["where"], p["part"]) for p in task["parts"] if p["goal_part"])
+    assert placed == [("G5 level 1", "O1"), ("G5 level 2", "O2"), ("G5 level 3", "O3")]
+    assert all(p["position_error_mm"] < 5 for p in task["parts"]) and task["stock_untouched"]
+    assert all(g["held"] for g in task["grasps"])
+    timed = json.loads((tmp_path / task["timed"]).read_text(encoding="utf-8"))
+    assert timed["total_duration"] == pytest.approx(task["total_duration"])
+    for name in [task["html"], *task["png"]]:
+        assert (tmp_path / name).is_file()
+    md = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert "goal reached" in md and task["html"] in md
+
+
+@pytest.mark.skipif(
+    not HAVE_MOTION, reason="the motion level (foon_drake.motion.planner) is missing"
+)
+def test_demo_builds_both_paper_tasks_in_physics(tmp_path):
+    """The acceptance run: Tables I-III, then both optimal plans simulated with contact."""
+    proc = run_cli("demo", "-o", str(tmp_path), "--no-progress")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    report = json.loads((tmp_path / "report.json").read_text(encoding="utf-8"))
+    tasks = {t["task"]: t for t in report["tasks"]}
+    assert set(tasks) == {"stacking", "shape"} and report["goal_reached"]
+    assert tasks["stacking"]["integrated_weight"] == pytest.approx(0.625, abs=0.001)
+    assert tasks["shape"]["integrated_weight"] == pytest.approx(0.595, abs=0.001)
+    shape = sorted((p["where"], p["part"]) for p in tasks["shape"]["parts"] if p["goal_part"])
+    assert shape == [
+        ("G1 level 1", "O3"),
+        ("G5 level 1", "O1"),
+        ("G5 level 2", "O2"),
+        ("G7 level 1", "O3"),
+    ]
+    for t in tasks.values():
+        assert t["mode"] == "physics" and t["goal_reached"] and t["stock_untouched"]
+        assert all(p["ok"] and p["position_error_mm"] < 5 for p in t["parts"])
+        assert t["total_duration"] > 0 and t["simulated_seconds"] >= t["total_duration"]
+        for name in [t["html"], *t["png"]]:
+            assert (tmp_path / name).stat().st_size > 10_000
+    assert report["tables"]["table1"][2]["stacking"]["functional_units"] == 3
+    md = (tmp_path / "report.md").read_text(encoding="utf-8")
+    assert "Table I" in md and "## Task shape" in md and "shape.html" in md
+
+
+def test_report_markdown_lists_outcome_and_links():
+    from foon_drake.execute.pipeline import report_markdown
+
+    entry = {
+        "task": "stacking",
+        "goal_reached": False,
+        "mode": "physics",
+        "reason": "step 2 (pick_place O2 stock->G5): O2 (block_08_O2) not held by gripper l",
+        "integrated_weight": 0.625,
+        "total_duration": 9.7,
+        "motion_wall_seconds": 11.0,
+        "simulated_seconds": 10.2,
+        "simulation_wall_seconds": 12.0,
+        "speed_sim_s_per_wall_s": 0.85,
+        "html": "stacking.html",
+        "png": ["a.png"],
+        "timed": "stacking_timed.json",
+        "result": "stacking_result.json",
+        "steps": [],
+        "parts": [],
+        "stock_untouched": True,
+        "tracking": [],
+        "grasps": [],
+    }
+    md = report_markdown({"wall_seconds": 30.0, "tasks": [entry]}, "TABLES")
+    assert "**NOT reached**: step 2 (pick_place O2 stock->G5)" in md
+    assert "[stacking.html](stacking.html)" in md and "TABLES" in md

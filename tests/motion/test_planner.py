@@ -1,0 +1,265 @@
+"""The motion level end to end with real Drake: plans, TIMED.json, independent re-checks."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.drake
+REPO = Path(__file__).resolve().parents[2]
+
+
+def test_timed_json_format(timed_two_steps) -> None:
+    _plan, timed, rc = timed_two_steps
+    assert rc == 0 and timed["ok"] and timed["failure"] is None
+    for key in (
+        "task",
+        "total_duration",
+        "planning_seconds",
+        "steps",
+        "trajectory",
+        "layout",
+        "initial_stock",
+    ):
+        assert key in timed
+    assert timed["initial_stock"]["1"] == "O1"
+    steps = timed["steps"]
+    assert [s["part"] for s in steps] == ["O1", "O2"]
+    assert steps[1]["start_time"] == pytest.approx(
+        steps[0]["start_time"] + steps[0]["duration"], abs=1e-3
+    )
+    assert timed["total_duration"] == pytest.approx(sum(s["duration"] for s in steps), abs=1e-3)
+    for s in steps:
+        assert s["arm"] in ("left", "right") and s["checks"]["collision_free"]
+        assert (
+            s["checks"]["max_velocity_ratio"] <= 1.01
+            and s["checks"]["max_acceleration_ratio"] <= 1.01
+        )
+        (g,) = s["grasps"]
+        assert g["to_cell"] == "G5" and g["part"] == s["part"] and "from_slot" in g
+        assert s["start_time"] < g["t_close"] < g["t_closed"] < g["t_open"] < g["t_opened"]
+    assert steps[1]["grasps"][0]["to_level"] == 2
+    names = timed["trajectory"]["joint_names"]
+    assert len(names) == 18 and {"gripper_r_joint", "gripper_l_joint_m", "yumi_joint_7_l"} <= set(
+        names
+    )
+    t = np.array(timed["trajectory"]["t"])
+    assert np.allclose(np.diff(t)[:-1], 0.01, atol=1e-6) and t[-1] == pytest.approx(
+        timed["total_duration"], abs=1e-3
+    )
+
+
+def test_chosen_is_the_minimum_valid_candidate(timed_two_steps) -> None:
+    _plan, timed, _ = timed_two_steps
+    for s in timed["steps"]:
+        valid = [c for c in s["candidates"] if c["valid"]]
+        assert valid and s["duration"] == pytest.approx(min(c["duration"] for c in valid), abs=1e-3)
+        for c in valid:  # the bound really is a lower bound
+            assert c["lower_bound"] <= c["duration"] + 1e-6
+        for c in s["candidates"]:
+            if (c["reason"] or "").startswith("pruned: lower bound"):
+                assert c["lower_bound"] >= s["duration"] - 1e-3
+
+
+def test_pruning_does_not_change_the_optimum(two_step_plan) -> None:
+    """Plan every candidate of the first step without pruning: same minimum."""
+    from dataclasses import replace
+
+    from foon_drake.motion.candidates import Executor
+    from foon_drake.motion.config import load_config
+    from foon_drake.motion.planner import _steps_from_plan, evaluate_candidates
+    from foon_drake.motion.primitives import IkSolver, step_candidates
+    from foon_drake.motion.situation import SceneCache, WorldState
+    from foon_drake.workcell.layout import load_layout
+
+    cfg = load_config()
+    cfg = replace(cfg, candidates=replace(cfg.candidates, max_candidates=4, grasp_yaws=2))
+    layout = load_layout()
+    cache = SceneCache(layout)
+    state = WorldState.initial(layout, cache.get([]).scene.home_positions())
+    _task, steps = _steps_from_plan(two_step_plan, "p")
+    cands, _bad = step_candidates(steps[0][0], state, layout, IkSolver(layout, cache, cfg), cfg)
+    ex = Executor(layout, cfg)
+    full = evaluate_candidates(cands, ex, None, 1, prune=False)
+    pruned = evaluate_candidates(cands, ex, None, 1, prune=True)
+    best_full = min(r.duration for r in full if r.valid)
+    best_pruned = min(r.duration for r in pruned if r.valid)
+    assert best_pruned == pytest.approx(best_full, abs=1e-9)
+    assert sum(r.reason is not None and r.reason.startswith("pruned") for r in pruned) >= 1
+
+
+def _phase_world(layout, stock, cells, held, fingers):
+    from foon_drake.workcell.scene import (
+        PlacedBlock,
+        block_pose_in_cell,
+        block_pose_in_slot,
+        build_planning_scene,
+    )
+
+    blocks = [PlacedBlock(f"s{k}", p, block_pose_in_slot(layout, k)) for k, p in stock.items()]
+    for c, parts in cells.items():
+        for i, p in enumerate(parts):
+            blocks.append(
+                PlacedBlock(f"c{c}{i}", p, block_pose_in_cell(layout, c, i + 1, p, below=parts[:i]))
+            )
+    scene = build_planning_scene(
+        layout, obstacles=blocks, held=held or None, finger_opening=fingers
+    )
+    ctx = scene.diagram.CreateDefaultContext()
+    return scene, scene.plant.GetMyMutableContextFromRoot(ctx)
+
+
+def test_independent_recheck_of_timed_json(timed_two_steps) -> None:
+    """Re-check the output from TIMED.json alone: limits by finite differences, collisions in
+    scenes rebuilt from the grasp events (not the planner's scenes or checker)."""
+    from foon_drake.workcell.layout import load_layout
+    from foon_drake.workcell.model import arm_limits
+
+    _plan, timed, _ = timed_two_steps
+    layout = load_layout(REPO / timed["layout"])
+    names = timed["trajectory"]["joint_names"]
+    t = np.array(timed["trajectory"]["t"])
+    q = np.array(timed["trajectory"]["q"])
+    lim = {a: arm_limits(a) for a in ("r", "l")}
+    lo = np.concatenate([lim["r"]["q_lower"], lim["l"]["q_lower"], [0] * 4])
+    hi = np.concatenate([lim["r"]["q_upper"], lim["l"]["q_upper"], [0.025] * 4])
+    vmax = np.concatenate([lim["r"]["v_upper"], lim["l"]["v_upper"], [0.025] * 4])
+    amax = np.concatenate([lim["r"]["a_upper"], lim["l"]["a_upper"], [0.5] * 4])
+    order = [f"yumi_joint_{s}_{a}" for a in ("r", "l") for s in ("1", "2", "7", "3", "4", "5", "6")]
+    order += ["gripper_r_joint", "gripper_r_joint_m", "gripper_l_joint", "gripper_l_joint_m"]
+    q = q[:, [names.index(n) for n in order]]
+    assert np.all(q >= lo - 1e-7) and np.all(q <= hi + 1e-7)
+    dt = np.diff(t)[:, None]
+    v = np.diff(q, axis=0) / dt
+    a = np.diff(v, axis=0) / dt[1:]
+    assert np.max(np.abs(v) / vmax) <= 1.01
+    assert np.max(np.abs(a[:-1]) / amax) <= 1.01  # the last interval is shorter than 10 ms
+    # collisions: the world at every sample from the grasp events
+    stock = {int(k): p for k, p in timed["initial_stock"].items()}
+    cells: dict[str, list[str]] = {}
+    events = [g for s in timed["steps"] for g in s["grasps"]]
+    worlds = {}
+    checked = 0
+    for i, ti in enumerate(t):
+        held, st, ce = {}, dict(stock), {c: list(p) for c, p in cells.items()}
+        skip = False
+        for g in events:
+            if ti >= g["t_opened"]:
+                st.pop(g.get("from_slot"), None)
+                ce.setdefault(g["to_cell"], []).append(g["part"])
+            elif ti >= g["t_close"]:
+                if ti < g["t_closed"] or ti >= g["t_open"]:
+                    skip = True  # fingers closing on / opening from the block: contact by design
+                st.pop(g.get("from_slot"), None)
+                held[g["arm"]] = [g["part"]]
+        if skip:
+            continue
+        fingers = {"r": float(q[i, 14]), "l": float(q[i, 16])}
+        key = (
+            tuple(sorted(st.items())),
+            tuple((c, tuple(p)) for c, p in sorted(ce.items())),
+            tuple(sorted((k, tuple(v)) for k, v in held.items())),
+            tuple(round(f, 5) for f in fingers.values()),
+        )
+        if key not in worlds:
+            worlds[key] = _phase_world(
+                layout, st, ce, held, {a: f for a, f in fingers.items() if a not in held}
+            )
+        scene, ctx = worlds[key]
+        scene.plant.SetPositions(ctx, q[i, :14])
+        query = scene.plant.get_geometry_query_input_port().Eval(ctx)
+        inspector = query.inspector()
+        for pair in query.ComputeSignedDistancePairwiseClosestPoints(0.001):
+            na = scene.plant.GetBodyFromFrameId(inspector.GetFrameId(pair.id_A)).name()
+            nb = scene.plant.GetBodyFromFrameId(inspector.GetFrameId(pair.id_B)).name()
+            touching_support = ("held" in na) != ("held" in nb) and not any(
+                x.startswith(("yumi", "gripper")) for x in (na, nb)
+            )
+            limit = -0.0005 if touching_support else 0.0
+            assert pair.distance > limit, (ti, na, nb, pair.distance)
+        checked += 1
+    assert checked > 0.7 * len(t)  # the rest: fingers closing on / opening from a block
+
+
+def _run(args, cwd=REPO):
+    return subprocess.run(
+        [sys.executable, "-m", "foon_drake", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=600,
+    )
+
+
+def test_bad_input_exit_2(tmp_path, two_step_plan) -> None:
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    r = _run(["motion", str(bad), "-o", str(tmp_path / "o.json"), "--no-progress"])
+    assert r.returncode == 2 and "malformed JSON" in r.stderr and "Traceback" not in r.stderr
+    plan = json.loads(json.dumps(two_step_plan))
+    plan["plan"]["steps"][0]["part"] = "O9"
+    p = tmp_path / "unknown.json"
+    p.write_text(json.dumps(plan))
+    r = _run(["motion", str(p), "-o", str(tmp_path / "o.json"), "--no-progress"])
+    assert (
+        r.returncode == 2
+        and "unknown part 'O9'" in r.stderr
+        and len(r.stderr.strip().splitlines()) == 1
+    )
+    assert not (tmp_path / "o.json").exists()
+
+
+def test_cell_out_of_reach_is_reported(tmp_path, two_step_plan) -> None:
+    text = (REPO / "plans" / "workcell.yaml").read_text()
+    text = text.replace("size: [1.00, 1.20, 0.04]", "size: [2.00, 1.20, 0.04]")
+    text = text.replace("centre_xy: [0.20, 0.0]", "centre_xy: [0.70, 0.0]")
+    text = text.replace("centre_xy: [0.40, 0.0]        # G5", "centre_xy: [1.30, 0.0]        # G5")
+    layout = tmp_path / "far.yaml"
+    layout.write_text(text)
+    plan = tmp_path / "plan.json"
+    one = json.loads(json.dumps(two_step_plan))
+    one["plan"]["steps"] = one["plan"]["steps"][:1]
+    plan.write_text(json.dumps(one))
+    out = tmp_path / "timed.json"
+    r = _run(["motion", str(plan), "-o", str(out), "--layout", str(layout), "--no-progress"])
+    assert r.returncode == 1, r.stderr
+    last = r.stderr.strip().splitlines()[-1]
+    assert "step 1 (pick_place O1 stock->G5) cannot be executed: unreachable" in last
+    assert "Traceback" not in r.stderr
+    data = json.loads(out.read_text())
+    assert not data["ok"] and not data["steps"][0]["valid"]
+    assert all(not c["valid"] for c in data["steps"][0]["candidates"])
+    assert math.isclose(data["total_duration"], 0.0)
+
+
+def test_dual_arm_switch() -> None:
+    """Build O2,O1 in G5, then swap them with both arms: A holds O1 aside, B lifts O2, A puts
+    O1 down, B puts O2 on top."""
+    from foon_drake.motion.planner import plan_motions
+    from foon_drake.workcell.layout import load_layout
+
+    steps = [
+        {"action": "pick_place", "part": "O2", "from": "stock", "to": "G5"},
+        {"action": "pick_place", "part": "O1", "from": "stock", "to": "G5"},
+        {"action": "switch", "at": "G5", "parts": ["O2", "O1"]},
+    ]
+    timed = plan_motions({"task": "swap", "plan": {"steps": steps}}, load_layout(), progress=False)
+    assert timed.ok, timed.failure_line()
+    data = timed.to_json()
+    sw = data["steps"][2]
+    assert sw["arm"] == "both" and sw["at"] == "G5"
+    first, second = sw["grasps"]
+    assert {first["arm"], second["arm"]} == {"r", "l"}
+    assert (first["part"], first["level"], first["to_level"]) == ("O1", 2, 1)
+    assert (second["part"], second["level"], second["to_level"]) == ("O2", 1, 2)
+    assert first["t_closed"] < second["t_close"] < second["t_closed"] < first["t_open"]
+    assert first["t_opened"] < second["t_open"]
+    arms = {s["arm"] for s in sw["segments"]}
+    assert arms == {"right", "left"}
+    assert sw["duration"] == pytest.approx(sum(s["duration"] for s in sw["segments"]), abs=1e-3)
