@@ -83,9 +83,10 @@ def execute_plan(
     config: str | None = None,
     progress: bool = True,
     integrated_weight: float | None = None,
+    timed_doc: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """Trajectories, simulation, recording and plots for one retrieved plan; returns the
-    task's report entry."""
+    """Trajectories (unless ``timed_doc`` already holds them), simulation, recording and
+    plots for one retrieved plan; returns the task's report entry."""
     from foon_drake.execute.config import load_config
     from foon_drake.execute.recording import write_run
     from foon_drake.execute.simulate import run_timed
@@ -96,7 +97,8 @@ def execute_plan(
     layout = load_layout()
     cfg = load_config(config)
     t0 = time.perf_counter()
-    timed_doc = plan_trajectories(plan, layout, progress=progress)
+    if timed_doc is None:
+        timed_doc = plan_trajectories(plan, layout, progress=progress)
     motion_wall = time.perf_counter() - t0
     timed_path = out / f"{task}_timed.json"
     write_text_atomic(timed_path, json.dumps(timed_doc) + "\n")
@@ -183,31 +185,55 @@ def run_goal(
     config: str | None = None,
     progress: bool = True,
 ) -> dict[str, Any]:
-    """learn -> retrieve (and order) -> trajectories -> simulate -> check -> report."""
+    """learn -> retrieve (and order) -> trajectories -> simulate -> check -> report.
+
+    Failure is information: a step the robot cannot execute gets W_SR = 0.01 and retrieval
+    runs again (``foon_drake.motion.replan.plan_executable``) until the best plan the robot
+    can execute is found; the report lists what was penalised and why.
+    """
     from foon_drake.foon.demo import load_goal
     from foon_drake.foon.io import load_and_merge
-    from foon_drake.foon.report import retrieval_json
     from foon_drake.foon.retrieval import retrieve
     from foon_drake.foon.weights import load_weight_table, paper_weights
+    from foon_drake.motion.replan import plan_executable
+    from foon_drake.workcell.layout import load_layout
 
     wall0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     goal = load_goal(goal_path)
     table = load_weight_table(weights) if weights else paper_weights()
     foon = load_and_merge(demos)
-    result = retrieve(foon, goal.state, table, "exact")
-    plan = retrieval_json(goal.task, goal.state, foon, result)
+    first = retrieve(foon, goal.state, table, "exact")
+    if first.plan is None:
+        raise NoPlanError(first.reason or f"no plan for {goal.task}")
+    workers = max(1, min(2, os.cpu_count() or 1))
+    res = plan_executable(
+        foon, goal.state, table, load_layout(), task=goal.task, workers=workers, progress=progress
+    )
+    for label, why in res.penalised.items():
+        sys.stdout.write(f"not executable by the robot, W_SR set to 0.01: {label} ({why})\n")
+    if res.plan_json is None or not res.ok:
+        failed = res.timed.failure_line() if res.timed is not None else "no plan is left"
+        raise NoPlanError(f"no plan of {goal.task} the robot can execute: {failed}")
+    plan = res.plan_json
     write_text_atomic(out / f"{goal.task}_plan.json", json.dumps(plan, indent=1) + "\n")
-    if result.plan is None:
-        raise NoPlanError(result.reason or f"no plan for {goal.task}")
     entry = execute_plan(
-        plan, out, kinematic=kinematic, live=_live(live), config=config, progress=progress
+        plan,
+        out,
+        kinematic=kinematic,
+        live=_live(live),
+        config=config,
+        progress=progress,
+        timed_doc=res.timed.to_json(),
     )
     report = {
         "goal": str(goal_path),
         "demos": list(demos),
         "goal_reached": entry["goal_reached"],
         "reason": entry["reason"],
+        "retrieval_rounds": res.rounds,
+        "penalised_units": res.penalised,
+        "first_plan_integrated_weight": first.plan.integrated_weight,
         "tasks": [entry],
         "wall_seconds": round(time.perf_counter() - wall0, 2),
     }

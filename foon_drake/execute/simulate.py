@@ -437,7 +437,7 @@ def _kinematic(run: _Run, checks, t_end: float, progress: bool, grasps: list[Gra
                     plant.GetJointByName(mimic, run.yumi).position_start(),
                 )
             )
-    attached: dict[str, tuple[str, RigidTransform]] = {}  # block -> (arm, X_TB)
+    attached: dict[str, tuple[GraspEvent, RigidTransform]] = {}  # block -> (grasp, X_TB)
     carried = carried_blocks(run.layout, timed)
     reports: list[GraspReport] = []
     step_checks: list[dict] = []
@@ -460,12 +460,12 @@ def _kinematic(run: _Run, checks, t_end: float, progress: bool, grasps: list[Gra
                 body = run.sd.block_bodies[b]
                 if g.t_grip <= t < g.t_open and b not in attached:
                     x_wt = run.tcp[g.arm].CalcPoseInWorld(ctx)
-                    attached[b] = (g.arm, x_wt.inverse() @ plant.EvalBodyPoseInWorld(ctx, body))
-                elif t >= g.t_open and b in attached and attached[b][0] == g.arm:
-                    del attached[b]
-        for b, (arm, x_tb) in attached.items():
+                    attached[b] = (g, x_wt.inverse() @ plant.EvalBodyPoseInWorld(ctx, body))
+                elif t >= g.t_open and b in attached and attached[b][0] is g:
+                    del attached[b]  # only the grasp that took it lets it go
+        for b, (g, x_tb) in attached.items():
             plant.SetFreeBodyPose(
-                ctx, run.sd.block_bodies[b], run.tcp[arm].CalcPoseInWorld(ctx) @ x_tb
+                ctx, run.sd.block_bodies[b], run.tcp[g.arm].CalcPoseInWorld(ctx) @ x_tb
             )
         root.SetTime(float(t))
         run.log(float(t), ctx, False)

@@ -49,6 +49,38 @@ def test_run_goal_end_to_end_kinematic_preview(tmp_path):
     assert "goal reached" in md and task["html"] in md
 
 
+def test_run_replans_around_a_motion_the_robot_cannot_execute(tmp_path):
+    """Stage 1 (the stacking demos only): the best plan repeats demonstration 1, whose
+    component move the gripper cannot grasp; its W_SR becomes 0.01, retrieval runs again and
+    the robot executes demonstration 2 (with the dual-arm switch) instead."""
+    demos = [str(REPO / "plans" / "demos" / f"stacking_{i}.yaml") for i in (1, 2, 3)]
+    proc = run_cli(
+        "run",
+        str(REPO / "plans" / "tasks" / "stacking.yaml"),
+        "--demos",
+        *demos,
+        "-o",
+        str(tmp_path),
+        "--kinematic",
+        "--no-progress",
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert "W_SR set to 0.01: O1,O2@G1 -[move O1,O2 G1->G5]->" in proc.stdout
+    report = json.loads((tmp_path / "report.json").read_text(encoding="utf-8"))
+    assert report["first_plan_integrated_weight"] == pytest.approx(0.478, abs=0.001)
+    assert report["retrieval_rounds"] == 2
+    assert list(report["penalised_units"]) == ["O1,O2@G1 -[move O1,O2 G1->G5]-> O1,O2@G5"]
+    (task,) = report["tasks"]
+    assert task["goal_reached"]
+    assert [s["action"] for s in task["steps"]] == [
+        "pick_place",
+        "pick_place",
+        "switch",
+        "pick_place",
+    ]
+    assert task["integrated_weight"] == pytest.approx(0.050, abs=0.001)  # Table III, 2nd
+
+
 @pytest.mark.skipif(
     not HAVE_MOTION, reason="the motion level (foon_drake.motion.planner) is missing"
 )
