@@ -131,8 +131,13 @@ def weight_table_yaml(
         )
     return {
         "description": (
-            f"measured by foon-drake measure: W_SR 1 / {UNEXECUTABLE_SR}, W_e = T_ref / T "
-            f"(T_ref = {t_ref:.3f} s, the fastest pick-and-place)"
+            f"measured by foon-drake measure: W_SR 1 / {UNEXECUTABLE_SR}, "
+            + (
+                "W_e = exp(-T / tau), tau = T_ref / ln(1 / 0.95)"
+                if mapping == "exp"
+                else "W_e = T_ref / T"
+            )
+            + f" (T_ref = {t_ref:.3f} s, the fastest pick-and-place)"
             if t_ref
             else "measured"
         ),

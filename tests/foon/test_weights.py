@@ -73,3 +73,21 @@ def test_bad_weight_tables(tmp_path, edit, message):
     ) as exc:
         load_weight_table(path)
     assert str(path) in str(exc.value)
+
+
+def test_shipped_measured_table_moves_the_stage1_optimum(stage_foons, goals):
+    """plans/weights/measured.yaml (written by `foon-drake measure` on the YuMi): the
+    component move of stacking demo 1 cannot be grasped (W_SR 0.01), the dual-arm switch of
+    demo 2 takes 8.8 s but is executable, so stage 1's optimum becomes demo 2."""
+    from foon_drake.foon.retrieval import retrieve
+
+    measured = load_weight_table(PLANS / "weights" / "measured.yaml")
+    plan = retrieve(stage_foons[1], goals["stacking"], measured).plan
+    assert [u.motion.action.value for u in plan.units] == [
+        "pick_place",
+        "pick_place",
+        "switch",
+        "pick_place",
+    ]
+    assert all(s.weight.success_rate == 1.0 for s in plan.steps)
+    assert "measured.yaml" in plan.steps[2].weight.source
