@@ -21,7 +21,7 @@ robot:
   home_deg:
     r: [0, -130, -135, 30, 0, 40, 0]
     l: [0, -130, 135, 30, 0, 40, 0]
-  home_finger_opening: 0.025    # each finger's travel at home: jaw open 50 mm
+  home_finger_opening: 0.0195   # each finger 19.5 mm open at home: jaw 39 mm, 7 mm each side of a block
 
 # The 3x3 grid: G1 G2 G3 is the row nearest the robot, G7 G8 G9 the farthest; in each row the
 # numbers grow from the robot's right (-y) to its left (+y).  G5 is the centre, on the
@@ -36,11 +36,11 @@ grid:
 # contact experiments of design/drake-notes.md).  ``pips`` dots on the top face make the label
 # visible in Meshcat; the label is the number printed on the real blocks.
 part_types:
-  O1: {size: [0.036, 0.036, 0.036], mass: 0.050, colour: [0.85, 0.15, 0.15, 1.0], label: "1", pips: 1}
-  O2: {size: [0.036, 0.036, 0.036], mass: 0.050, colour: [0.15, 0.40, 0.85, 1.0], label: "2", pips: 2}
-  O3: {size: [0.036, 0.036, 0.036], mass: 0.050, colour: [0.15, 0.65, 0.25, 1.0], label: "3", pips: 3}
-  O4: {size: [0.036, 0.036, 0.036], mass: 0.050, colour: [0.95, 0.60, 0.10, 1.0], label: "4", pips: 4}
-  O5: {size: [0.036, 0.036, 0.036], mass: 0.050, colour: [0.55, 0.25, 0.70, 1.0], label: "5", pips: 5}
+  O1: {size: [0.025, 0.025, 0.025], mass: 0.050, colour: [0.85, 0.15, 0.15, 1.0], label: "1", pips: 1}
+  O2: {size: [0.025, 0.025, 0.025], mass: 0.050, colour: [0.15, 0.40, 0.85, 1.0], label: "2", pips: 2}
+  O3: {size: [0.025, 0.025, 0.025], mass: 0.050, colour: [0.15, 0.65, 0.25, 1.0], label: "3", pips: 3}
+  O4: {size: [0.025, 0.025, 0.025], mass: 0.050, colour: [0.95, 0.60, 0.10, 1.0], label: "4", pips: 4}
+  O5: {size: [0.025, 0.025, 0.025], mass: 0.050, colour: [0.55, 0.25, 0.70, 1.0], label: "5", pips: 5}
 
 # The stock zone: two rows of three slots on each side of the grid (70 mm apart), slots 1-6 on
 # the robot's right (picked by the right arm), 7-12 on its left (left arm).  Each side holds

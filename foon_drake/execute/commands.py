@@ -45,6 +45,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--demos", nargs="+", required=True, metavar="DEMO")
     p.add_argument("-o", "--output-dir", default="run_out")
     p.add_argument("--weights", help="weight table (default plans/weights/paper.yaml)")
+    p.add_argument("--layout", help="workcell YAML (default plans/workcell.yaml)")
     p.add_argument("--kinematic", action="store_true", help="playback instead of physics")
     p.add_argument("--meshcat", action="store_true", help="live Meshcat view on localhost")
     p.add_argument("--config", help="simulation YAML (default plans/simulation.yaml)")
@@ -125,6 +126,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         args.demos,
         Path(args.output_dir),
         weights=args.weights,
+        layout=args.layout,
         kinematic=args.kinematic,
         live=args.meshcat,
         config=args.config,

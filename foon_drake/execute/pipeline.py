@@ -84,6 +84,7 @@ def execute_plan(
     progress: bool = True,
     integrated_weight: float | None = None,
     timed_doc: dict[str, Any] | None = None,
+    layout_path: str | None = None,
 ) -> dict[str, Any]:
     """Trajectories (unless ``timed_doc`` already holds them), simulation, recording and
     plots for one retrieved plan; returns the task's report entry."""
@@ -94,7 +95,7 @@ def execute_plan(
     from foon_drake.workcell.layout import load_layout
 
     task = plan["task"]
-    layout = load_layout()
+    layout = load_layout(layout_path) if layout_path else load_layout()
     cfg = load_config(config)
     t0 = time.perf_counter()
     if timed_doc is None:
@@ -180,6 +181,7 @@ def run_goal(
     out: Path,
     *,
     weights: str | None = None,
+    layout: str | None = None,
     kinematic: bool = False,
     live: bool = False,
     config: str | None = None,
@@ -207,8 +209,9 @@ def run_goal(
     if first.plan is None:
         raise NoPlanError(first.reason or f"no plan for {goal.task}")
     workers = max(1, min(2, os.cpu_count() or 1))
+    cell = load_layout(layout) if layout else load_layout()
     res = plan_executable(
-        foon, goal.state, table, load_layout(), task=goal.task, workers=workers, progress=progress
+        foon, goal.state, table, cell, task=goal.task, workers=workers, progress=progress
     )
     for label, why in res.penalised.items():
         sys.stdout.write(f"not executable by the robot, W_SR set to 0.01: {label} ({why})\n")
@@ -225,6 +228,7 @@ def run_goal(
         config=config,
         progress=progress,
         timed_doc=res.timed.to_json(),
+        layout_path=layout,
     )
     report = {
         "goal": str(goal_path),

@@ -185,7 +185,8 @@ class _Run:
         x_wt = self.tcp[g.arm].CalcPoseInWorld(ctx)
         x_wb = self.plant.EvalBodyPoseInWorld(ctx, self.sd.block_bodies[block])
         h = self.layout.part_type(g.part).size[2]
-        expected = np.array([0.0, 0.0, -(grasp_depth(self.layout, g.part) - h / 2)])
+        depth = grasp_depth(self.layout, g.part, g.riders)
+        expected = np.array([0.0, 0.0, -(depth - h / 2)])
         return float(np.linalg.norm((x_wt.inverse() @ x_wb).translation() - expected))
 
     def finger_forces(self, ctx, arm: str, block: str) -> list[float]:

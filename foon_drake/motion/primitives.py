@@ -38,6 +38,7 @@ from foon_drake.workcell.grasps import cell_grasps, slot_grasps, tcp_rotation_to
 from foon_drake.workcell.layout import ARMS, Workcell
 from foon_drake.workcell.model import FINGER_STROKE, arm_limits
 from foon_drake.workcell.reach import solve_tcp_ik
+from foon_drake.workcell.scene import MIN_GRIP_DEPTH, grasp_depth
 
 ARM_NAMES = {"r": "right", "l": "left"}
 
@@ -245,21 +246,25 @@ def transfer_candidates(
                 continue  # the workcell file assigns every stock slot to the nearer arm
             where = f"slot {slot}" if slot is not None else f"{cell} level {level}"
             name0 = f"{ARM_NAMES[arm]} arm, {where}"
-            if cell is not None and len(parts) > 1:
+            riders = parts[1:]
+            depth = grasp_depth(layout, grasped, riders)
+            if depth < MIN_GRIP_DEPTH:
+                above = sum(layout.part_type(r).size[2] for r in riders)
                 bad.append(
                     Infeasible(
                         name0,
                         arm,
-                        "unreachable: a top-down grasp of the bottom part collides with the "
-                        f"{len(parts) - 1} part(s) on it "
-                        "(the gripper housing would be inside them)",
+                        f"unreachable: the fingers cannot grasp {grasped} under the "
+                        f"{len(riders)} part(s) on it ({above * 1000:.0f} mm high): the "
+                        f"gripper housing would be inside them (grip depth "
+                        f"{depth * 1000:.0f} mm < {MIN_GRIP_DEPTH * 1000:.0f} mm)",
                     )
                 )
                 continue
             grasps = (
                 slot_grasps(layout, slot)
                 if slot is not None
-                else cell_grasps(layout, cell, level, grasped, below)
+                else cell_grasps(layout, cell, level, grasped, below, riders)
             )
             picks = []
             for g in grasps:
@@ -284,7 +289,7 @@ def transfer_candidates(
             w_ik_place = WorldSpec(tuple(removed))
             w_held = WorldSpec(tuple(removed), {arm: list(parts)})
             places = []
-            for g in cell_grasps(layout, step.target, dst_level, grasped, dst_below):
+            for g in cell_grasps(layout, step.target, dst_level, grasped, dst_below, riders):
                 q_pre = ik.solve(w_ik_place, arm, g.X_WPre, q0)
                 if q_pre is None:
                     continue

@@ -17,7 +17,12 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
 from foon_drake.workcell.layout import MAX_BLOCK_WIDTH, Workcell
-from foon_drake.workcell.scene import block_pose_in_cell, block_pose_in_slot, grasp_depth
+from foon_drake.workcell.scene import (
+    MIN_GRIP_DEPTH,
+    block_pose_in_cell,
+    block_pose_in_slot,
+    grasp_depth,
+)
 
 
 @dataclass(frozen=True)
@@ -41,11 +46,18 @@ def block_yaw(x_wb: RigidTransform) -> float:
 
 
 def top_down_grasps(
-    layout: Workcell, x_wb: RigidTransform, part: str, yaws: Sequence[float] | None = None
+    layout: Workcell,
+    x_wb: RigidTransform,
+    part: str,
+    yaws: Sequence[float] | None = None,
+    riders: Sequence[str] = (),
 ) -> list[Grasp]:
-    """Grasps of a ``part`` block whose centre is at ``x_wb`` (upright)."""
+    """Grasps of a ``part`` block whose centre is at ``x_wb`` (upright), with ``riders``
+    standing on it (none if the fingers cannot hold it under them)."""
     pt = layout.part_type(part)
-    depth = grasp_depth(layout, part)
+    depth = grasp_depth(layout, part, riders)
+    if depth < MIN_GRIP_DEPTH:
+        return []
     centre = x_wb.translation()
     base_yaw = block_yaw(x_wb)
     out = []
@@ -73,7 +85,14 @@ def slot_grasps(layout: Workcell, slot: int) -> list[Grasp]:
 
 
 def cell_grasps(
-    layout: Workcell, cell: str, level: int, part: str, below: Sequence[str] | None = None
+    layout: Workcell,
+    cell: str,
+    level: int,
+    part: str,
+    below: Sequence[str] | None = None,
+    riders: Sequence[str] = (),
 ) -> list[Grasp]:
-    """Grasps (or placements) of a ``part`` block at stack ``level`` in ``cell``."""
-    return top_down_grasps(layout, block_pose_in_cell(layout, cell, level, part, below), part)
+    """Grasps (or placements) of a ``part`` block at stack ``level`` in ``cell``, with
+    ``riders`` standing on it."""
+    pose = block_pose_in_cell(layout, cell, level, part, below)
+    return top_down_grasps(layout, pose, part, riders=riders)

@@ -143,11 +143,20 @@ def stack_blocks(
     ]
 
 
-def grasp_depth(layout: Workcell, part: str) -> float:
-    """How far below the block top the TCP (between the fingertips) goes for a grasp."""
+MIN_GRIP_DEPTH = 0.008  # the finger pads must hold at least this much of the grasped block
+
+
+def grasp_depth(layout: Workcell, part: str, riders: Sequence[str] = ()) -> float:
+    """How far below the block top the TCP (between the fingertips) goes for a grasp.
+
+    ``riders`` are the parts standing on the grasped block (a carried component): the
+    fingers straddle them, so the gripper housing must stay above their top and the grasp
+    gets shallower. A depth under :data:`MIN_GRIP_DEPTH` means the grasp is impossible.
+    """
     h = layout.part_type(part).size[2]
     g = layout.grasp
-    return min(h - g.tip_clearance, FINGER_LENGTH - g.housing_clearance)
+    above = sum(layout.part_type(r).size[2] for r in riders)
+    return min(h - g.tip_clearance, FINGER_LENGTH - g.housing_clearance - above)
 
 
 # --------------------------------------------------------------------------------------------
@@ -426,7 +435,7 @@ def _add_held(
     names = []
     # Block centre in the TCP frame: TCP z points down (away from the gripper), so "up" is -z.
     first = layout.part_type(parts[0]).size[2]
-    z = -(grasp_depth(layout, parts[0]) - first / 2)
+    z = -(grasp_depth(layout, parts[0], parts[1:]) - first / 2)
     for i, part in enumerate(parts):
         h = layout.part_type(part).size[2]
         if i > 0:

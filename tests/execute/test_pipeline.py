@@ -50,23 +50,29 @@ def test_run_goal_end_to_end_kinematic_preview(tmp_path):
 
 
 def test_run_replans_around_a_motion_the_robot_cannot_execute(tmp_path):
-    """Stage 1 (the stacking demos only): the best plan repeats demonstration 1, whose
-    component move the gripper cannot grasp; its W_SR becomes 0.01, retrieval runs again and
-    the robot executes demonstration 2 (with the dual-arm switch) instead."""
+    """Stage 1 (the stacking demos only) on a workcell with 36 mm blocks: the best plan
+    repeats demonstration 1, whose component move the fingers cannot reach under; its W_SR
+    becomes 0.01, retrieval runs again and the robot executes demonstration 2 (with the
+    dual-arm switch) instead."""
+    from tests.motion.conftest import write_big_block_layout
+
+    layout = write_big_block_layout(tmp_path)
     demos = [str(REPO / "plans" / "demos" / f"stacking_{i}.yaml") for i in (1, 2, 3)]
     proc = run_cli(
         "run",
         str(REPO / "plans" / "tasks" / "stacking.yaml"),
         "--demos",
         *demos,
+        "--layout",
+        str(layout),
         "-o",
-        str(tmp_path),
+        str(tmp_path / "out"),
         "--kinematic",
         "--no-progress",
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "W_SR set to 0.01: O1,O2@G1 -[move O1,O2 G1->G5]->" in proc.stdout
-    report = json.loads((tmp_path / "report.json").read_text(encoding="utf-8"))
+    report = json.loads((tmp_path / "out" / "report.json").read_text(encoding="utf-8"))
     assert report["first_plan_integrated_weight"] == pytest.approx(0.478, abs=0.001)
     assert report["retrieval_rounds"] == 2
     assert list(report["penalised_units"]) == ["O1,O2@G1 -[move O1,O2 G1->G5]-> O1,O2@G5"]
@@ -79,6 +85,32 @@ def test_run_replans_around_a_motion_the_robot_cannot_execute(tmp_path):
         "pick_place",
     ]
     assert task["integrated_weight"] == pytest.approx(0.050, abs=0.001)  # Table III, 2nd
+
+
+def test_component_move_in_physics(tmp_path):
+    """Stage 1 on the shipped workcell: demonstration 1 as the paper's robot executed it
+    (Fig. 10) - O2 on O1 built at G1, the component moved to G5 with O2 loose on top (held
+    only by friction on O1), then O3 - simulated with contact, goal checked."""
+    demos = [str(REPO / "plans" / "demos" / f"stacking_{i}.yaml") for i in (1, 2, 3)]
+    proc = run_cli(
+        "run",
+        str(REPO / "plans" / "tasks" / "stacking.yaml"),
+        "--demos",
+        *demos,
+        "-o",
+        str(tmp_path),
+        "--no-progress",
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    report = json.loads((tmp_path / "report.json").read_text(encoding="utf-8"))
+    assert report["retrieval_rounds"] == 1 and not report["penalised_units"]
+    (task,) = report["tasks"]
+    assert task["mode"].startswith("physics") and task["goal_reached"]
+    assert [s["action"] for s in task["steps"]][2] == "move"
+    assert all(g["held"] for g in task["grasps"])
+    placed = sorted((p["where"], p["part"]) for p in task["parts"] if p["goal_part"])
+    assert placed == [("G5 level 1", "O1"), ("G5 level 2", "O2"), ("G5 level 3", "O3")]
+    assert all(p["position_error_mm"] < 5 for p in task["parts"] if p["goal_part"])
 
 
 @pytest.mark.skipif(

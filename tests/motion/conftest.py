@@ -63,3 +63,22 @@ def timed_two_steps(two_step_plan, tmp_path_factory) -> tuple[dict, dict, int]:
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     return two_step_plan, json.loads(out.read_text()), proc.returncode
+
+
+def write_big_block_layout(folder: Path) -> Path:
+    """The shipped workcell with 36 mm blocks (jaw 50 mm open): a stacked component is then
+    too tall for the fingers to reach under it, so a component move cannot be executed."""
+    import yaml
+
+    tree = yaml.safe_load((REPO / "plans" / "workcell.yaml").read_text())
+    for part in tree["part_types"].values():
+        part["size"] = [0.036, 0.036, 0.036]
+    tree["robot"]["home_finger_opening"] = 0.025
+    path = folder / "workcell_36mm.yaml"
+    path.write_text(yaml.safe_dump(tree))
+    return path
+
+
+@pytest.fixture(scope="session")
+def big_block_layout_path(tmp_path_factory) -> Path:
+    return write_big_block_layout(tmp_path_factory.mktemp("layout"))

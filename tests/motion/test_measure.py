@@ -12,7 +12,7 @@ pytestmark = pytest.mark.drake
 REPO = Path(__file__).resolve().parents[2]
 
 
-def test_measured_table_loads_and_penalises_the_unexecutable() -> None:
+def test_measured_table_loads_and_penalises_the_unexecutable(big_block_layout_path) -> None:
     from foon_drake.foon.graph import Foon
     from foon_drake.foon.io import load_and_merge
     from foon_drake.foon.weights import parse_weight_table
@@ -27,7 +27,7 @@ def test_measured_table_loads_and_penalises_the_unexecutable() -> None:
     wanted = {"pick_place O1 stock->G1", "move O1,O2 G1->G5"}
     units = [u for u in foon.units if u.motion.label in wanted]
     assert len(units) == 2
-    ms = measure_units(Foon.from_units(units), load_layout())
+    ms = measure_units(Foon.from_units(units), load_layout(big_block_layout_path))
     by_label = {m.unit.motion.label: m for m in ms}
     assert by_label["pick_place O1 stock->G1"].ok
     assert not by_label["move O1,O2 G1->G5"].ok

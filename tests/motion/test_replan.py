@@ -10,7 +10,7 @@ pytestmark = pytest.mark.drake
 REPO = Path(__file__).resolve().parents[2]
 
 
-def test_plan_executable_replans_around_a_component_move() -> None:
+def test_plan_executable_replans_around_a_component_move(big_block_layout_path) -> None:
     from foon_drake.foon.io import load_and_merge
     from foon_drake.foon.model import AssemblyState
     from foon_drake.foon.weights import UnitWeight, paper_weights
@@ -20,10 +20,11 @@ def test_plan_executable_replans_around_a_component_move() -> None:
     foon = load_and_merge(sorted((REPO / "plans" / "demos").glob("*.yaml")))
     goal = AssemblyState.from_mapping({"G5": ("O1", "O2")})
     # Make the direct route look worse, so the task level first prefers building O1,O2
-    # elsewhere and moving the component to G5 (which a top-down grasp cannot do).
+    # elsewhere and moving the component to G5 (which a top-down grasp cannot do with
+    # 36 mm blocks).
     direct = next(u for u in foon.units if u.motion.label == "pick_place O2 stock->G5 onto O1")
     weights = paper_weights().with_unit_weights({direct: UnitWeight(0.5, 0.95, "test")})
-    result = plan_executable(foon, goal, weights, load_layout(), task="t")
+    result = plan_executable(foon, goal, weights, load_layout(big_block_layout_path), task="t")
     assert result.ok, result.penalised
     # both component routes (built in G1 or in G4) fail, then the direct route is kept
     assert result.rounds == len(result.penalised) + 1 >= 2

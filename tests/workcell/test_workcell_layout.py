@@ -46,7 +46,8 @@ def test_each_side_holds_the_task_parts(layout):
 
 def test_level_height(layout):
     assert layout.level_height(1, []) == 0.0
-    assert layout.level_height(3, ["O1", "O2"]) == pytest.approx(0.072)
+    h = layout.part_type("O1").size[2]
+    assert layout.level_height(3, ["O1", "O2"]) == pytest.approx(2 * h)
     with pytest.raises(ValueError):
         layout.level_height(4, ["O1"] * 3)
 

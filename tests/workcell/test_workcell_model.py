@@ -183,13 +183,12 @@ def test_frames_and_tcp(scene, layout):
 def test_block_poses(layout):
     from foon_drake.workcell.scene import block_pose_in_cell, block_pose_in_slot
 
+    h = layout.part_type("O2").size[2]
     x = block_pose_in_slot(layout, 3)
-    assert np.allclose(x.translation(), [0.47, -0.20, layout.bench_top + 0.018])
+    assert np.allclose(x.translation(), [0.47, -0.20, layout.bench_top + h / 2])
     for level in (1, 2, 3):
         x = block_pose_in_cell(layout, "G5", level, "O2")
-        assert np.allclose(
-            x.translation(), [0.40, 0.0, layout.bench_top + 0.018 + 0.036 * (level - 1)]
-        )
+        assert np.allclose(x.translation(), [0.40, 0.0, layout.bench_top + h / 2 + h * (level - 1)])
 
 
 def test_load_is_fast_and_offline(layout):
@@ -222,9 +221,11 @@ def test_simulation_scene(scene, layout):
         body = plant.GetBodyByName(slot.block_name)
         assert body.is_floating_base_body()
         p = body.EvalPoseInWorld(pc).translation()
-        assert np.allclose(p[:2], slot.xy) and p[2] == pytest.approx(layout.bench_top + 0.018)
+        h = layout.part_type(slot.part).size[2]
+        assert np.allclose(p[:2], slot.xy) and p[2] == pytest.approx(layout.bench_top + h / 2)
     for arm in ("r", "l"):
-        assert plant.GetJointByName(finger_joint_names(arm)[0]).get_translation(pc) == 0.025
+        opening = plant.GetJointByName(finger_joint_names(arm)[0]).get_translation(pc)
+        assert opening == layout.robot.home_finger_opening
 
 
 def test_home_is_collision_free(planning, scene):
@@ -284,13 +285,25 @@ def test_planning_scene_with_held_blocks(layout):
     ctx = plant.CreateDefaultContext()
     held = plant.GetBodyByName("held_l_1_O3").EvalPoseInWorld(ctx)
     tcp = scene.tcp_frame("l").CalcPoseInWorld(ctx)
-    # The TCP is 30 mm below the held block's top face, centred.
+    # The TCP is centred in the held block, grasp_depth below its top face; with O2 riding
+    # on O3 the grasp is shallower, so the housing stays above O2.
+    from foon_drake.workcell.model import FINGER_LENGTH
+    from foon_drake.workcell.scene import grasp_depth
+
+    h = layout.part_type("O3").size[2]
+    depth = grasp_depth(layout, "O3", ["O2"])
+    assert depth == pytest.approx(
+        min(
+            h - layout.grasp.tip_clearance,
+            FINGER_LENGTH - layout.grasp.housing_clearance - layout.part_type("O2").size[2],
+        )
+    )
     offset = tcp.inverse() @ held
-    assert np.allclose(offset.translation(), [0, 0, 0.018 - 0.030], atol=1e-9)
+    assert np.allclose(offset.translation(), [0, 0, h / 2 - depth], atol=1e-9)
     assert math.isclose(
         plant.GetFrameByName("gripper_l_finger_r")
         .CalcPose(ctx, scene.tcp_frame("l"))
         .translation()[0],
-        -0.018,
+        -layout.part_type("O3").size[0] / 2,
         abs_tol=1e-9,
     )

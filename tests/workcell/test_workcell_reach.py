@@ -32,7 +32,8 @@ def test_grasp_poses(layout):
     yaws = sorted(round(math.degrees(g.relative_yaw)) for g in cell_grasps(layout, "G5", 3, "O1"))
     assert yaws == [0, 90, 180, 270]
     top = cell_grasps(layout, "G5", 3, "O1")[0].X_WTcp.translation()[2]
-    assert top == pytest.approx(layout.bench_top + 2 * 0.036 + 0.006)
+    h = layout.part_type("O1").size[2]
+    assert top == pytest.approx(layout.bench_top + 2 * h + layout.grasp.tip_clearance)
 
 
 def test_every_target_is_reachable(table, layout):
