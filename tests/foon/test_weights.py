@@ -75,19 +75,20 @@ def test_bad_weight_tables(tmp_path, edit, message):
     assert str(path) in str(exc.value)
 
 
-def test_shipped_measured_table_moves_the_stage1_optimum(stage_foons, goals):
-    """plans/weights/measured.yaml (written by `foon-drake measure` on the YuMi): the
-    component move of stacking demo 1 cannot be grasped (W_SR 0.01), the dual-arm switch of
-    demo 2 takes 8.8 s but is executable, so stage 1's optimum becomes demo 2."""
+def test_shipped_measured_table(stage_foons, goals):
+    """plans/weights/measured.yaml (written by `foon-drake measure` on the YuMi): every
+    measured unit says where its numbers came from; the paper's optima stay optimal, but the
+    dual-arm switch is far cheaper than the paper's guess (W_e 0.10) and the component move
+    than its 0.85."""
     from foon_drake.foon.retrieval import retrieve
 
     measured = load_weight_table(PLANS / "weights" / "measured.yaml")
-    plan = retrieve(stage_foons[1], goals["stacking"], measured).plan
-    assert [u.motion.action.value for u in plan.units] == [
-        "pick_place",
-        "pick_place",
-        "switch",
-        "pick_place",
-    ]
-    assert all(s.weight.success_rate == 1.0 for s in plan.steps)
-    assert "measured.yaml" in plan.steps[2].weight.source
+    stage1 = retrieve(stage_foons[1], goals["stacking"], measured).plan
+    assert [u.motion.label for u in stage1.units][2] == "move O1,O2 G1->G5"
+    assert all(s.weight.success_rate == 1.0 for s in stage1.steps)
+    assert all("measured.yaml" in s.weight.source for s in stage1.steps)
+    assert stage1.steps[2].weight.efficiency > 0.9
+    shape = retrieve(stage_foons[3], goals["shape"], measured).plan
+    assert len(shape) == 4 and {u.motion.action.value for u in shape.units} == {"pick_place"}
+    switch = next(u for u in stage_foons[1].units if u.motion.label == "switch O2,O1 at G5")
+    assert measured.of(switch).efficiency > 0.5
