@@ -32,9 +32,11 @@ grid:
   line_colour: [0.15, 0.15, 0.15, 1.0]
   numbering: "row 1 (G1-G3) nearest the robot; G1 on the robot's right"
 
-# Blocks: 36 mm cubes (the jaw opens 50 mm: 7 mm each side), beech wood (~50 g each, as in the
-# contact experiments of design/drake-notes.md).  ``pips`` dots on the top face make the label
-# visible in Meshcat; the label is the number printed on the real blocks.
+# Blocks: 25 mm cubes, 50 g each (as in the contact experiments of design/drake-notes.md).  The
+# jaw opens 39 mm at home (7 mm each side).  25 mm lets the 40 mm fingers reach under a part
+# standing on the grasped one, so a component (e.g. O2 on O1) can be moved as the paper's robot
+# did; with 36 mm cubes it cannot (plans/workcell_36mm.yaml).  ``pips`` dots on the top face
+# make the label visible in Meshcat; the label is the number printed on the real blocks.
 part_types:
   O1: {size: [0.025, 0.025, 0.025], mass: 0.050, colour: [0.85, 0.15, 0.15, 1.0], label: "1", pips: 1}
   O2: {size: [0.025, 0.025, 0.025], mass: 0.050, colour: [0.15, 0.40, 0.85, 1.0], label: "2", pips: 2}

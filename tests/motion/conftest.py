@@ -66,16 +66,22 @@ def timed_two_steps(two_step_plan, tmp_path_factory) -> tuple[dict, dict, int]:
 
 
 def write_big_block_layout(folder: Path) -> Path:
-    """The shipped workcell with 36 mm blocks (jaw 50 mm open): a stacked component is then
-    too tall for the fingers to reach under it, so a component move cannot be executed."""
+    """plans/workcell_36mm.yaml (36 mm blocks, jaw 50 mm open): a stacked component is then
+    too tall for the fingers to reach under it, so a component move cannot be executed.
+    Copied into ``folder`` to check that the variant still differs from the shipped workcell
+    only there."""
     import yaml
 
-    tree = yaml.safe_load((REPO / "plans" / "workcell.yaml").read_text())
-    for part in tree["part_types"].values():
-        part["size"] = [0.036, 0.036, 0.036]
-    tree["robot"]["home_finger_opening"] = 0.025
+    variant = REPO / "plans" / "workcell_36mm.yaml"
+    a = yaml.safe_load(variant.read_text())
+    b = yaml.safe_load((REPO / "plans" / "workcell.yaml").read_text())
+    for tree in (a, b):
+        tree["robot"].pop("home_finger_opening")
+        for part in tree["part_types"].values():
+            part.pop("size")
+    assert a == b, "plans/workcell_36mm.yaml drifted from plans/workcell.yaml"
     path = folder / "workcell_36mm.yaml"
-    path.write_text(yaml.safe_dump(tree))
+    path.write_text(variant.read_text())
     return path
 
 
