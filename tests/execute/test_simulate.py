@@ -41,7 +41,7 @@ def test_paper_step_is_built_in_physics(one_step_sim):
 
 
 def test_wrong_grasp_height_fails_naming_part_and_step(layout, tmp_path):
-    # TCP 35 mm too high: the fingertips close 5 mm above the block.
+    # TCP 35 mm too high: the fingertips close 16 mm above the block (grasp depth 19 mm).
     doc = fixture_timed(layout, [Move(1, "G5", 1, "r", grasp_offset=0.035)], task="bad_grasp")
     timed = write_json(tmp_path / "bad.json", doc)
     proc = run_cli("simulate", str(timed), "-o", str(tmp_path / "out"), "--no-progress")
