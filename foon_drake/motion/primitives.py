@@ -127,6 +127,63 @@ def _closed(layout: Workcell, part: str) -> float:
     return layout.part_type(part).size[0] / 2
 
 
+def _pick_ops(
+    layout: Workcell,
+    arm: str,
+    q_pre: np.ndarray,
+    q_grasp: np.ndarray,
+    world: WorldSpec,
+    world_held: WorldSpec,
+    part: str,
+    touching: frozenset[str],
+    carry: bool = False,
+) -> list[Op]:
+    """Approach above, descend, close on ``part``, lift (``touching``: the held block and its
+    support, in contact as the lift starts): the first half of every manipulation."""
+    return [
+        Op(arm, "free", q_pre, world, "approach"),
+        Op(arm, "line", q_grasp, world, "descend"),
+        Op(
+            arm,
+            "grip",
+            q_grasp,
+            world,
+            "close",
+            finger_from=_open(layout),
+            finger_to=_closed(layout, part),
+        ),
+        Op(arm, "line", q_pre, world_held, "lift", frozenset({touching}), carry=carry),
+    ]
+
+
+def _place_ops(
+    layout: Workcell,
+    arm: str,
+    q_pre: np.ndarray,
+    q_place: np.ndarray,
+    world_held: WorldSpec,
+    world_after: WorldSpec,
+    part: str,
+    touching: frozenset[str],
+    carry: bool = False,
+) -> list[Op]:
+    """Put down (``touching``: the held block and where it lands), open, retreat: the
+    second half of every manipulation."""
+    return [
+        Op(arm, "line", q_place, world_held, "put down", frozenset({touching}), carry=carry),
+        Op(
+            arm,
+            "grip",
+            q_place,
+            world_after,
+            "open",
+            finger_from=_closed(layout, part),
+            finger_to=_open(layout),
+        ),
+        Op(arm, "line", q_pre, world_after, "retreat"),
+    ]
+
+
 def held_name(arm: str, index: int, part: str) -> str:
     return f"held_{arm}_{index + 1}_{part}"
 
@@ -326,55 +383,34 @@ def transfer_candidates(
             for gp, qa, qg in picks:
                 for gd, qb, qp in places:
                     for via in vias:
-                        ops = [
-                            Op(arm, "free", qa, w0, "approach"),
-                            Op(arm, "line", qg, w0, "descend"),
-                            Op(
-                                arm,
-                                "grip",
-                                qg,
-                                w0,
-                                "close",
-                                finger_from=_open(layout),
-                                finger_to=_closed(layout, grasped),
-                            ),
-                            Op(
-                                arm,
-                                "line",
-                                qa,
-                                w_held,
-                                "lift",
-                                frozenset({frozenset({hb, src_support})}),
-                                carry=carry,
-                            ),
-                        ]
+                        ops = _pick_ops(
+                            layout,
+                            arm,
+                            qa,
+                            qg,
+                            w0,
+                            w_held,
+                            grasped,
+                            frozenset({hb, src_support}),
+                            carry,
+                        )
                         if via is not None:
                             qv = qa.copy()
                             qv[_limits(arm)[2]] = via.q
                             ops.append(Op(arm, "free", qv, w_held, f"via {via.name}", carry=carry))
-                        ops += [
-                            Op(arm, "free", qb, w_held, "transfer", carry=carry),
-                            Op(
-                                arm,
-                                "line",
-                                qp,
-                                w_held,
-                                "put down",
-                                frozenset({frozenset({hb, dst_support})}),
-                                carry=carry,
-                            ),
-                            Op(
-                                arm,
-                                "grip",
-                                qp,
-                                w_after,
-                                "open",
-                                finger_from=_closed(layout, grasped),
-                                finger_to=_open(layout),
-                            ),
-                            Op(arm, "line", qb, w_after, "retreat"),
-                            Op(arm, "free", q0.copy(), w_after, "return"),
-                        ]
+                        ops.append(Op(arm, "free", qb, w_held, "transfer", carry=carry))
+                        ops += _place_ops(
+                            layout,
+                            arm,
+                            qb,
+                            qp,
+                            w_held,
+                            w_after,
+                            grasped,
+                            frozenset({hb, dst_support}),
+                            carry,
+                        )
+                        ops.append(Op(arm, "free", q0.copy(), w_after, "return"))
                         src = (
                             {"from_slot": slot}
                             if slot is not None
@@ -483,28 +519,17 @@ def switch_candidates(
             )
             continue
         hb_a = held_name(a_arm, 0, upper)
-        ops += [
-            Op(a_arm, "free", qa_pre, w0, "approach"),
-            Op(a_arm, "line", qa_g, w0, "descend"),
-            Op(
-                a_arm,
-                "grip",
-                qa_g,
-                w0,
-                "close",
-                finger_from=_open(layout),
-                finger_to=_closed(layout, upper),
-            ),
-            Op(
-                a_arm,
-                "line",
-                qa_pre,
-                wa,
-                "lift",
-                frozenset({frozenset({hb_a, cell_block_name(cell, n - 1, lower)})}),
-            ),
-            Op(a_arm, "free", qa_hold, wa, "hold aside"),
-        ]
+        ops += _pick_ops(
+            layout,
+            a_arm,
+            qa_pre,
+            qa_g,
+            w0,
+            wa,
+            upper,
+            frozenset({hb_a, cell_block_name(cell, n - 1, lower)}),
+        )
+        ops.append(Op(a_arm, "free", qa_hold, wa, "hold aside"))
         close_a = 2
         # B lifts the lower part
         wb_ik = WorldSpec(rest_n, {a_arm: [upper]})
@@ -535,28 +560,17 @@ def switch_candidates(
             continue
         hb_b = held_name(b_arm, 0, lower)
         close_b = len(ops) + 2
-        ops += [
-            Op(b_arm, "free", qb_pre, wb_ik, "approach"),
-            Op(b_arm, "line", qb_g, wb_ik, "descend"),
-            Op(
-                b_arm,
-                "grip",
-                qb_g,
-                wb_ik,
-                "close",
-                finger_from=_open(layout),
-                finger_to=_closed(layout, lower),
-            ),
-            Op(
-                b_arm,
-                "line",
-                qb_pre,
-                wab,
-                "lift",
-                frozenset({frozenset({hb_b, _support(cell, n - 1, below)})}),
-            ),
-            Op(b_arm, "free", qb_hold, wab, "hold aside"),
-        ]
+        ops += _pick_ops(
+            layout,
+            b_arm,
+            qb_pre,
+            qb_g,
+            wb_ik,
+            wab,
+            lower,
+            frozenset({hb_b, _support(cell, n - 1, below)}),
+        )
+        ops.append(Op(b_arm, "free", qb_hold, wab, "hold aside"))
         # A puts the upper part where the lower one stood
         wa_ik = WorldSpec(rest_n1, {b_arm: [lower]})
         pa = first(wa_ik, a_arm, cell_grasps(layout, cell, n - 1, upper, below), qb_hold)
@@ -570,27 +584,17 @@ def switch_candidates(
         mid.cells[cell] = [*below, upper]
         w_mid = WorldSpec(tuple(mid.blocks(layout)), {b_arm: [lower]})
         open_a = len(ops) + 2
-        ops += [
-            Op(a_arm, "free", qa2_pre, wab, "to the stack"),
-            Op(
-                a_arm,
-                "line",
-                qa2_p,
-                wab,
-                "put down",
-                frozenset({frozenset({hb_a, _support(cell, n - 1, below)})}),
-            ),
-            Op(
-                a_arm,
-                "grip",
-                qa2_p,
-                w_mid,
-                "open",
-                finger_from=_closed(layout, upper),
-                finger_to=_open(layout),
-            ),
-            Op(a_arm, "line", qa2_pre, w_mid, "retreat"),
-        ]
+        ops.append(Op(a_arm, "free", qa2_pre, wab, "to the stack"))
+        ops += _place_ops(
+            layout,
+            a_arm,
+            qa2_pre,
+            qa2_p,
+            wab,
+            w_mid,
+            upper,
+            frozenset({hb_a, _support(cell, n - 1, below)}),
+        )
         q_a_home = state.q.copy()
         q_a_home[_limits(b_arm)[2]] = qb_hold[_limits(b_arm)[2]]
         ops.append(Op(a_arm, "free", q_a_home, w_mid, "return"))
@@ -609,28 +613,18 @@ def switch_candidates(
         end.cells[cell] = [*below, upper, lower]
         w_end = WorldSpec(tuple(end.blocks(layout)))
         open_b = len(ops) + 2
-        ops += [
-            Op(b_arm, "free", qb2_pre, w_mid, "to the stack"),
-            Op(
-                b_arm,
-                "line",
-                qb2_p,
-                w_mid,
-                "put down",
-                frozenset({frozenset({hb_b, cell_block_name(cell, n - 1, upper)})}),
-            ),
-            Op(
-                b_arm,
-                "grip",
-                qb2_p,
-                w_end,
-                "open",
-                finger_from=_closed(layout, lower),
-                finger_to=_open(layout),
-            ),
-            Op(b_arm, "line", qb2_pre, w_end, "retreat"),
-            Op(b_arm, "free", state.q.copy(), w_end, "return"),
-        ]
+        ops.append(Op(b_arm, "free", qb2_pre, w_mid, "to the stack"))
+        ops += _place_ops(
+            layout,
+            b_arm,
+            qb2_pre,
+            qb2_p,
+            w_mid,
+            w_end,
+            lower,
+            frozenset({hb_b, cell_block_name(cell, n - 1, upper)}),
+        )
+        ops.append(Op(b_arm, "free", state.q.copy(), w_end, "return"))
         events = [
             GraspEvent(
                 a_arm, [upper], {"from_cell": cell, "level": n}, cell, n - 1, close_a, open_a
