@@ -115,13 +115,46 @@ def _phase_world(layout, stock, cells, held, fingers):
     return scene, scene.plant.GetMyMutableContextFromRoot(ctx)
 
 
-def test_independent_recheck_of_timed_json(timed_two_steps) -> None:
-    """Re-check the output from TIMED.json alone: limits by finite differences, collisions in
-    scenes rebuilt from the grasp events (not the planner's scenes or checker)."""
+def _world_at(timed: dict, ti: float):
+    """(stock, cells, held, in_grip_transition) at time ``ti``, replayed from the grasp events
+    alone: a grasp takes its parts from a slot or from the top of a cell's stack when the
+    fingers start closing, and puts them on the target stack when they have opened."""
+    stock = {int(k): p for k, p in timed["initial_stock"].items()}
+    cells: dict[str, list[str]] = {}
+    held: dict[str, list[str]] = {}
+    transition = False
+    events = []
+    for s in timed["steps"]:
+        for g in s["grasps"]:
+            events += [(g["t_close"], 0, g), (g["t_opened"], 1, g)]
+            if g["t_close"] <= ti < g["t_closed"] or g["t_open"] <= ti < g["t_opened"]:
+                transition = True  # fingers closing on / opening from the block: contact
+    for time, kind, g in sorted(events, key=lambda e: (e[0], e[1])):
+        if time > ti:
+            break
+        parts = list(g.get("parts") or [g["part"]])
+        if kind == 0:
+            if "from_slot" in g:
+                assert stock.pop(g["from_slot"]) == parts[0]
+            else:
+                stack = cells[g["from_cell"]]
+                assert stack[g["level"] - 1 :] == parts, (stack, g)
+                del stack[g["level"] - 1 :]
+            held[g["arm"]] = parts
+        else:
+            stack = cells.setdefault(g["to_cell"], [])
+            assert len(stack) + 1 == g["to_level"], (stack, g)
+            stack += parts
+            del held[g["arm"]]
+    return stock, {c: p for c, p in cells.items() if p}, held, transition
+
+
+def recheck_timed(timed: dict) -> int:
+    """Re-check a TIMED.json alone: limits by finite differences, collisions in scenes rebuilt
+    from the grasp events (not the planner's scenes or checker). Returns samples checked."""
     from foon_drake.workcell.layout import load_layout
     from foon_drake.workcell.model import arm_limits
 
-    _plan, timed, _ = timed_two_steps
     layout = load_layout(REPO / timed["layout"])
     names = timed["trajectory"]["joint_names"]
     t = np.array(timed["trajectory"]["t"])
@@ -140,25 +173,11 @@ def test_independent_recheck_of_timed_json(timed_two_steps) -> None:
     a = np.diff(v, axis=0) / dt[1:]
     assert np.max(np.abs(v) / vmax) <= 1.01
     assert np.max(np.abs(a[:-1]) / amax) <= 1.01  # the last interval is shorter than 10 ms
-    # collisions: the world at every sample from the grasp events
-    stock = {int(k): p for k, p in timed["initial_stock"].items()}
-    cells: dict[str, list[str]] = {}
-    events = [g for s in timed["steps"] for g in s["grasps"]]
     worlds = {}
     checked = 0
     for i, ti in enumerate(t):
-        held, st, ce = {}, dict(stock), {c: list(p) for c, p in cells.items()}
-        skip = False
-        for g in events:
-            if ti >= g["t_opened"]:
-                st.pop(g.get("from_slot"), None)
-                ce.setdefault(g["to_cell"], []).append(g["part"])
-            elif ti >= g["t_close"]:
-                if ti < g["t_closed"] or ti >= g["t_open"]:
-                    skip = True  # fingers closing on / opening from the block: contact by design
-                st.pop(g.get("from_slot"), None)
-                held[g["arm"]] = [g["part"]]
-        if skip:
+        st, ce, held, transition = _world_at(timed, float(ti))
+        if transition:
             continue
         fingers = {"r": float(q[i, 14]), "l": float(q[i, 16])}
         key = (
@@ -185,6 +204,39 @@ def test_independent_recheck_of_timed_json(timed_two_steps) -> None:
             assert pair.distance > limit, (ti, na, nb, pair.distance)
         checked += 1
     assert checked > 0.7 * len(t)  # the rest: fingers closing on / opening from a block
+    return checked
+
+
+def test_independent_recheck_of_timed_json(timed_two_steps) -> None:
+    _plan, timed, _ = timed_two_steps
+    assert recheck_timed(timed) > 0
+
+
+def test_independent_recheck_of_component_and_switch_plans(tmp_path) -> None:
+    """Stage 1's demonstration 1 (a component move) and 2 (a dual-arm switch), planned by the
+    CLI and re-checked the same way: the held component and the part held aside are in the
+    rebuilt scenes."""
+    for demo in ("stacking_1", "stacking_2"):
+        plan = _run(
+            [
+                "plan",
+                str(REPO / "plans/tasks/stacking.yaml"),
+                "--demos",
+                str(REPO / "plans/demos" / f"{demo}.yaml"),
+                "-o",
+                str(tmp_path / "p.json"),
+            ]
+        )
+        assert plan.returncode == 0, plan.stderr
+        out = tmp_path / f"{demo}_timed.json"
+        proc = _run(
+            ["motion", str(tmp_path / "p.json"), "-o", str(out), "--workers", "2", "--no-progress"]
+        )
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        timed = json.loads(out.read_text())
+        kinds = {s["action"] for s in timed["steps"]}
+        assert ("move" if demo == "stacking_1" else "switch") in kinds
+        assert recheck_timed(timed) > 0
 
 
 def _run(args, cwd=REPO):
