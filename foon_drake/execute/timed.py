@@ -132,6 +132,13 @@ def parse_timed(data: Any, source: str = "<timed>") -> TimedPlanFile:
     """Validate a TIMED.json document already parsed into Python objects."""
     if not isinstance(data, dict):
         raise _fail(source, "top level", "expected a JSON object")
+    if "plan" in data and "steps" not in data:
+        raise _fail(
+            source,
+            "top level",
+            "this is a task plan (foon-drake plan --json), not a TIMED.json: "
+            "run 'foon-drake motion PLAN.json -o TIMED.json' first",
+        )
     fmt = data.get("format", "foon-drake-timed")
     if fmt != "foon-drake-timed":
         raise _fail(source, "format", f"expected 'foon-drake-timed', got {fmt!r}")

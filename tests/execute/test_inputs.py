@@ -123,3 +123,9 @@ def test_cli_bad_input_exits_2(tmp_path):
     doc["trajectory"]["q"] = [[0.0] * 17] * 3
     path.write_text(json.dumps(doc), encoding="utf-8")
     assert main(["simulate", str(path), "-o", str(tmp_path / "o"), "--no-progress"]) == 2
+
+
+def test_a_task_plan_instead_of_a_timed_plan_says_so():
+    plan = {"task": "stacking", "goal": {"G5": ["O1"]}, "plan": {"steps": []}}
+    with pytest.raises(InputError, match=r"not a TIMED\.json: run 'foon-drake motion"):
+        parse_timed(plan, "plan.json")
