@@ -24,7 +24,7 @@ is solved here, so the lower bound of each candidate is known before any optimis
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -219,6 +219,19 @@ class IkSolver:
         )
         return res.q if res.success else None
 
+    def grasp_configurations(
+        self, world: WorldSpec, arm: str, grasps: Sequence, q: np.ndarray
+    ) -> Iterator[tuple]:
+        """(grasp, q_pre, q_grasp) for every grasp whose pre-grasp pose and, seeded from it,
+        grasp pose have collision-free IK in ``world``, in the grasps' order."""
+        for g in grasps:
+            q_pre = self.solve(world, arm, g.X_WPre, q)
+            if q_pre is None:
+                continue
+            q_grasp = self.solve(world, arm, g.X_WTcp, q_pre)
+            if q_grasp is not None:
+                yield g, q_pre, q_grasp
+
 
 def _limits(arm: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     lim = arm_limits(arm)
@@ -323,14 +336,7 @@ def transfer_candidates(
                 if slot is not None
                 else cell_grasps(layout, cell, level, grasped, below, riders)
             )
-            picks = []
-            for g in grasps:
-                q_pre = ik.solve(w0, arm, g.X_WPre, q0)
-                if q_pre is None:
-                    continue
-                q_g = ik.solve(w0, arm, g.X_WTcp, q_pre, seeds=[])
-                if q_g is not None:
-                    picks.append((g, q_pre, q_g))
+            picks = list(ik.grasp_configurations(w0, arm, grasps, q0))
             if not picks:
                 bad.append(
                     Infeasible(
@@ -345,14 +351,8 @@ def transfer_candidates(
             )
             w_ik_place = WorldSpec(tuple(removed))
             w_held = WorldSpec(tuple(removed), {arm: list(parts)})
-            places = []
-            for g in cell_grasps(layout, step.target, dst_level, grasped, dst_below, riders):
-                q_pre = ik.solve(w_ik_place, arm, g.X_WPre, q0)
-                if q_pre is None:
-                    continue
-                q_p = ik.solve(w_ik_place, arm, g.X_WTcp, q_pre, seeds=[])
-                if q_p is not None:
-                    places.append((g, q_pre, q_p))
+            targets = cell_grasps(layout, step.target, dst_level, grasped, dst_below, riders)
+            places = list(ik.grasp_configurations(w_ik_place, arm, targets, q0))
             if not places:
                 bad.append(
                     Infeasible(
@@ -485,15 +485,8 @@ def switch_candidates(
         rest_n1 = tuple(base.blocks(layout, without_cell=(cell, n - 1)))
         fail = None
 
-        def first(world, arm, grasps, q, extra=None):
-            for g in grasps:
-                qp = ik.solve(extra or world, arm, g.X_WPre, q)
-                if qp is None:
-                    continue
-                qg = ik.solve(extra or world, arm, g.X_WTcp, qp)
-                if qg is not None:
-                    return g, qp, qg
-            return None
+        def first(world, arm, grasps, q):
+            return next(ik.grasp_configurations(world, arm, grasps, q), None)
 
         # A lifts the upper part and holds it aside
         ga = first(w0, a_arm, cell_grasps(layout, cell, n, upper, stack[: n - 1]), q)
