@@ -26,7 +26,3 @@ def repo_root() -> Path:
 
 def plans_dir() -> Path:
     return repo_root() / "plans"
-
-
-def models_dir() -> Path:
-    return repo_root() / "models"

@@ -91,7 +91,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from foon_drake.execute.config import load_config
     from foon_drake.execute.recording import write_run
     from foon_drake.execute.simulate import make_meshcat, run_timed
-    from foon_drake.execute.timed import load_timed
+    from foon_drake.motion.timed_json import load_timed
 
     path = Path(args.timed)
     timed = load_timed(path)
@@ -132,8 +132,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         config=args.config,
         progress=not args.no_progress,
     )
-    if not report["goal_reached"]:
-        sys.stderr.write(f"foon-drake: goal not reached: {report['reason']}\n")
+    if not report.goal_reached:
+        sys.stderr.write(f"foon-drake: goal not reached: {report.reason}\n")
         return EXIT_FAILED
     return EXIT_OK
 
@@ -148,11 +148,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         config=args.config,
         progress=not args.no_progress,
     )
-    failed = [t["task"] for t in report["tasks"] if not t["goal_reached"]]
-    if failed:
-        reasons = "; ".join(
-            f"{t['task']}: {t['reason']}" for t in report["tasks"] if not t["goal_reached"]
-        )
-        sys.stderr.write(f"foon-drake: goal not reached: {reasons}\n")
+    if not report.goal_reached:
+        sys.stderr.write(f"foon-drake: goal not reached: {report.reason}\n")
         return EXIT_FAILED
     return EXIT_OK

@@ -30,7 +30,7 @@ from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from foon_drake.execute.config import SimConfig
-from foon_drake.execute.timed import TimedPlanFile
+from foon_drake.motion.timed_json import TimedPlanFile
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import ARMS, arm_joint_names, finger_joint_names
 from foon_drake.workcell.scene import WorkcellModels, add_workcell, make_parser

@@ -18,7 +18,7 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
 from foon_drake.errors import InputError
-from foon_drake.execute.timed import GraspEvent, TimedPlanFile
+from foon_drake.motion.timed_json import GraspEvent, TimedPlanFile
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.scene import block_pose_in_cell, block_pose_in_slot
 

@@ -1,10 +1,12 @@
 """The main job: goal -> learned FOON -> plan -> trajectories -> simulation -> report.
 
-``run_goal`` does it for one goal and a set of demonstrations; ``run_demo`` runs the paper's
-experiment (three stages, Tables I-III, reused from :mod:`foon_drake.foon.experiment`) and
-then builds both optimal plans (stacking, shape constructing) in the physics simulation,
-each from a fresh workcell.  Trajectories come from the motion level
-(``foon_drake.motion.planner.plan_motions``); nothing here invents them.
+:func:`run_task` executes one retrieved plan (motion level, TIMED.json, simulation, recording)
+and returns a typed :class:`TaskRun`; :func:`run_goal` does learn -> retrieve -> re-plan ->
+run for one goal, :func:`run_demo` the paper's experiment (three stages, Tables I-III, then
+both optimal plans built in the physics simulation, each from a fresh workcell).  Both return
+a :class:`Report`.  Rendering is separate: :func:`summary_lines` for the terminal,
+:func:`report_markdown` for report.md, ``to_json`` for report.json - each from the same
+typed result.  Trajectories come from the motion level; nothing here invents them.
 """
 
 from __future__ import annotations
@@ -13,42 +15,183 @@ import json
 import os
 import sys
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from tqdm import tqdm
 
 from foon_drake.atomic import write_text_atomic
-from foon_drake.errors import FoonError, NoPlanError
+from foon_drake.errors import NoPlanError
+from foon_drake.foon.model import AssemblyState
+from foon_drake.motion.steps import MotionStep
 
 TASKS = ("stacking", "shape")
 
 
+@dataclass
+class TaskRun:
+    """One task executed: its timed plan, what the simulation measured, the files written."""
+
+    task: str
+    integrated_weight: float | None
+    timed: Any  # foon_drake.motion.timed_json.TimedPlanFile
+    timed_path: Path
+    sim: Any  # foon_drake.execute.simulate.SimResult
+    files: Any  # foon_drake.execute.recording.RunFiles
+    motion_wall_seconds: float
+    planning_seconds: float | None
+
+    @property
+    def goal_reached(self) -> bool:
+        return self.sim.goal_reached
+
+    @property
+    def reason(self) -> str | None:
+        return self.sim.outcome.reason
+
+    @property
+    def reported_parts(self) -> list:
+        """The goal parts, and every part that is not where it should be."""
+        return [p for p in self.sim.outcome.parts if p.goal_part or not p.ok]
+
+    @property
+    def stock_untouched(self) -> bool:
+        return all(p.ok for p in self.sim.outcome.parts if not p.goal_part)
+
+    def to_json(self) -> dict[str, Any]:
+        sim = self.sim
+        return {
+            "task": self.task,
+            "goal_reached": self.goal_reached,
+            "reason": self.reason,
+            "mode": sim.mode,
+            "integrated_weight": self.integrated_weight,
+            "total_duration": self.timed.total_duration,
+            "planning_seconds": self.planning_seconds,
+            "motion_wall_seconds": round(self.motion_wall_seconds, 2),
+            "simulated_seconds": round(sim.simulated_seconds, 3),
+            "simulation_wall_seconds": round(sim.wall_seconds, 2),
+            "speed_sim_s_per_wall_s": round(sim.speed, 3),
+            "timed": self.timed_path.name,
+            "html": self.files.html.name if self.files.html else None,
+            "png": [p.name for p in self.files.pngs],
+            "result": self.files.result_json.name,
+            "steps": [
+                {
+                    "step": s.index + 1,
+                    "action": s.action.value,
+                    "part": s.part,
+                    "from": s.source,
+                    "to": s.target,
+                    "arm": "both" if len(s.arms) > 1 else (s.arms[0].word if s.arms else None),
+                    "start_time": round(s.start_time, 3),
+                    "duration": round(s.duration, 3),
+                }
+                for s in self.timed.steps
+            ],
+            "parts": [p.to_json() for p in self.reported_parts],
+            "stock_untouched": self.stock_untouched,
+            "grasps": [
+                {
+                    "step": g.step,
+                    "held": g.held,
+                    "offset_mm": g.offset_mm,
+                    "finger_forces_n": g.finger_forces_n,
+                }
+                for g in sim.grasps
+            ],
+            "tracking": [
+                {
+                    "arm": t.arm,
+                    "max_joint_error_deg": t.max_joint_error_deg,
+                    "rms_joint_error_deg": t.rms_joint_error_deg,
+                    "max_tcp_error_mm": t.max_tcp_error_mm,
+                }
+                for t in sim.tracking
+            ],
+        }
+
+
+@dataclass
+class Report:
+    """What ``run`` or ``demo`` did: the tasks run, and how the plan was found."""
+
+    tasks: list[TaskRun]
+    wall_seconds: float
+    tables: str | None = None  # Tables I-III as text (demo)
+    tables_json: dict | None = None
+    tables_seconds: float | None = None
+    goal: str | None = None  # run: the goal file and the demonstrations
+    demos: list[str] = field(default_factory=list)
+    retrieval_rounds: int | None = None
+    penalised_units: dict[str, str] = field(default_factory=dict)
+    first_plan_integrated_weight: float | None = None
+
+    @property
+    def goal_reached(self) -> bool:
+        return all(t.goal_reached for t in self.tasks)
+
+    @property
+    def reason(self) -> str | None:
+        return "; ".join(f"{t.task}: {t.reason}" for t in self.tasks if not t.goal_reached) or None
+
+    def to_json(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"goal_reached": self.goal_reached, "reason": self.reason}
+        if self.goal is not None:
+            out.update(
+                {
+                    "goal": self.goal,
+                    "demos": self.demos,
+                    "retrieval_rounds": self.retrieval_rounds,
+                    "penalised_units": self.penalised_units,
+                    "first_plan_integrated_weight": self.first_plan_integrated_weight,
+                }
+            )
+        out["tasks"] = [t.to_json() for t in self.tasks]
+        if self.tables_json is not None:
+            out.update({"tables": self.tables_json, "tables_seconds": self.tables_seconds})
+        out["wall_seconds"] = self.wall_seconds
+        return out
+
+
+# --------------------------------------------------------------------------------------------
+# Rendering
+
+
+def part_line(p) -> str:
+    return (
+        f"{'ok  ' if p.ok else 'FAIL'} {p.part} {p.block:<13} {p.where:<12} "
+        f"{p.position_error_mm:6.2f} mm {p.angle_error_deg:5.2f} deg"
+    )
+
+
+def grasp_line(g) -> str:
+    return (
+        f"grasp {g.step}: {'held' if g.held else 'LOST'}, offset {g.offset_mm:.2f} mm, "
+        f"finger forces {g.finger_forces_n} N"
+    )
+
+
+def tracking_line(t) -> str:
+    return (
+        f"tracking arm {t.arm}: max {t.max_joint_error_deg:.3f} deg, rms "
+        f"{t.rms_joint_error_deg:.3f} deg, TCP max {t.max_tcp_error_mm:.2f} mm"
+    )
+
+
 def summary_lines(result, files=None) -> list[str]:
-    """A few lines describing a simulation result."""
+    """A few lines describing a simulation result (a SimResult and its RunFiles)."""
     lines = [
         f"task {result.task}: {result.mode}, {result.simulated_seconds:.2f} s simulated in "
         f"{result.wall_seconds:.1f} s wall ({result.speed:.2f} sim s / wall s)",
     ]
-    for p in result.outcome.parts:
-        if p.goal_part or not p.ok:
-            lines.append(
-                f"  {'ok  ' if p.ok else 'FAIL'} {p.part} {p.block:<13} {p.where:<12} "
-                f"{p.position_error_mm:6.2f} mm {p.angle_error_deg:5.2f} deg"
-            )
-    stock_ok = sum(1 for p in result.outcome.parts if not p.goal_part and p.ok)
-    stock_all = sum(1 for p in result.outcome.parts if not p.goal_part)
-    lines.append(f"  stock parts untouched: {stock_ok}/{stock_all}")
-    for g in result.grasps:
-        lines.append(
-            f"  grasp {g.step}: {'held' if g.held else 'LOST'}, offset {g.offset_mm:.2f} mm, "
-            f"finger forces {g.finger_forces_n} N"
-        )
-    for t in result.tracking:
-        lines.append(
-            f"  tracking arm {t.arm}: max {t.max_joint_error_deg:.3f} deg, rms "
-            f"{t.rms_joint_error_deg:.3f} deg, TCP max {t.max_tcp_error_mm:.2f} mm"
-        )
+    lines += [f"  {part_line(p)}" for p in result.outcome.parts if p.goal_part or not p.ok]
+    stock = [p for p in result.outcome.parts if not p.goal_part]
+    lines.append(f"  stock parts untouched: {sum(p.ok for p in stock)}/{len(stock)}")
+    lines += [f"  {grasp_line(g)}" for g in result.grasps]
+    lines += [f"  {tracking_line(t)}" for t in result.tracking]
     lines.append(
         "  goal reached" if result.goal_reached else f"  GOAL NOT REACHED: {result.outcome.reason}"
     )
@@ -57,111 +200,122 @@ def summary_lines(result, files=None) -> list[str]:
     return lines
 
 
-def plan_trajectories(plan: dict[str, Any], layout, *, progress: bool = True) -> dict[str, Any]:
-    """TIMED.json content for a retrieved plan, from the motion level."""
-    try:
-        from foon_drake.motion.planner import plan_motions
-    except ModuleNotFoundError as exc:
-        if exc.name and exc.name.startswith("foon_drake.motion"):
-            raise FoonError(
-                "the motion level (foon_drake.motion.planner.plan_motions) is not available"
-            ) from None
-        raise
-    workers = max(1, min(2, os.cpu_count() or 1))
-    timed = plan_motions(plan, layout, workers=workers, progress=progress)
-    if not timed.ok:
-        raise NoPlanError(f"motion planning failed for task {plan.get('task')}: {timed.failures}")
-    return timed.to_json()
+def report_markdown(report: Report) -> str:
+    """report.md: tables beside the paper, the chosen trajectories, the outcome, links."""
+    lines = ["# foon-drake: execution report", "", f"Wall time: {report.wall_seconds:.1f} s.", ""]
+    if report.tables is not None:
+        lines += ["## Tables I-III (ours beside the paper's)", "", "```", report.tables, "```", ""]
+    for run in report.tasks:
+        e = run.to_json()
+        verdict = "**goal reached**" if run.goal_reached else f"**NOT reached**: {run.reason}"
+        weight = f"{run.integrated_weight:.4f}" if run.integrated_weight is not None else "n/a"
+        lines += [
+            f"## Task {run.task}",
+            "",
+            f"- outcome ({run.sim.mode}): {verdict}",
+            f"- integrated weight of the plan: {weight}",
+            f"- trajectory duration: {run.timed.total_duration:.2f} s "
+            f"(motion planning {run.motion_wall_seconds:.1f} s wall)",
+            f"- simulation: {run.sim.simulated_seconds:.2f} s simulated in "
+            f"{run.sim.wall_seconds:.1f} s wall ({run.sim.speed:.2f}x)",
+            f"- recording: [{e['html']}]({e['html']}) (standalone Meshcat, open in a browser)",
+            "- plots: " + ", ".join(f"[{p}]({p})" for p in e["png"]),
+            f"- timed plan: [{e['timed']}]({e['timed']}), result: [{e['result']}]({e['result']})",
+            "",
+            "| step | action | part | from | to | arm | start [s] | duration [s] |",
+            "|---:|---|---|---|---|---|---:|---:|",
+        ]
+        for s in e["steps"]:
+            lines.append(
+                f"| {s['step']} | {s['action']} | {s['part']} | {s['from']} | {s['to']} | "
+                f"{s['arm']} | {s['start_time']:.2f} | {s['duration']:.2f} |"
+            )
+        lines += [
+            "",
+            "| block | part | place | error [mm] | error [deg] | ok |",
+            "|---|---|---|---:|---:|---|",
+        ]
+        for p in run.reported_parts:
+            lines.append(
+                f"| {p.block} | {p.part} | {p.where} | {p.position_error_mm:.2f} | "
+                f"{p.angle_error_deg:.2f} | {'yes' if p.ok else 'NO'} |"
+            )
+        lines.append(f"\nStock parts untouched: {'yes' if run.stock_untouched else 'NO'}.")
+        lines += [_sentence(tracking_line(t)) for t in run.sim.tracking]
+        lines += [_sentence(grasp_line(g)) for g in run.sim.grasps]
+        lines.append("")
+    return "\n".join(lines) + "\n"
 
 
-def execute_plan(
-    plan: dict[str, Any],
+def _sentence(text: str) -> str:
+    return text[:1].upper() + text[1:] + "."
+
+
+def write_report(out: Path, report: Report) -> None:
+    write_text_atomic(out / "report.json", json.dumps(report.to_json(), indent=1) + "\n")
+    write_text_atomic(out / "report.md", report_markdown(report))
+
+
+# --------------------------------------------------------------------------------------------
+# Running
+
+
+def _workers() -> int:
+    return max(1, min(2, os.cpu_count() or 1))
+
+
+def run_task(
+    task: str,
+    steps: Sequence[MotionStep],
     out: Path,
     *,
+    goal: AssemblyState | None = None,
     kinematic: bool = False,
     live=None,
     config: str | None = None,
     progress: bool = True,
     integrated_weight: float | None = None,
-    timed_doc: dict[str, Any] | None = None,
+    timed_plan=None,
     layout_path: str | None = None,
-) -> dict[str, Any]:
-    """Trajectories (unless ``timed_doc`` already holds them), simulation, recording and
-    plots for one retrieved plan; returns the task's report entry."""
+) -> TaskRun:
+    """Trajectories (unless ``timed_plan``, a planned TimedPlan, is given), TIMED.json,
+    simulation, recording and plots for one retrieved plan."""
     from foon_drake.execute.config import load_config
     from foon_drake.execute.recording import write_run
     from foon_drake.execute.simulate import run_timed
-    from foon_drake.execute.timed import parse_timed
+    from foon_drake.motion.planner import plan_motions
+    from foon_drake.motion.timed_json import parse_timed, timed_document
     from foon_drake.workcell.layout import load_layout
 
-    task = plan["task"]
     layout = load_layout(layout_path) if layout_path else load_layout()
     cfg = load_config(config)
     t0 = time.perf_counter()
-    if timed_doc is None:
-        timed_doc = plan_trajectories(plan, layout, progress=progress)
+    if timed_plan is None:
+        timed_plan = plan_motions(
+            task, steps, layout, goal=goal, workers=_workers(), progress=progress
+        )
+    if not timed_plan.ok:
+        raise NoPlanError(f"motion planning failed for task {task}: {timed_plan.failure_line()}")
     motion_wall = time.perf_counter() - t0
+    doc = timed_document(timed_plan)
     timed_path = out / f"{task}_timed.json"
-    write_text_atomic(timed_path, json.dumps(timed_doc) + "\n")
-    timed = parse_timed(timed_doc, str(timed_path))
-    result, meshcat = run_timed(
+    write_text_atomic(timed_path, json.dumps(doc) + "\n")
+    timed = parse_timed(doc, str(timed_path))
+    sim, meshcat = run_timed(
         layout, timed, cfg, kinematic=kinematic, meshcat=live, progress=progress
     )
-    files = write_run(out, timed, result, meshcat, stem=task)
-    sys.stdout.write("\n".join(summary_lines(result, files)) + "\n")
-    weight = integrated_weight
-    if weight is None and plan.get("plan"):
-        weight = plan["plan"].get("integrated_weight")
-    return {
-        "task": task,
-        "goal_reached": result.goal_reached,
-        "reason": result.outcome.reason,
-        "mode": result.mode,
-        "integrated_weight": weight,
-        "total_duration": timed.total_duration,
-        "planning_seconds": timed_doc.get("planning_seconds"),
-        "motion_wall_seconds": round(motion_wall, 2),
-        "simulated_seconds": round(result.simulated_seconds, 3),
-        "simulation_wall_seconds": round(result.wall_seconds, 2),
-        "speed_sim_s_per_wall_s": round(result.speed, 3),
-        "timed": timed_path.name,
-        "html": files.html.name if files.html else None,
-        "png": [p.name for p in files.pngs],
-        "result": files.result_json.name,
-        "steps": [
-            {
-                "step": s.index + 1,
-                "action": s.action,
-                "part": s.part,
-                "from": s.source,
-                "to": s.target,
-                "arm": s.arm,
-                "start_time": round(s.start_time, 3),
-                "duration": round(s.duration, 3),
-            }
-            for s in timed.steps
-        ],
-        "parts": [p.to_json() for p in result.outcome.parts if p.goal_part or not p.ok],
-        "stock_untouched": all(p.ok for p in result.outcome.parts if not p.goal_part),
-        "grasps": [
-            {
-                "step": g.step,
-                "held": g.held,
-                "offset_mm": g.offset_mm,
-                "finger_forces_n": g.finger_forces_n,
-            }
-            for g in result.grasps
-        ],
-        "tracking": [
-            {
-                "arm": t.arm,
-                "max_joint_error_deg": t.max_joint_error_deg,
-                "rms_joint_error_deg": t.rms_joint_error_deg,
-                "max_tcp_error_mm": t.max_tcp_error_mm,
-            }
-            for t in result.tracking
-        ],
-    }
+    files = write_run(out, timed, sim, meshcat, stem=task)
+    sys.stdout.write("\n".join(summary_lines(sim, files)) + "\n")
+    return TaskRun(
+        task,
+        integrated_weight,
+        timed,
+        timed_path,
+        sim,
+        files,
+        motion_wall,
+        doc.get("planning_seconds"),
+    )
 
 
 def _live(live: bool):
@@ -186,18 +340,20 @@ def run_goal(
     live: bool = False,
     config: str | None = None,
     progress: bool = True,
-) -> dict[str, Any]:
+) -> Report:
     """learn -> retrieve (and order) -> trajectories -> simulate -> check -> report.
 
     Failure is information: a step the robot cannot execute gets W_SR = 0.01 and retrieval
-    runs again (``foon_drake.motion.replan.plan_executable``) until the best plan the robot
+    runs again (``foon_drake.execute.replan.plan_executable``) until the best plan the robot
     can execute is found; the report lists what was penalised and why.
     """
+    from foon_drake.execute.replan import plan_executable
     from foon_drake.foon.demo import load_goal
     from foon_drake.foon.io import load_and_merge
+    from foon_drake.foon.report import retrieval_json
     from foon_drake.foon.retrieval import retrieve
     from foon_drake.foon.weights import load_weight_table, paper_weights
-    from foon_drake.motion.replan import plan_executable
+    from foon_drake.motion.steps import steps_from_plan
     from foon_drake.workcell.layout import load_layout
 
     wall0 = time.perf_counter()
@@ -208,41 +364,41 @@ def run_goal(
     first = retrieve(foon, goal.state, table, "exact")
     if first.plan is None:
         raise NoPlanError(first.reason or f"no plan for {goal.task}")
-    workers = max(1, min(2, os.cpu_count() or 1))
     cell = load_layout(layout) if layout else load_layout()
     res = plan_executable(
-        foon, goal.state, table, cell, task=goal.task, workers=workers, progress=progress
+        foon, goal.state, table, cell, task=goal.task, workers=_workers(), progress=progress
     )
     for label, why in res.penalised.items():
         sys.stdout.write(f"not executable by the robot, W_SR set to 0.01: {label} ({why})\n")
-    if res.plan_json is None or not res.ok:
+    if res.retrieval is None or not res.ok:
         failed = res.timed.failure_line() if res.timed is not None else "no plan is left"
         raise NoPlanError(f"no plan of {goal.task} the robot can execute: {failed}")
-    plan = res.plan_json
-    write_text_atomic(out / f"{goal.task}_plan.json", json.dumps(plan, indent=1) + "\n")
-    entry = execute_plan(
-        plan,
+    plan = res.retrieval.plan
+    plan_doc = retrieval_json(goal.task, goal.state, foon, res.retrieval)
+    write_text_atomic(out / f"{goal.task}_plan.json", json.dumps(plan_doc, indent=1) + "\n")
+    run = run_task(
+        goal.task,
+        steps_from_plan(plan),
         out,
+        goal=goal.state,
         kinematic=kinematic,
         live=_live(live),
         config=config,
         progress=progress,
-        timed_doc=res.timed.to_json(),
+        integrated_weight=plan.integrated_weight,
+        timed_plan=res.timed,
         layout_path=layout,
     )
-    report = {
-        "goal": str(goal_path),
-        "demos": list(demos),
-        "goal_reached": entry["goal_reached"],
-        "reason": entry["reason"],
-        "retrieval_rounds": res.rounds,
-        "penalised_units": res.penalised,
-        "first_plan_integrated_weight": first.plan.integrated_weight,
-        "tasks": [entry],
-        "wall_seconds": round(time.perf_counter() - wall0, 2),
-    }
-    write_text_atomic(out / "report.json", json.dumps(report, indent=1) + "\n")
-    write_text_atomic(out / "report.md", report_markdown(report, None))
+    report = Report(
+        tasks=[run],
+        wall_seconds=round(time.perf_counter() - wall0, 2),
+        goal=str(goal_path),
+        demos=list(demos),
+        retrieval_rounds=res.rounds,
+        penalised_units=res.penalised,
+        first_plan_integrated_weight=first.plan.integrated_weight,
+    )
+    write_report(out, report)
     return report
 
 
@@ -253,11 +409,12 @@ def run_demo(
     live: bool = False,
     config: str | None = None,
     progress: bool = True,
-) -> dict[str, Any]:
+) -> Report:
     """The paper's experiment end to end, written to ``out/report.md`` and ``report.json``."""
     from foon_drake.foon.experiment import format_tables, run_reproduction
     from foon_drake.foon.report import retrieval_json
     from foon_drake.foon.weights import paper_weights
+    from foon_drake.motion.steps import steps_from_plan
     from foon_drake.paths import plans_dir
 
     wall0 = time.perf_counter()
@@ -272,17 +429,19 @@ def run_demo(
     stages.update(1)
     t_tables = time.perf_counter() - wall0
     meshcat = _live(live)
-    entries = []
+    runs = []
     for task in TASKS:
         result = rep.results[(3, task)]
-        plan = retrieval_json(task, rep.goals[task], rep.foons[3], result)
-        write_text_atomic(out / f"{task}_plan.json", json.dumps(plan, indent=1) + "\n")
+        plan_doc = retrieval_json(task, rep.goals[task], rep.foons[3], result)
+        write_text_atomic(out / f"{task}_plan.json", json.dumps(plan_doc, indent=1) + "\n")
         if result.plan is None:
             raise NoPlanError(f"no stage-3 plan for {task}")
-        entries.append(
-            execute_plan(
-                plan,
+        runs.append(
+            run_task(
+                task,
+                steps_from_plan(result.plan),
                 out,
+                goal=rep.goals[task],
                 kinematic=kinematic,
                 live=meshcat,
                 config=config,
@@ -292,69 +451,12 @@ def run_demo(
         )
         stages.update(1)
     stages.close()
-    report = {
-        "goal_reached": all(e["goal_reached"] for e in entries),
-        "tasks": entries,
-        "tables": rep.to_json(),
-        "tables_seconds": round(t_tables, 2),
-        "wall_seconds": round(time.perf_counter() - wall0, 2),
-    }
-    write_text_atomic(out / "report.json", json.dumps(report, indent=1) + "\n")
-    write_text_atomic(out / "report.md", report_markdown(report, tables))
+    report = Report(
+        tasks=runs,
+        wall_seconds=round(time.perf_counter() - wall0, 2),
+        tables=tables,
+        tables_json=rep.to_json(),
+        tables_seconds=round(t_tables, 2),
+    )
+    write_report(out, report)
     return report
-
-
-def report_markdown(report: dict[str, Any], tables: str | None) -> str:
-    """report.md: tables beside the paper, the chosen trajectories, the outcome, links."""
-    lines = ["# foon-drake: execution report", ""]
-    lines.append(f"Wall time: {report['wall_seconds']:.1f} s.")
-    lines.append("")
-    if tables is not None:
-        lines += ["## Tables I-III (ours beside the paper's)", "", "```", tables, "```", ""]
-    for e in report["tasks"]:
-        lines += [f"## Task {e['task']}", ""]
-        verdict = "**goal reached**" if e["goal_reached"] else f"**NOT reached**: {e['reason']}"
-        lines += [
-            f"- outcome ({e['mode']}): {verdict}",
-            f"- integrated weight of the plan: {e['integrated_weight']:.4f}"
-            if e["integrated_weight"] is not None
-            else "- integrated weight: n/a",
-            f"- trajectory duration: {e['total_duration']:.2f} s "
-            f"(motion planning {e['motion_wall_seconds']:.1f} s wall)",
-            f"- simulation: {e['simulated_seconds']:.2f} s simulated in "
-            f"{e['simulation_wall_seconds']:.1f} s wall ({e['speed_sim_s_per_wall_s']:.2f}x)",
-            f"- recording: [{e['html']}]({e['html']}) (standalone Meshcat, open in a browser)",
-            "- plots: " + ", ".join(f"[{p}]({p})" for p in e["png"]),
-            f"- timed plan: [{e['timed']}]({e['timed']}), result: [{e['result']}]({e['result']})",
-            "",
-            "| step | action | part | from | to | arm | start [s] | duration [s] |",
-            "|---:|---|---|---|---|---|---:|---:|",
-        ]
-        for s in e["steps"]:
-            lines.append(
-                f"| {s['step']} | {s['action']} | {s['part']} | {s['from']} | {s['to']} | "
-                f"{s['arm']} | {s['start_time']:.2f} | {s['duration']:.2f} |"
-            )
-        lines += [
-            "",
-            "| block | part | place | error [mm] | error [deg] | ok |",
-            "|---|---|---|---:|---:|---|",
-        ]
-        for p in e["parts"]:
-            lines.append(
-                f"| {p['block']} | {p['part']} | {p['where']} | {p['position_error_mm']:.2f} | "
-                f"{p['angle_error_deg']:.2f} | {'yes' if p['ok'] else 'NO'} |"
-            )
-        lines.append(f"\nStock parts untouched: {'yes' if e['stock_untouched'] else 'NO'}.")
-        for t in e["tracking"]:
-            lines.append(
-                f"Tracking arm {t['arm']}: max {t['max_joint_error_deg']:.3f} deg, rms "
-                f"{t['rms_joint_error_deg']:.3f} deg, TCP {t['max_tcp_error_mm']:.2f} mm."
-            )
-        for g in e["grasps"]:
-            lines.append(
-                f"Grasp, {g['step']}: {'held' if g['held'] else 'LOST'}, "
-                f"offset {g['offset_mm']:.2f} mm, finger forces {g['finger_forces_n']} N."
-            )
-        lines.append("")
-    return "\n".join(lines) + "\n"

@@ -15,10 +15,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from foon_drake.execute.timed import TimedPlanFile
-from foon_drake.workcell.model import ARMS, arm_joint_names, arm_limits
+from foon_drake.motion.timed_json import TimedPlanFile
+from foon_drake.workcell.model import ARMS, Arm, arm_joint_names, arm_limits
 
-ARM_LABEL = {"r": "right", "l": "left"}
 ARM_COLOUR = {"r": "tab:red", "l": "tab:blue"}
 
 
@@ -66,12 +65,12 @@ def plot_joints(
             _step_lines(ax, timed)
             ax.set_ylabel(f"{names[j].removeprefix('yumi_')}\n[{unit}]", fontsize=7)
             ax.tick_params(labelsize=7)
-    axes[0, 0].set_title(f"{ARM_LABEL[arm]} arm: positions (limits dotted)")
-    axes[0, 1].set_title(f"{ARM_LABEL[arm]} arm: velocities (limits dotted)")
+    axes[0, 0].set_title(f"{Arm(arm).word} arm: positions (limits dotted)")
+    axes[0, 1].set_title(f"{Arm(arm).word} arm: velocities (limits dotted)")
     axes[0, 0].legend(fontsize=7, loc="upper right")
     for ax in axes[-1]:
         ax.set_xlabel("time [s] (dashed: step boundaries)")
-    fig.suptitle(f"{timed.task}: {ARM_LABEL[arm]} arm joints over the plan")
+    fig.suptitle(f"{timed.task}: {Arm(arm).word} arm joints over the plan")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=80)
@@ -85,7 +84,7 @@ def plot_timeline(timed: TimedPlanFile, path: str | Path) -> Path:
     fig, ax = plt.subplots(figsize=(12, 2.8))
     rows = {"r": 1.0, "l": 0.0}
     for s in timed.steps:
-        arms = [a for a in ARMS if s.arm in (ARM_LABEL[a], a, "both")] or [g.arm for g in s.grasps]
+        arms = list(s.arms) or [g.arm for g in s.grasps]
         for a in arms:
             ax.barh(
                 rows[a],
@@ -106,9 +105,7 @@ def plot_timeline(timed: TimedPlanFile, path: str | Path) -> Path:
             )
         for g in s.grasps:
             ax.barh(rows[g.arm] - 0.25, g.t_open - g.t_close, left=g.t_close, height=0.1, color="k")
-    busy = {g.arm for g in timed.grasps} | {
-        a for s in timed.steps for a in ARMS if s.arm in (ARM_LABEL[a], a, "both")
-    }
+    busy = {g.arm for g in timed.grasps} | {a for s in timed.steps for a in s.arms}
     for a in ARMS:
         if a not in busy:
             ax.text(

@@ -36,7 +36,7 @@ from foon_drake.execute.outcome import (
     grasped_block,
     places_after,
 )
-from foon_drake.execute.timed import GraspEvent, TimedPlanFile
+from foon_drake.motion.timed_json import GraspEvent, TimedPlanFile
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import ARMS, arm_joint_names, finger_joint_names
 from foon_drake.workcell.scene import grasp_depth
@@ -231,10 +231,8 @@ def run_timed(
 ) -> tuple[SimResult, Meshcat | None]:
     """Simulate (or play back) ``timed`` in a fresh workcell; returns the result and the
     Meshcat holding the recording (``None`` if neither ``record`` nor ``meshcat``)."""
-    if timed.raw.get("ok") is False:
-        raise NoPlanError(
-            f"{timed.source}: the timed plan is not executable: {timed.raw.get('failure')}"
-        )
+    if not timed.ok:
+        raise NoPlanError(f"{timed.source}: the timed plan is not executable: {timed.failure}")
     check_stock(layout, timed)
     places_after(layout, timed)  # validates the grasp sequence (InputError)
     if meshcat is None and record:

@@ -32,14 +32,6 @@ Component = tuple[str, ...]
 _PART_RE = re.compile(r"^O[1-9][0-9]*$")
 
 
-def is_part(name: object) -> bool:
-    return isinstance(name, str) and name in PARTS
-
-
-def is_cell(name: object) -> bool:
-    return isinstance(name, str) and name in CELLS
-
-
 def paper_name(component: Component) -> str:
     """The paper's spelling of a component, top part first: ``("O1","O2")`` -> ``"O2O1"``."""
     return "".join(reversed(component))

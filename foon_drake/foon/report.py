@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from foon_drake.foon.graph import Foon
-from foon_drake.foon.model import Action, AssemblyState
+from foon_drake.foon.model import STOCK, Action, AssemblyState, Motion
 from foon_drake.foon.process import Plan, PlanStep
 from foon_drake.foon.retrieval import RetrievalResult
 
@@ -14,9 +14,9 @@ def grid_json(state: AssemblyState) -> dict[str, list[str]]:
     return {cell: list(comp) for cell, comp in state.cells}
 
 
-def step_json(step: PlanStep, foon: Foon | None) -> dict[str, Any]:
-    """One execution, keyed like a demonstration step (``part``/``from``/``to``/``at``)."""
-    m = step.unit.motion
+def motion_json(m: Motion) -> dict[str, Any]:
+    """A motion keyed like a demonstration step (``part``/``from``/``to``/``at``) plus
+    ``onto``: how PLAN.json and TIMED.json write the motion of a step."""
     entry: dict[str, Any] = {"action": m.action.value}
     if m.action is Action.PICK_PLACE:
         entry.update({"part": m.parts[0], "from": m.source, "to": m.target})
@@ -24,10 +24,39 @@ def step_json(step: PlanStep, foon: Foon | None) -> dict[str, Any]:
         entry.update({"at": m.source, "parts": list(m.parts)})
     else:
         entry.update({"from": m.source, "to": m.target, "parts": list(m.parts)})
+    entry["onto"] = list(m.onto)
+    return entry
+
+
+def motion_from_json(entry: Any) -> Motion:
+    """Inverse of :func:`motion_json` (``onto`` optional); KeyError, TypeError or ValueError
+    (a message naming what is wrong) on a malformed entry."""
+    try:
+        action = Action(entry["action"])
+    except ValueError:
+        raise ValueError(f"unknown action {entry['action']!r}") from None
+    onto = tuple(str(p) for p in entry.get("onto") or ())
+    if action is Action.PICK_PLACE:
+        if entry.get("from", STOCK) != STOCK:
+            raise ValueError("pick_place takes parts from 'stock'")
+        return Motion(action, (str(entry["part"]),), STOCK, str(entry["to"]), onto)
+    parts = tuple(str(p) for p in entry["parts"])
+    if not parts:
+        raise ValueError("parts: expected at least one part")
+    if action is Action.SWITCH:
+        if len(parts) != 2:
+            raise ValueError("parts: a switch swaps two parts")
+        cell = str(entry["at"])
+        return Motion(action, parts, cell, cell, onto)
+    return Motion(action, parts, str(entry["from"]), str(entry["to"]), onto)
+
+
+def step_json(step: PlanStep, foon: Foon | None) -> dict[str, Any]:
+    """One execution, keyed like a demonstration step (``part``/``from``/``to``/``at``)."""
+    entry = motion_json(step.unit.motion)
     entry.update(
         {
-            "onto": list(m.onto),
-            "kind": m.kind.value,
+            "kind": step.unit.motion.kind.value,
             "inputs": [n.label for n in sorted(step.unit.inputs)],
             "outputs": [n.label for n in sorted(step.unit.outputs)],
             "before": grid_json(step.before),

@@ -16,7 +16,6 @@ from collections.abc import Mapping
 from foon_drake.foon.model import (
     STOCK,
     Action,
-    AssemblyState,
     Component,
     FunctionalUnit,
     Motion,
@@ -120,10 +119,6 @@ def apply_unit(grid: Grid, unit: FunctionalUnit) -> dict[str, Component] | None:
         else:
             after.pop(cell, None)
     return after
-
-
-def grid_state(grid: Grid) -> AssemblyState:
-    return AssemblyState.from_mapping(grid)
 
 
 def rebuild_unit(unit: FunctionalUnit) -> FunctionalUnit | None:

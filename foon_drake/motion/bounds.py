@@ -46,3 +46,8 @@ def synchronised_trapezoid_time(
     v_s = float(np.min(np.asarray(v_max, float)[moving] / d[moving]))
     a_s = float(np.min(np.asarray(a_max, float)[moving] / d[moving]))
     return float(rest_to_rest_time(np.array([1.0]), np.array([v_s]), np.array([a_s]))[0])
+
+
+def grip_duration(distance: float, v: float, a: float) -> float:
+    """Rest-to-rest time of a finger travelling ``distance`` at the gripper's limits."""
+    return float(rest_to_rest_time(np.array([distance]), np.array([v]), np.array([a]))[0])

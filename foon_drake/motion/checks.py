@@ -1,5 +1,5 @@
 """The dense acceptance test of a timed segment (the optimiser's own success flag is not
-trusted, design/drake-notes.md).
+trusted: docs/motion.md, "What is trusted").
 
 Collision: signed distances of every unfiltered pair at samples no more than ``max_tcp_step``
 of TCP travel apart; a pair listed in ``allowed`` (a held block and the surface it leaves or
@@ -11,37 +11,66 @@ carried-parts friction ratio.
 
 from __future__ import annotations
 
-from collections.abc import Collection
+import math
+from collections.abc import Collection, Iterable
 from dataclasses import dataclass
 
 import numpy as np
 
 from foon_drake.motion.config import ChecksConfig
+from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.situation import PlanningWorld
 
 CLEARANCE_CAP = 0.05  # m: distances above this are not computed (reported as the cap)
 
 
-@dataclass
-class CheckResult:
-    ok: bool
-    reason: str | None
-    collision_free: bool
-    min_clearance_m: float
-    max_velocity_ratio: float
-    max_acceleration_ratio: float
-    endpoint_error: float
-    max_friction_ratio: float | None = None
-    colliding_t: tuple[float, ...] = ()  # times on the trajectory where it collided
-    worst_pair: tuple[str, str] | None = None
+@dataclass(frozen=True)
+class Checks:
+    """What the dense check measured on a segment, or the worst over several segments."""
+
+    collision_free: bool = True
+    min_clearance_m: float = math.inf
+    max_velocity_ratio: float = 0.0  # |q-dot| / limit, the largest over joints and samples
+    max_acceleration_ratio: float = 0.0
+    max_friction_ratio: float | None = None  # carried loose parts: <= 1 means they stay put
+
+    @staticmethod
+    def worst(items: Iterable[Checks]) -> Checks:
+        out = Checks()
+        for c in items:
+            friction = [x for x in (out.max_friction_ratio, c.max_friction_ratio) if x is not None]
+            out = Checks(
+                out.collision_free and c.collision_free,
+                min(out.min_clearance_m, c.min_clearance_m),
+                max(out.max_velocity_ratio, c.max_velocity_ratio),
+                max(out.max_acceleration_ratio, c.max_acceleration_ratio),
+                max(friction) if friction else None,
+            )
+        return out
 
     def to_json(self) -> dict:
-        return {
+        out = {
             "collision_free": self.collision_free,
-            "min_clearance_m": round(self.min_clearance_m, 6),
+            "min_clearance_m": round(float(self.min_clearance_m), 6),
             "max_velocity_ratio": round(self.max_velocity_ratio, 5),
             "max_acceleration_ratio": round(self.max_acceleration_ratio, 5),
         }
+        if self.max_friction_ratio is not None:
+            out["max_friction_ratio"] = round(self.max_friction_ratio, 5)
+        return out
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    failure: Failure | None  # None: the segment passed
+    checks: Checks
+    endpoint_error: float
+    colliding_t: tuple[float, ...] = ()  # times on the trajectory where it collided
+    worst_pair: tuple[str, str] | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.failure is None
 
 
 def collision_times(world: PlanningWorld, traj, arm: str, max_step: float) -> np.ndarray:
@@ -132,29 +161,28 @@ def check_segment(
             for qi, vi, ai in zip(q, v, a, strict=True)
         )
     tol = 1.0 + config.limit_tolerance
-    reason = None
+    failure = None
     if bad:
         what = "collision" if clearance <= 0 else f"clearance {clearance * 1000:.1f} mm"
-        reason = f"{what} ({pair[0]} / {pair[1]})" if pair else what
+        failure = Failure(
+            FailureKind.COLLISION, f"{what} ({pair[0]} / {pair[1]})" if pair else what
+        )
     elif not pos_ok:
-        reason = "joint position limit"
+        failure = Failure(FailureKind.POSITION_LIMIT, "joint position limit")
     elif vr > tol:
-        reason = f"velocity limit x{vr:.3f}"
+        failure = Failure(FailureKind.VELOCITY_LIMIT, f"velocity limit x{vr:.3f}")
     elif ar > tol:
-        reason = f"acceleration limit x{ar:.3f}"
+        failure = Failure(FailureKind.ACCELERATION_LIMIT, f"acceleration limit x{ar:.3f}")
     elif end_err > config.endpoint_tolerance:
-        reason = f"endpoint error {end_err:.2e} rad"
+        failure = Failure(FailureKind.ENDPOINT, f"endpoint error {end_err:.2e} rad")
     elif friction is not None and friction > tol:
-        reason = f"carried parts would slide (x{friction:.3f})"
+        failure = Failure(
+            FailureKind.FRICTION_LIMIT, f"carried parts would slide (x{friction:.3f})"
+        )
     return CheckResult(
-        reason is None,
-        reason,
-        not bad,
-        clearance,
-        vr,
-        ar,
+        failure,
+        Checks(not bad, clearance, vr, ar, friction),
         end_err,
-        friction,
         tuple(float(ts[i]) for i in bad),
         pair,
     )

@@ -8,10 +8,13 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 from foon_drake.atomic import write_text_atomic
 from foon_drake.errors import InputError
+from foon_drake.foon.model import AssemblyState
 
 
 def register(subparsers) -> None:
@@ -57,6 +60,49 @@ def _workers(n: int) -> int:
     return n
 
 
+def _grid(value: Any, where: str, source: str) -> AssemblyState:
+    if value is None:
+        return AssemblyState()
+    if not isinstance(value, Mapping) or not all(
+        isinstance(parts, list) and all(isinstance(p, str) for p in parts)
+        for parts in value.values()
+    ):
+        raise InputError(f"{where}: expected an object {{cell: [parts]}}", source)
+    return AssemblyState.from_mapping({str(c): parts for c, parts in value.items()})
+
+
+def read_plan(plan: Any, source: str):
+    """PLAN.json (``plan --json``) -> (task, goal, motion steps); InputError naming the key."""
+    from foon_drake.foon.report import motion_from_json
+    from foon_drake.motion.steps import MotionStep
+
+    if not isinstance(plan, Mapping):
+        raise InputError("expected a JSON object (the output of `plan --json`)", source)
+    body = plan.get("plan")
+    if body is None:
+        raise InputError("no plan in this file (the task level found none)", source)
+    if not isinstance(body, Mapping) or not isinstance(body.get("steps"), list):
+        raise InputError("plan.steps: expected a list of steps", source)
+    steps = []
+    for i, raw in enumerate(body["steps"]):
+        where = f"plan.steps[{i}]"
+        if not isinstance(raw, Mapping):
+            raise InputError(f"{where}: expected an object", source)
+        try:
+            motion = motion_from_json(raw)
+        except KeyError as exc:
+            raise InputError(f"{where}: missing key {exc.args[0]!r}", source) from None
+        except ValueError as exc:
+            raise InputError(f"{where}: {exc}", source) from None
+        except (TypeError, AttributeError):
+            raise InputError(f"{where}: malformed step", source) from None
+        before = _grid(raw.get("before"), f"{where}.before", source)
+        after = _grid(raw.get("after"), f"{where}.after", source)
+        steps.append(MotionStep(i, motion, before, after))
+    goal = plan.get("goal")
+    return str(plan.get("task", "task")), _grid(goal, "goal", source) if goal else None, steps
+
+
 def cmd_motion(args: argparse.Namespace) -> int:
     workers = _workers(args.workers)
     try:
@@ -67,23 +113,27 @@ def cmd_motion(args: argparse.Namespace) -> int:
         plan = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(f"malformed JSON: {exc.msg}", args.plan, f"line {exc.lineno}") from None
+    task, goal, steps = read_plan(plan, args.plan)
     from foon_drake.motion.config import DEFAULT_CONFIG, load_config
     from foon_drake.motion.planner import plan_motions
+    from foon_drake.motion.taught import load_taught
+    from foon_drake.motion.timed_json import timed_document
 
     layout, layout_path = _layout(args.layout)
     config = load_config(args.config or DEFAULT_CONFIG)
     timed = plan_motions(
-        plan,
+        task,
+        steps,
         layout,
+        goal=goal,
         workers=workers,
         progress=not args.no_progress,
         config=config,
-        taught_dir=args.taught,
+        taught=load_taught(args.taught),
         layout_path=layout_path,
         source=args.plan,
     )
-    data = timed.to_json()
-    write_text_atomic(args.output, json.dumps(data) + "\n")
+    write_text_atomic(args.output, json.dumps(timed_document(timed)) + "\n")
     for s in timed.steps:
         status = f"{s.duration:6.3f} s" if s.ok else "FAILED"
         sys.stderr.write(

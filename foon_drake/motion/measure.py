@@ -21,8 +21,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from foon_drake.foon.graph import Foon
-from foon_drake.foon.model import Action, FunctionalUnit
+from foon_drake.foon.model import Action, AssemblyState, FunctionalUnit
+from foon_drake.foon.world import apply_unit
 from foon_drake.motion.config import MotionConfig
+from foon_drake.motion.steps import MotionStep
 from foon_drake.workcell.layout import Workcell
 
 UNEXECUTABLE_SR = 0.01
@@ -38,18 +40,11 @@ class UnitMeasurement:
     planning_seconds: float
 
 
-def unit_step(unit: FunctionalUnit) -> tuple[dict[str, Any], dict[str, list[str]]]:
-    """A `plan --json`-style step for ``unit`` and the grid its inputs describe."""
-    m = unit.motion
-    cells = {n.location: list(n.component) for n in unit.grid_inputs}
-    step: dict[str, Any] = {"action": m.action.value, "before": cells, "onto": list(m.onto)}
-    if m.action is Action.PICK_PLACE:
-        step.update({"part": m.parts[0], "from": m.source, "to": m.target})
-    elif m.action is Action.SWITCH:
-        step.update({"at": m.source, "parts": list(m.parts)})
-    else:
-        step.update({"from": m.source, "to": m.target, "parts": list(m.parts)})
-    return step, cells
+def unit_step(unit: FunctionalUnit) -> MotionStep:
+    """``unit`` as a one-step plan, in the grid its inputs describe."""
+    before = AssemblyState.from_mapping({n.location: n.component for n in unit.grid_inputs})
+    after = apply_unit(before.as_dict(), unit)
+    return MotionStep(0, unit.motion, before, AssemblyState.from_mapping(after or {}))
 
 
 def measure_units(
@@ -64,19 +59,23 @@ def measure_units(
     from foon_drake.errors import InputError
     from foon_drake.motion.config import load_config
     from foon_drake.motion.planner import plan_motions
+    from foon_drake.motion.taught import load_taught
 
     config = config or load_config()  # once: a bad settings file is an error, not a weight
+    taught = load_taught()
     out = []
     for unit in sorted(foon.units):
-        step, cells = unit_step(unit)
+        step = unit_step(unit)
         try:
             timed = plan_motions(
-                {"task": unit.label, "plan": {"steps": [step]}},
+                unit.label,
+                [step],
                 layout,
                 workers=workers,
                 progress=progress,
                 config=config,
-                initial_cells=cells,
+                taught=taught,
+                initial_cells=step.before.as_dict(),
             )
         except InputError as exc:  # the unit cannot even start in this workcell
             out.append(UnitMeasurement(unit, False, None, f"not executable here: {exc}", 0.0))

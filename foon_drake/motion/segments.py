@@ -8,22 +8,33 @@ which :meth:`Segment.trajectory` rebuilds the exact Drake trajectory.
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from foon_drake.motion.bounds import rest_to_rest_time
+from foon_drake.motion.bounds import grip_duration
+from foon_drake.motion.checks import Checks
+from foon_drake.motion.ops import OpKind
+from foon_drake.workcell.model import Arm
+
+
+class PathKind(enum.StrEnum):
+    """Where an arm segment's geometric path came from."""
+
+    OPTIMISED = "optimised"  # KinematicTrajectoryOptimization's B-spline
+    LINE = "line"  # the joint-space straight line between the same configurations
 
 
 @dataclass
 class Segment:
     """One timed piece of a motion."""
 
-    arm: str
-    kind: str  # "free" | "line" | "grip"
+    arm: Arm
+    kind: OpKind
     duration: float
     label: str = ""
-    path_kind: str = ""  # "optimised" (KTO B-spline) | "line" (joint-space straight line)
+    path_kind: PathKind | None = None  # arm segments only
     # arm motion: B-spline path (full 14 positions) and its time scaling
     order: int = 0
     knots: np.ndarray | None = None
@@ -42,9 +53,10 @@ class Segment:
     lower_bound: float = 0.0  # bang-bang bound of the segment
     trapezoid: float = 0.0  # joint-space line timed by one common trapezoid
     optimiser_duration: float | None = None
+    optimised_path_duration: float | None = None  # when the line won: the optimised path's
     toppra_seconds: float = 0.0
     trajopt_seconds: float = 0.0
-    checks: dict = field(default_factory=dict)
+    checks: Checks | None = None  # arm segments: what the dense check measured
     _cache: object = field(default=None, repr=False, compare=False)
 
     def __getstate__(self) -> dict:
@@ -73,7 +85,7 @@ class Segment:
     def positions(self, t: np.ndarray) -> np.ndarray:
         """Arm positions (rows, 14) at local times ``t`` (clipped to the segment)."""
         t = np.clip(np.asarray(t, float), 0.0, self.duration)
-        if self.kind == "grip":
+        if self.kind is OpKind.GRIP:
             return np.tile(self.q_start, (len(t), 1))
         return np.asarray(self.trajectory().vector_values(list(t))).T
 
@@ -85,7 +97,7 @@ class Segment:
 
 
 def segment_from_timing(
-    arm: str, kind: str, path, scaling_grid: tuple[np.ndarray, np.ndarray, np.ndarray], **stats
+    arm: Arm, kind: OpKind, path, scaling_grid: tuple[np.ndarray, np.ndarray, np.ndarray], **stats
 ) -> Segment:
     """Store a Drake B-spline path and a TOPPRA grid as a picklable segment."""
     basis = path.basis()
@@ -108,18 +120,14 @@ def segment_from_timing(
     return seg
 
 
-def grip_duration(distance: float, v: float, a: float) -> float:
-    return float(rest_to_rest_time(np.array([distance]), np.array([v]), np.array([a]))[0])
-
-
 def grip_segment(
-    arm: str, q: np.ndarray, start: float, end: float, v: float, a: float, label: str
+    arm: Arm, q: np.ndarray, start: float, end: float, v: float, a: float, label: str
 ) -> Segment:
     """Fingers from ``start`` to ``end`` (each finger's travel) at the gripper's speed."""
     d = grip_duration(abs(end - start), v, a)
     return Segment(
         arm=arm,
-        kind="grip",
+        kind=OpKind.GRIP,
         duration=d,
         label=label,
         q_start=np.asarray(q, float).copy(),

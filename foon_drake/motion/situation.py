@@ -1,6 +1,6 @@
 """The situation of the workspace: which blocks stand where, and planning scenes for it.
 
-:class:`WorldState` is plain data (no Drake): the parts still in stock (slot -> part), the
+:class:`WorldState` is plain data: the parts still in stock (slot -> part), the
 stacks in the grid cells (bottom first) and the robot's joint positions.  Each step is planned
 in the state the steps before it left.  :class:`PlanningWorld` is a Drake planning scene for
 one situation (obstacles welded, held blocks welded in a gripper, fingers at an opening) with
@@ -16,14 +16,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from foon_drake.workcell.layout import Workcell
-
-
-def slot_block_name(slot: int, part: str) -> str:
-    return f"slot{slot:02d}_{part}"
-
-
-def cell_block_name(cell: str, level: int, part: str) -> str:
-    return f"{cell}_L{level}_{part}"
+from foon_drake.workcell.scene import (
+    PlacedBlock,
+    Scene,
+    block_pose_in_cell,
+    block_pose_in_slot,
+    build_planning_scene,
+    cell_block_name,
+    slot_block_name,
+)
 
 
 @dataclass
@@ -57,8 +58,6 @@ class WorldState:
         """The standing blocks as welded obstacles (PlacedBlock), optionally leaving out the
         one taken from ``without_slot`` or everything at and above ``without_cell`` (cell,
         level)."""
-        from foon_drake.workcell.scene import PlacedBlock, block_pose_in_cell, block_pose_in_slot
-
         out = []
         for slot, part in sorted(self.stock.items()):
             if slot != without_slot:
@@ -83,7 +82,7 @@ def _pose_key(pose) -> tuple:
 class PlanningWorld:
     """A planning scene and what queries on it need."""
 
-    scene: object  # foon_drake.workcell.scene.Scene
+    scene: Scene
     context: object  # diagram context
     plant_context: object
     geometry_names: dict[int, str] = field(default_factory=dict)  # GeometryId value -> body
@@ -153,8 +152,6 @@ def build_world(
     held: Mapping[str, Sequence[str]] | None,
     finger_opening: Mapping[str, float] | None,
 ) -> PlanningWorld:
-    from foon_drake.workcell.scene import build_planning_scene
-
     scene = build_planning_scene(
         layout, obstacles=list(obstacles), held=held or None, finger_opening=finger_opening or None
     )

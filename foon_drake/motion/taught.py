@@ -14,17 +14,36 @@ Each matching via-point adds candidates whose transfer passes through it (a rest
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
 
 from foon_drake.errors import InputError
-from foon_drake.motion.primitives import TaughtVia
-from foon_drake.workcell.model import arm_limits
+from foon_drake.paths import plans_dir
+from foon_drake.workcell.model import Arm, arm_limits
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_TAUGHT_DIR = REPO_ROOT / "plans" / "taught"
+DEFAULT_TAUGHT_DIR = plans_dir() / "taught"
 MATCH_KEYS = ("action", "part", "to")
+
+
+@dataclass(frozen=True)
+class TaughtVia:
+    """A taught joint configuration that a transfer may pass through."""
+
+    name: str
+    arm: Arm
+    q: tuple[float, ...]  # 7 joints, URDF order, rad
+    action: str | None = None
+    part: str | None = None
+    to: str | None = None
+
+    def applies(self, action: str, part: str, to: str) -> bool:
+        return (
+            (self.action is None or self.action == action)
+            and (self.part is None or self.part == part)
+            and (self.to is None or self.to == to)
+        )
 
 
 def parse_taught(text: str, source: str) -> list[TaughtVia]:
@@ -75,7 +94,9 @@ def parse_taught(text: str, source: str) -> list[TaughtVia]:
         if not isinstance(match, dict) or set(match) - set(MATCH_KEYS):
             raise InputError(f"{key}.match: keys must be among {', '.join(MATCH_KEYS)}", source)
         out.append(
-            TaughtVia(name, arm, rad, match.get("action"), match.get("part"), match.get("to"))
+            TaughtVia(
+                name, Arm(arm), rad, match.get("action"), match.get("part"), match.get("to")
+            )
         )
     return out
 

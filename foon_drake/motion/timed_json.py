@@ -1,17 +1,161 @@
-"""TIMED.json: the timed plan for the simulator and for people (format in docs/motion.md)."""
+"""TIMED.json: the timed plan for the simulator and for people (format in docs/motion.md).
+
+This module is the file's one home: its data model (:class:`TimedPlanFile`, :class:`TimedStep`,
+:class:`GraspEvent`), the writer (:func:`timed_document`, from a planned
+:class:`~foon_drake.motion.planner.TimedPlan`) and the reader (:func:`load_timed`,
+:func:`parse_timed`), which validates everything and raises :class:`InputError` naming the
+file and the key.
+"""
 
 from __future__ import annotations
 
-from typing import Any
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from foon_drake.motion.segments import Segment
+from foon_drake.errors import InputError
+from foon_drake.foon.model import Action, AssemblyState, Motion
+from foon_drake.foon.report import grid_json, motion_from_json, motion_json
+from foon_drake.workcell.layout import MAX_LEVEL
+from foon_drake.workcell.model import (
+    ARMS,
+    Arm,
+    all_finger_joint_names,
+    arm_joint_names,
+    finger_joint_names,
+)
 
+if TYPE_CHECKING:  # the writer's input type; no import cycle at run time
+    from foon_drake.motion.planner import StepResult, TimedPlan
+    from foon_drake.motion.segments import Segment
+
+FORMAT = "foon-drake-timed"
 FORMAT_VERSION = 1
 
 
-def _timeline(plan) -> list[tuple[float, Segment]]:
+@dataclass(frozen=True)
+class GraspEvent:
+    """One block carried by one gripper: the fingers start closing at ``t_close``, hold it
+    from ``t_closed``, start opening at ``t_open`` and are open at ``t_opened``."""
+
+    step: int  # index into the plan's steps, from 0
+    arm: Arm
+    parts: tuple[str, ...]  # the grasped block's type first, then the blocks riding on it
+    from_slot: int | None
+    from_cell: str | None
+    from_level: int | None
+    to_cell: str
+    to_level: int
+    t_close: float
+    t_open: float
+    t_closed: float | None = None  # None: the file does not say
+    t_opened: float | None = None
+
+    @property
+    def part(self) -> str:
+        return self.parts[0]
+
+    @property
+    def riders(self) -> tuple[str, ...]:
+        """Loose blocks standing on the grasped one (a carried component)."""
+        return self.parts[1:]
+
+    @property
+    def t_grip(self) -> float:
+        """When the fingers are on the block: ``t_closed`` if known, else ``t_close``."""
+        return self.t_closed if self.t_closed is not None else self.t_close
+
+    def to_json(self) -> dict[str, Any]:
+        src: dict[str, Any] = (
+            {"from_slot": self.from_slot}
+            if self.from_slot is not None
+            else {"from_cell": self.from_cell, "level": self.from_level}
+        )
+        out = {"arm": self.arm.word, "part": self.part, "parts": list(self.parts), **src}
+        out.update({"to_cell": self.to_cell, "to_level": self.to_level, "t_close": self.t_close})
+        for key in ("t_closed", "t_open", "t_opened"):
+            if getattr(self, key) is not None:
+                out[key] = getattr(self, key)
+        return out
+
+
+@dataclass(frozen=True)
+class TimedStep:
+    index: int  # from 0
+    motion: Motion
+    arms: tuple[Arm, ...]  # the arms the chosen candidate moves
+    start_time: float
+    duration: float
+    grasps: tuple[GraspEvent, ...]
+
+    @property
+    def action(self) -> Action:
+        return self.motion.action
+
+    @property
+    def part(self) -> str:
+        return ",".join(self.motion.parts)
+
+    @property
+    def source(self) -> str:
+        return self.motion.source
+
+    @property
+    def target(self) -> str:
+        return self.motion.target
+
+    @property
+    def end_time(self) -> float:
+        return self.start_time + self.duration
+
+    def label(self) -> str:
+        return f"step {self.index + 1} ({self.motion.label})"
+
+
+@dataclass
+class TimedPlanFile:
+    """A validated TIMED.json: steps, grasp events and the sampled joint trajectory."""
+
+    source: str
+    task: str
+    ok: bool
+    failure: str | None
+    goal: AssemblyState | None
+    total_duration: float
+    layout: str | None
+    initial_stock: dict[int, str]
+    steps: list[TimedStep]
+    joint_names: list[str]
+    t: np.ndarray  # (N,)
+    q: np.ndarray  # (N, len(joint_names))
+    raw: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def grasps(self) -> list[GraspEvent]:
+        return [g for s in self.steps for g in s.grasps]
+
+    def column(self, name: str) -> np.ndarray:
+        return self.q[:, self.joint_names.index(name)]
+
+    def arm_q(self, arm: str) -> np.ndarray:
+        """(N, 7) positions of an arm's joints in URDF order."""
+        return np.stack([self.column(n) for n in arm_joint_names(arm)], axis=1)
+
+    def finger_q(self, arm: str) -> np.ndarray:
+        """(N,) position of the master finger joint of ``arm``."""
+        return self.column(finger_joint_names(arm)[0])
+
+
+# --------------------------------------------------------------------------------------------
+# Writing
+
+
+def _timeline(plan: TimedPlan) -> list[tuple[float, Segment]]:
     out = []
     for step in plan.steps:
         if not step.ok:
@@ -23,9 +167,9 @@ def _timeline(plan) -> list[tuple[float, Segment]]:
     return out
 
 
-def sample_plan(plan, rate_hz: float) -> tuple[list[str], np.ndarray, np.ndarray]:
+def sample_plan(plan: TimedPlan, rate_hz: float) -> tuple[list[str], np.ndarray, np.ndarray]:
     """Sample every arm joint and finger (both arms) at ``rate_hz`` over the executable steps."""
-    from foon_drake.motion.planner import FINGER_NAMES
+    from foon_drake.motion.ops import OpKind
 
     timeline = _timeline(plan)
     total = timeline[-1][0] + timeline[-1][1].duration if timeline else 0.0
@@ -35,95 +179,85 @@ def sample_plan(plan, rate_hz: float) -> tuple[list[str], np.ndarray, np.ndarray
         t = np.append(t, total)
     q = np.tile(plan.q_home, (len(t), 1))
     open0 = plan.layout.robot.home_finger_opening
-    fingers = np.full((len(t), 2), open0)  # r, l
-    opening = {"r": open0, "l": open0}
+    fingers = np.full((len(t), len(ARMS)), open0)
     last_q = plan.q_home.copy()
     for t0, seg in timeline:
         sel = (t >= t0 - 1e-12) & (t <= t0 + seg.duration + 1e-12)
-        col = 0 if seg.arm == "r" else 1
-        if seg.kind == "grip":
+        col = ARMS.index(seg.arm)
+        if seg.kind is OpKind.GRIP:
             q[sel] = last_q
             fingers[sel, col] = seg.finger(t[sel] - t0)
-            opening[seg.arm] = seg.finger_to
             fingers[t > t0 + seg.duration, col] = seg.finger_to
         else:
             q[sel] = seg.positions(t[sel] - t0)
             last_q = seg.q_end.copy()
             q[t > t0 + seg.duration] = last_q
-    names = list(plan.position_names) + FINGER_NAMES
-    f = np.column_stack([fingers[:, 0], fingers[:, 0], fingers[:, 1], fingers[:, 1]])
+    names = list(plan.position_names) + all_finger_joint_names()
+    f = np.repeat(fingers, 2, axis=1)  # master and mimic finger of each arm
     return names, t, np.hstack([q, f])
 
 
-def timed_json(plan) -> dict[str, Any]:
-    steps = []
-    for step in plan.steps:
-        s = step.step
-        entry: dict[str, Any] = {"index": s.index + 1, "action": s.action}
-        if s.action == "pick_place":
-            entry.update({"part": s.parts[0], "from": s.source, "to": s.target})
-        elif s.action == "switch":
-            entry.update({"at": s.target, "parts": list(s.parts), "from": s.target, "to": s.target})
-        else:
-            entry.update(
-                {"parts": list(s.parts), "part": s.parts[0], "from": s.source, "to": s.target}
-            )
-        ch = step.chosen
-        entry.update(
+def _segments_json(step: StepResult) -> list[dict[str, Any]]:
+    ch = step.chosen
+    if ch is None:
+        return []
+    out, t = [], step.start_time
+    for g in ch.segments:
+        out.append(
             {
-                "onto": step.raw.get("onto", []),
-                "before": step.raw.get("before", {}),
-                "after": step.raw.get("after", {}),
-                "valid": step.ok,
-                "reason": step.reason,
-                "arm": ({"r": "right", "l": "left"}.get(ch.arm, ch.arm) if ch else None),
-                "candidate": ch.name if ch else None,
-                "start_time": round(step.start_time, 4),
-                "duration": round(step.duration, 4),
-                "planning_seconds": round(step.planning_seconds, 3),
-                "lower_bound": round(sum(g.lower_bound for g in ch.segments), 4) if ch else None,
-                "grasps": step.grasps,
-                "candidates": [c.to_json() for c in step.candidates],
-                "checks": ch.checks if ch else None,
-                "segments": [
-                    {
-                        "arm": {"r": "right", "l": "left"}[g.arm],
-                        "kind": g.kind,
-                        "path": g.path_kind or None,
-                        "label": g.label,
-                        "start_time": round(step.start_time + st, 4),
-                        "duration": round(g.duration, 4),
-                        "lower_bound": round(g.lower_bound, 4),
-                        "trapezoid": round(g.trapezoid, 4),
-                        "optimiser_duration": None
-                        if g.optimiser_duration is None
-                        else round(g.optimiser_duration, 4),
-                        "toppra_seconds": round(g.toppra_seconds, 4),
-                        "trajopt_seconds": round(g.trajopt_seconds, 4),
-                    }
-                    for g, st in zip(
-                        ch.segments if ch else [],
-                        np.concatenate([[0.0], np.cumsum([g.duration for g in ch.segments])])
-                        if ch
-                        else [],
-                        strict=False,
-                    )
-                ],
+                "arm": g.arm.word,
+                "kind": g.kind.value,
+                "path": g.path_kind.value if g.path_kind else None,
+                "label": g.label,
+                "start_time": round(t, 4),
+                "duration": round(g.duration, 4),
+                "lower_bound": round(g.lower_bound, 4),
+                "trapezoid": round(g.trapezoid, 4),
+                "optimiser_duration": None
+                if g.optimiser_duration is None
+                else round(g.optimiser_duration, 4),
+                "toppra_seconds": round(g.toppra_seconds, 4),
+                "trajopt_seconds": round(g.trajopt_seconds, 4),
             }
         )
-        if ch and ch.checks:
-            entry["checks"] = {
-                "collision_free": bool(ch.checks["collision_free"]),
-                "min_clearance_m": round(float(ch.checks["min_clearance_m"]), 6),
-                "max_velocity_ratio": round(float(ch.checks["max_velocity_ratio"]), 5),
-                "max_acceleration_ratio": round(float(ch.checks["max_acceleration_ratio"]), 5),
-            }
-        steps.append(entry)
+        t += g.duration
+    return out
+
+
+def _step_json(step: StepResult) -> dict[str, Any]:
+    s = step.step
+    ch = step.chosen
+    entry: dict[str, Any] = {"index": s.index + 1, **motion_json(s.motion)}
+    entry.update(
+        {
+            "before": grid_json(s.before),
+            "after": grid_json(s.after),
+            "valid": step.ok,
+            "reason": step.reason,
+            "failure": None if step.failure is None else step.failure.kind.value,
+            "arm": step.arm_label,
+            "candidate": ch.name if ch else None,
+            "start_time": round(step.start_time, 4),
+            "duration": round(step.duration, 4),
+            "planning_seconds": round(step.planning_seconds, 3),
+            "lower_bound": round(sum(g.lower_bound for g in ch.segments), 4) if ch else None,
+            "grasps": [g.to_json() for g in step.grasps],
+            "candidates": [c.to_json() for c in step.candidates],
+            "checks": ch.checks.to_json() if ch and ch.checks else None,
+            "segments": _segments_json(step),
+        }
+    )
+    return entry
+
+
+def timed_document(plan: TimedPlan) -> dict[str, Any]:
+    """TIMED.json's content for a planned task."""
     names, t, q = sample_plan(plan, plan.rate_hz)
     return {
-        "format": "foon-drake-timed",
+        "format": FORMAT,
         "version": FORMAT_VERSION,
         "task": plan.task,
+        "goal": None if plan.goal is None else grid_json(plan.goal),
         "ok": plan.ok,
         "failure": plan.failure_line(),
         "layout": plan.layout_path,
@@ -131,10 +265,223 @@ def timed_json(plan) -> dict[str, Any]:
         "total_duration": round(plan.total_duration, 4),
         "planning_seconds": round(plan.planning_seconds, 3),
         "rate_hz": plan.rate_hz,
-        "steps": steps,
+        "steps": [_step_json(s) for s in plan.steps],
         "trajectory": {
             "joint_names": names,
             "t": [round(float(x), 4) for x in t],
             "q": [[round(float(v), 7) for v in row] for row in q],
         },
     }
+
+
+# --------------------------------------------------------------------------------------------
+# Reading
+
+
+def load_timed(path: str | Path) -> TimedPlanFile:
+    """Read TIMED.json (``InputError`` on an unreadable or malformed file)."""
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise InputError(f"cannot read: {exc.strerror}", str(path)) from None
+    except json.JSONDecodeError as exc:
+        raise InputError(f"malformed JSON: {exc.msg}", str(path), f"line {exc.lineno}") from None
+    return parse_timed(data, str(path))
+
+
+def _fail(source: str, where: str, message: str) -> InputError:
+    return InputError(message, source, where)
+
+
+def _num(node: Mapping, key: str, source: str, where: str) -> float:
+    v = node.get(key)
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        raise _fail(source, f"{where}.{key}", f"expected a number, got {v!r}")
+    return float(v)
+
+
+def _str(node: Mapping, key: str, source: str, where: str) -> str:
+    v = node.get(key)
+    if not isinstance(v, str):
+        raise _fail(source, f"{where}.{key}", f"expected a string, got {v!r}")
+    return v
+
+
+def _goal(data: Mapping, source: str) -> AssemblyState | None:
+    goal = data.get("goal")
+    if goal is None:
+        return None
+    if not isinstance(goal, dict) or not all(
+        isinstance(c, str) and isinstance(p, list) and all(isinstance(x, str) for x in p)
+        for c, p in goal.items()
+    ):
+        raise _fail(source, "goal", "expected an object {cell: [parts, bottom first]}")
+    return AssemblyState.from_mapping(goal)
+
+
+def parse_timed(data: Any, source: str = "<timed>") -> TimedPlanFile:
+    """Validate a TIMED.json document already parsed into Python objects."""
+    if not isinstance(data, dict):
+        raise _fail(source, "top level", "expected a JSON object")
+    if "plan" in data and "steps" not in data:
+        raise _fail(
+            source,
+            "top level",
+            "this is a task plan (foon-drake plan --json), not a TIMED.json: "
+            "run 'foon-drake motion PLAN.json -o TIMED.json' first",
+        )
+    fmt = data.get("format", FORMAT)
+    if fmt != FORMAT:
+        raise _fail(source, "format", f"expected {FORMAT!r}, got {fmt!r}")
+    for key in ("task", "steps", "trajectory", "initial_stock"):
+        if key not in data:
+            raise _fail(source, key, "missing key")
+    stock = data["initial_stock"]
+    if not isinstance(stock, dict):
+        raise _fail(source, "initial_stock", "expected an object {slot: part}")
+    try:
+        initial_stock = {int(k): str(v) for k, v in stock.items()}
+    except ValueError:
+        raise _fail(source, "initial_stock", "slot keys must be integers") from None
+    traj = data["trajectory"]
+    if not isinstance(traj, dict):
+        raise _fail(source, "trajectory", "expected an object")
+    names = traj.get("joint_names")
+    if not (isinstance(names, list) and all(isinstance(n, str) for n in names)):
+        raise _fail(source, "trajectory.joint_names", "expected a list of joint names")
+    needed = [n for arm in ARMS for n in (*arm_joint_names(arm), finger_joint_names(arm)[0])]
+    missing = [n for n in needed if n not in names]
+    if missing:
+        raise _fail(source, "trajectory.joint_names", f"missing joint(s) {missing}")
+    try:
+        t = np.asarray(traj.get("t"), dtype=float)
+        q = np.asarray(traj.get("q"), dtype=float)
+    except (TypeError, ValueError):
+        raise _fail(source, "trajectory", "t and q must be numbers") from None
+    if t.ndim != 1 or len(t) < 2:
+        raise _fail(source, "trajectory.t", "expected at least two sample times")
+    if q.shape != (len(t), len(names)):
+        raise _fail(
+            source,
+            "trajectory.q",
+            f"expected {len(t)} rows of {len(names)} values, got shape {q.shape}",
+        )
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
+        raise _fail(source, "trajectory", "non-finite value")
+    if np.any(np.diff(t) <= 0):
+        raise _fail(source, "trajectory.t", "sample times must increase strictly")
+    steps = data["steps"]
+    if not isinstance(steps, list):
+        raise _fail(source, "steps", "expected a list")
+    parsed = [_step(s, i, source, t[0], t[-1]) for i, s in enumerate(steps)]
+    total = float(data.get("total_duration", t[-1] - t[0]))
+    layout = data.get("layout")
+    failure = data.get("failure")
+    return TimedPlanFile(
+        source=source,
+        task=str(data["task"]),
+        ok=data.get("ok") is not False,
+        failure=str(failure) if failure is not None else None,
+        goal=_goal(data, source),
+        total_duration=total,
+        layout=layout if isinstance(layout, str) else None,
+        initial_stock=initial_stock,
+        steps=parsed,
+        joint_names=list(names),
+        t=t,
+        q=q,
+        raw=data,
+    )
+
+
+def _arms(node: Mapping, source: str, where: str) -> tuple[Arm, ...]:
+    arm = node.get("arm")
+    if arm is None:  # a step without a valid candidate
+        return ()
+    if arm == "both":
+        return ARMS
+    try:
+        return (Arm.parse(arm),)
+    except ValueError as exc:
+        raise _fail(source, f"{where}.arm", str(exc)) from None
+
+
+def _step(node: Any, i: int, source: str, t0: float, t1: float) -> TimedStep:
+    where = f"steps[{i}]"
+    if not isinstance(node, dict):
+        raise _fail(source, where, "expected an object")
+    try:
+        motion = motion_from_json(node)
+    except KeyError as exc:
+        raise _fail(source, where, f"missing key {exc.args[0]!r}") from None
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise _fail(source, where, f"malformed step: {exc}") from None
+    grasps_raw = node.get("grasps", [])
+    if not isinstance(grasps_raw, list):
+        raise _fail(source, f"{where}.grasps", "expected a list")
+    grasps = tuple(_grasp(g, i, j, source, t0, t1) for j, g in enumerate(grasps_raw))
+    return TimedStep(
+        index=i,
+        motion=motion,
+        arms=_arms(node, source, where),
+        start_time=_num(node, "start_time", source, where),
+        duration=_num(node, "duration", source, where),
+        grasps=grasps,
+    )
+
+
+def _grasp(node: Any, step: int, j: int, source: str, t0: float, t1: float) -> GraspEvent:
+    where = f"steps[{step}].grasps[{j}]"
+    if not isinstance(node, dict):
+        raise _fail(source, where, "expected an object")
+    try:
+        arm = Arm.parse(node.get("arm"))
+    except ValueError as exc:
+        raise _fail(source, f"{where}.arm", str(exc)) from None
+    from_slot = node.get("from_slot")
+    from_cell = node.get("from_cell")
+    if (from_slot is None) == (from_cell is None):
+        raise _fail(source, where, "needs exactly one of from_slot and from_cell")
+    if from_slot is not None and (isinstance(from_slot, bool) or not isinstance(from_slot, int)):
+        raise _fail(source, f"{where}.from_slot", "expected a slot number")
+    level = node.get("level")
+    if from_cell is not None and not isinstance(level, int):
+        raise _fail(source, f"{where}.level", "a grasp from a cell needs its stack level")
+    to_level = node.get("to_level")
+    if not isinstance(to_level, int) or not 1 <= to_level <= MAX_LEVEL:
+        raise _fail(source, f"{where}.to_level", f"expected a stack level 1..{MAX_LEVEL}")
+    parts = node.get("parts")
+    if parts is None:
+        parts = [_str(node, "part", source, where)]
+    if not (isinstance(parts, list) and parts and all(isinstance(p, str) for p in parts)):
+        raise _fail(source, f"{where}.parts", "expected a non-empty list of part types")
+    t_close = _num(node, "t_close", source, where)
+    t_open = _num(node, "t_open", source, where)
+    if not t0 <= t_close < t_open <= t1 + 1e-9:
+        raise _fail(source, where, f"need {t0} <= t_close < t_open <= {t1}")
+    t_closed = _optional_time(node, "t_closed", t_close, t_open, source, where)
+    t_opened = _optional_time(node, "t_opened", t_open, t1 + 1e-9, source, where)
+    return GraspEvent(
+        step=step,
+        arm=arm,
+        parts=tuple(parts),
+        from_slot=from_slot,
+        from_cell=str(from_cell) if from_cell is not None else None,
+        from_level=level if from_cell is not None else None,
+        to_cell=_str(node, "to_cell", source, where),
+        to_level=to_level,
+        t_close=t_close,
+        t_open=t_open,
+        t_closed=t_closed,
+        t_opened=t_opened,
+    )
+
+
+def _optional_time(node: Mapping, key: str, lo: float, hi: float, source: str, where: str):
+    if node.get(key) is None:
+        return None
+    t = _num(node, key, source, where)
+    if not lo <= t <= hi:
+        raise _fail(source, f"{where}.{key}", f"must lie between {lo} and {hi}")
+    return t

@@ -1,7 +1,7 @@
 """Time-optimal timing of a geometric path with TOPPRA (the ``toppra`` package).
 
 The path is the optimiser's B-spline itself (re-splining waypoints would change the path and
-could cut corners into collision, design/drake-notes.md).  toppra's own spline parametrizer
+could cut corners into collision, docs/motion.md).  toppra's own spline parametrizer
 overshoots the acceleration limits by ~9 %, so s(t) is built here from the grid points of
 ``compute_parameterization``: constant path acceleration per grid interval, i.e. a cubic
 Hermite through (s_i, s-dot_i), wrapped in a Drake ``PathParameterizedTrajectory``.
@@ -14,7 +14,6 @@ linearised friction cone of a loose block resting on the carried one).
 
 from __future__ import annotations
 
-import logging
 import math
 import time
 from dataclasses import dataclass
@@ -23,6 +22,7 @@ import numpy as np
 import toppra
 import toppra.algorithm
 import toppra.constraint
+import toppra.exceptions
 from pydrake.trajectories import (
     PathParameterizedTrajectory,
     PiecewisePolynomial,
@@ -30,8 +30,7 @@ from pydrake.trajectories import (
 )
 
 from foon_drake.motion.config import TimingConfig
-
-logging.getLogger("toppra").setLevel(logging.ERROR)
+from foon_drake.motion.failure import Failure, FailureKind
 
 
 class DrakePath(toppra.interpolator.AbstractGeometricPath):
@@ -145,10 +144,11 @@ def parameterize(
     *,
     tcp_limit: TcpAccelerationLimit | None = None,
     gridpoints: np.ndarray | None = None,
-) -> Timing | None:
+) -> Timing | Failure:
     """Time-optimal rest-to-rest timing of ``path`` under joint velocity/acceleration limits
     (times ``config.limit_margin``) and optionally the carried-parts friction limit.
-    Returns None when TOPPRA fails."""
+    When TOPPRA finds no parameterisation the result is a ``TIMING`` failure naming toppra's
+    return code; errors that are not TOPPRA's own propagate."""
     start = time.perf_counter()
     m = config.limit_margin
     vlim = np.column_stack([-v_max * m, v_max * m])
@@ -163,13 +163,14 @@ def parameterize(
     if tcp_limit is not None:
         constraints.append(tcp_limit.constraint(geo.dof))
     grid = gridpoints if gridpoints is not None else gridpoints_for(path, config.gridpoints)
-    algo = toppra.algorithm.TOPPRA(constraints, geo, gridpoints=grid)
     try:
+        algo = toppra.algorithm.TOPPRA(constraints, geo, gridpoints=grid)
         _sdd, sd, _v = algo.compute_parameterization(0.0, 0.0)
-    except Exception:
-        return None
+    except toppra.exceptions.ToppraError as exc:
+        return Failure(FailureKind.TIMING, f"TOPPRA failed: {exc}")
     if sd is None or not np.all(np.isfinite(sd)):
-        return None
+        code = algo.problem_data.return_code
+        return Failure(FailureKind.TIMING, f"TOPPRA failed ({getattr(code, 'name', code)})")
     scaling = _time_scaling(np.asarray(grid, float), np.asarray(sd, float))
     traj = PathParameterizedTrajectory(path, scaling)
     return Timing(traj, traj.end_time() - traj.start_time(), time.perf_counter() - start, len(grid))

@@ -25,11 +25,10 @@ from typing import Any
 import yaml
 
 from foon_drake.errors import InputError
+from foon_drake.paths import plans_dir
+from foon_drake.workcell.model import ARMS, Arm
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-DEFAULT_LAYOUT = REPO_ROOT / "plans" / "workcell.yaml"
-
-ARMS = ("r", "l")
+DEFAULT_LAYOUT = plans_dir() / "workcell.yaml"
 GRID_ROWS = 3
 GRID_COLS = 3
 MAX_LEVEL = 3
@@ -123,7 +122,7 @@ class StockSlot:
     xy: Vec2
     yaw: float
     part: str
-    arm: str  # the nearer arm, which picks from this slot
+    arm: Arm  # the nearer arm, which picks from this slot
 
     @property
     def name(self) -> str:
@@ -391,7 +390,7 @@ def _stock(r: _Reader, node: Any, parts: Mapping[str, PartType]) -> tuple[StockS
                 xy=r.vector(n["xy"], f"{key}.xy", 2),  # type: ignore[arg-type]
                 yaw=math.radians(r.number(n.get("yaw_deg", 0.0), f"{key}.yaw_deg")),
                 part=part,
-                arm=arm,
+                arm=Arm(arm),
             )
         )
     return tuple(slots)

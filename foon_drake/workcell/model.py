@@ -7,20 +7,48 @@ readers that do not build a plant.
 
 from __future__ import annotations
 
+import enum
+from dataclasses import dataclass
 from functools import cache
-from pathlib import Path
 
 import numpy as np
 import yaml
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
-YUMI_DIR = REPO_ROOT / "models" / "yumi"
+from foon_drake.paths import repo_root
+
+YUMI_DIR = repo_root() / "models" / "yumi"
 YUMI_PACKAGE = "foon_drake_yumi"
 YUMI_PACKAGE_XML = YUMI_DIR / "package.xml"
 YUMI_URDF = YUMI_DIR / "yumi.urdf"
 YUMI_LIMITS = YUMI_DIR / "limits.yaml"
 
-ARMS = ("r", "l")
+
+
+class Arm(enum.StrEnum):
+    """One of the YuMi's two arms; the value is the suffix of its joint and frame names."""
+
+    RIGHT = "r"
+    LEFT = "l"
+
+    @property
+    def word(self) -> str:
+        """``right`` / ``left``: how files and people name the arm."""
+        return "right" if self is Arm.RIGHT else "left"
+
+    @property
+    def other(self) -> Arm:
+        return Arm.LEFT if self is Arm.RIGHT else Arm.RIGHT
+
+    @classmethod
+    def parse(cls, text: object) -> Arm:
+        """``r``, ``l``, ``right`` or ``left`` (ValueError otherwise)."""
+        for arm in cls:
+            if text in (arm.value, arm.word):
+                return arm
+        raise ValueError(f"arm must be 'r', 'l', 'right' or 'left', not {text!r}")
+
+
+ARMS: tuple[Arm, ...] = (Arm.RIGHT, Arm.LEFT)
 ARM_JOINT_SUFFIXES = ("1", "2", "7", "3", "4", "5", "6")  # physical order, URDF names
 FINGER_JOINTS = ("gripper_{arm}_joint", "gripper_{arm}_joint_m")
 FINGER_LENGTH = 0.040  # finger joint origin to fingertip (generate.py)
@@ -50,14 +78,34 @@ def tcp_frame_name(arm: str) -> str:
     return f"gripper_{arm}_tcp"
 
 
+def all_finger_joint_names() -> list[str]:
+    """Every finger joint, right arm first (master, mimic): the finger columns of TIMED.json."""
+    return [n for arm in ARMS for n in finger_joint_names(arm)]
+
+
 @cache
-def _limits() -> dict:
+def model_limits() -> dict:
+    """models/yumi/limits.yaml as read (joints by name, tcp, tcp_offset_from_flange)."""
     return yaml.safe_load(YUMI_LIMITS.read_text(encoding="utf-8"))
+
+
+@dataclass(frozen=True)
+class FingerLimits:
+    """The servo gripper's finger speed (m/s) and acceleration (m/s^2), each finger."""
+
+    velocity: float
+    acceleration: float
+
+
+def finger_limits() -> FingerLimits:
+    """ABB's gripper speed (25 mm/s) and the acceleration the model uses for it."""
+    joint = model_limits()["joints"]["gripper_r_joint"]
+    return FingerLimits(float(joint["velocity"]), float(joint["acceleration"]))
 
 
 def arm_limits(arm: str) -> dict[str, np.ndarray]:
     """Limits of an arm's 7 joints in URDF order: q_lower, q_upper, v_upper, a_upper (SI)."""
-    joints = _limits()["joints"]
+    joints = model_limits()["joints"]
     rows = [joints[name] for name in arm_joint_names(arm)]
     return {
         "q_lower": np.array([r["lower"] for r in rows]),
@@ -69,7 +117,7 @@ def arm_limits(arm: str) -> dict[str, np.ndarray]:
 
 def tcp_limits() -> dict[str, float]:
     """ABB's Cartesian figures: max TCP speed (m/s) and acceleration (m/s^2)."""
-    tcp = _limits()["tcp"]
+    tcp = model_limits()["tcp"]
     return {
         "max_speed": float(tcp["max_speed"]),
         "max_acceleration": float(tcp["max_acceleration"]),

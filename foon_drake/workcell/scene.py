@@ -143,6 +143,22 @@ def stack_blocks(
     ]
 
 
+def held_block_name(arm: str, index: int, part: str) -> str:
+    """Body name of the ``index``-th block (from 0, bottom first) welded in ``arm``'s gripper
+    in a planning scene."""
+    return f"held_{arm}_{index + 1}_{part}"
+
+
+def slot_block_name(slot: int, part: str) -> str:
+    """Body name of an obstacle block standing in a stock slot (planning scenes)."""
+    return f"slot{slot:02d}_{part}"
+
+
+def cell_block_name(cell: str, level: int, part: str) -> str:
+    """Body name of an obstacle block standing at ``level`` of a cell (planning scenes)."""
+    return f"{cell}_L{level}_{part}"
+
+
 MIN_GRIP_DEPTH = 0.008  # the finger pads must hold at least this much of the grasped block
 
 
@@ -440,7 +456,7 @@ def _add_held(
         h = layout.part_type(part).size[2]
         if i > 0:
             z -= h / 2
-        name = f"held_{arm}_{i + 1}_{part}"
+        name = held_block_name(arm, i, part)
         body = _block_body(plant, layout, name, part, contact)
         x_tb = RigidTransform(RotationMatrix.MakeXRotation(math.pi), [0, 0, z])
         plant.WeldFrames(tcp, body.body_frame(), x_tb)

@@ -10,12 +10,14 @@ pytestmark = pytest.mark.drake
 REPO = Path(__file__).resolve().parents[2]
 
 
-def test_plan_executable_replans_around_a_component_move(big_block_layout_path) -> None:
+def test_plan_executable_replans_around_a_component_move(tmp_path) -> None:
     from foon_drake.foon.io import load_and_merge
     from foon_drake.foon.model import AssemblyState
     from foon_drake.foon.weights import UnitWeight, paper_weights
-    from foon_drake.motion.replan import plan_executable
+    from foon_drake.execute.replan import plan_executable
     from foon_drake.workcell.layout import load_layout
+
+    from ..motion.conftest import write_big_block_layout
 
     foon = load_and_merge(sorted((REPO / "plans" / "demos").glob("*.yaml")))
     goal = AssemblyState.from_mapping({"G5": ("O1", "O2")})
@@ -24,12 +26,12 @@ def test_plan_executable_replans_around_a_component_move(big_block_layout_path) 
     # 36 mm blocks).
     direct = next(u for u in foon.units if u.motion.label == "pick_place O2 stock->G5 onto O1")
     weights = paper_weights().with_unit_weights({direct: UnitWeight(0.5, 0.95, "test")})
-    result = plan_executable(foon, goal, weights, load_layout(big_block_layout_path), task="t")
+    result = plan_executable(foon, goal, weights, load_layout(write_big_block_layout(tmp_path)), task="t")
     assert result.ok, result.penalised
     # both component routes (built in G1 or in G4) fail, then the direct route is kept
     assert result.rounds == len(result.penalised) + 1 >= 2
     for label, reason in result.penalised.items():
         assert "move O1,O2" in label and reason.startswith("unreachable")
-    steps = result.plan_json["plan"]["steps"]
-    assert [s["action"] for s in steps] == ["pick_place", "pick_place"]
+    steps = result.retrieval.plan.steps
+    assert [s.unit.motion.action for s in steps] == ["pick_place", "pick_place"]
     assert all(s.ok for s in result.timed.steps)

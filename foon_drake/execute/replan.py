@@ -11,17 +11,17 @@ from dataclasses import dataclass, field
 
 from foon_drake.foon.graph import Foon
 from foon_drake.foon.model import AssemblyState, FunctionalUnit
-from foon_drake.foon.report import retrieval_json
-from foon_drake.foon.retrieval import retrieve
+from foon_drake.foon.retrieval import RetrievalResult, retrieve
 from foon_drake.foon.weights import UnitWeight, WeightTable
 from foon_drake.motion.measure import UNEXECUTABLE_SR
 from foon_drake.motion.planner import TimedPlan, plan_motions
+from foon_drake.motion.steps import steps_from_plan
 from foon_drake.workcell.layout import Workcell
 
 
 @dataclass
 class ExecutablePlan:
-    plan_json: dict | None  # the retrieval output (as `plan --json`) of the executable plan
+    retrieval: RetrievalResult | None  # the retrieval whose plan the robot can execute
     timed: TimedPlan | None
     rounds: int
     penalised: dict[str, str] = field(default_factory=dict)  # unit label -> reason
@@ -52,11 +52,18 @@ def plan_executable(
         result = retrieve(foon, goal, table)
         if result.plan is None:
             return ExecutablePlan(None, None, rounds, reasons)
-        data = retrieval_json(task, goal, foon, result)
         key = tuple(s.unit.label for s in result.plan.steps)
-        timed = plan_motions(data, layout, workers=workers, progress=progress, **motion_kwargs)
+        timed = plan_motions(
+            task,
+            steps_from_plan(result.plan),
+            layout,
+            goal=goal,
+            workers=workers,
+            progress=progress,
+            **motion_kwargs,
+        )
         if timed.ok or key in seen:
-            return ExecutablePlan(data, timed, rounds, reasons)
+            return ExecutablePlan(result, timed, rounds, reasons)
         seen.add(key)
         for f in timed.failures:
             unit = result.plan.steps[f.step.index].unit

@@ -1,0 +1,362 @@
+"""Evaluating candidates: optimise, time (TOPPRA) and check every op of a candidate, and
+choose among a step's candidates by branch and bound.
+
+:class:`CandidatePlanner` plans one candidate op by op and stops as soon as it cannot beat the
+best valid duration found so far (its elapsed time plus the bang-bang bounds of the ops
+left).  :func:`evaluate_candidates` plans a step's candidates in increasing lower-bound order
+and skips every candidate whose lower bound cannot beat the best valid duration found; the
+bound is a true lower bound (foon_drake.motion.bounds), so the minimum over the valid
+candidates is the same as exhaustive evaluation would give.  With a process pool, candidates
+run in worker processes that each build their own scenes.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from foon_drake.motion.bounds import segment_lower_bound, synchronised_trapezoid_time
+from foon_drake.motion.checks import CheckResult, Checks, check_segment
+from foon_drake.motion.config import MotionConfig
+from foon_drake.motion.failure import Failure, FailureKind
+from foon_drake.motion.limits import ArmMotionLimits, arm_motion_limits
+from foon_drake.motion.ops import Op, OpKind
+from foon_drake.motion.primitives import Candidate, Infeasible, arms_label
+from foon_drake.motion.segments import PathKind, Segment, grip_segment, segment_from_timing
+from foon_drake.motion.situation import SceneCache
+from foon_drake.motion.timing import TcpAccelerationLimit, Timing, gridpoints_for, parameterize
+from foon_drake.motion.trajopt import line_path, optimize_segment
+from foon_drake.workcell.layout import Workcell
+from foon_drake.workcell.model import Arm, finger_limits
+
+
+@dataclass
+class CandidateResult:
+    """A candidate planned (or why not): its timed segments and what the checks measured."""
+
+    name: str
+    arms: tuple[Arm, ...]
+    lower_bound: float
+    solve_seconds: float = 0.0
+    duration: float | None = None  # set when valid
+    failure: Failure | None = None
+    segments: list[Segment] = field(default_factory=list)
+    checks: Checks | None = None  # the worst over the segments, when valid
+
+    @property
+    def valid(self) -> bool:
+        return self.failure is None and self.duration is not None
+
+    @property
+    def pruned(self) -> bool:
+        return self.failure is not None and self.failure.kind is FailureKind.PRUNED
+
+    @property
+    def reason(self) -> str | None:
+        return None if self.failure is None else str(self.failure)
+
+    @classmethod
+    def infeasible(cls, bad: Infeasible) -> CandidateResult:
+        return cls(bad.name, bad.arms, math.inf, failure=bad.failure)
+
+    def to_json(self) -> dict:
+        return {
+            "name": self.name,
+            "arm": arms_label(self.arms),
+            "valid": self.valid,
+            "duration": None if self.duration is None else round(self.duration, 4),
+            "lower_bound": round(self.lower_bound, 4),
+            "reason": self.reason,
+            "failure": None if self.failure is None else self.failure.kind.value,
+            "solve_seconds": round(self.solve_seconds, 3),
+        }
+
+
+class CandidatePlanner:
+    """Plans candidates on its own scene cache (one per worker process)."""
+
+    def __init__(self, layout: Workcell, config: MotionConfig):
+        self.layout, self.config = layout, config
+        self.cache = SceneCache(layout)
+        self.fingers = finger_limits()
+        self._memo: dict[tuple, Segment | Failure] = {}
+
+    def run(self, cand: Candidate, bound: float = math.inf) -> CandidateResult:
+        """Plan ``cand`` op by op; give up once it cannot finish under ``bound``."""
+        start = time.perf_counter()
+        q = cand.q_start.copy()
+        segs: list[Segment] = []
+        total = 0.0
+        remaining = cand.lower_bound
+
+        def result(**kw) -> CandidateResult:
+            return CandidateResult(
+                cand.name,
+                cand.arms,
+                cand.lower_bound,
+                time.perf_counter() - start,
+                segments=segs,
+                **kw,
+            )
+
+        for op in cand.ops:
+            if op.kind is OpKind.GRIP:
+                f = self.fingers
+                seg = grip_segment(
+                    op.arm, q, op.finger_from, op.finger_to, f.velocity, f.acceleration, op.label
+                )
+                remaining -= seg.duration
+            else:
+                lim = arm_motion_limits(op.arm)
+                remaining -= segment_lower_bound(
+                    q[lim.indices], op.q_end[lim.indices], lim.velocity, lim.acceleration
+                )
+                planned = self.arm_segment(op, q, lim)
+                if isinstance(planned, Failure):
+                    return result(failure=planned.prefixed(op.label))
+                seg = planned
+                q = op.q_end
+            segs.append(seg)
+            total += seg.duration
+            at_least = total + max(remaining, 0.0)
+            if at_least >= bound:
+                return result(
+                    failure=Failure(
+                        FailureKind.PRUNED,
+                        f"pruned: cannot beat {bound:.3f} s (at least {at_least:.3f} s)",
+                    )
+                )
+        checks = Checks.worst(s.checks for s in segs if s.checks is not None)
+        return result(duration=total, checks=checks)
+
+    def arm_segment(self, op: Op, q0: np.ndarray, lim: ArmMotionLimits) -> Segment | Failure:
+        """A checked, timed segment for ``op``.  A free op is optimised (KTO, then TOPPRA);
+        the joint-space straight line between the same configurations is timed and checked
+        too, and the faster valid one is kept (the line is often within 2 % of the bound,
+        while the optimiser's shortest-path cost does not aim at minimum time)."""
+        if op.kind is OpKind.LINE:
+            return self._plan(op, q0, lim, as_line=True)
+        opt = self._plan(op, q0, lim, as_line=False)
+        if not self.config.trajopt.try_line:
+            return opt
+        line = self._plan(op, q0, lim, as_line=True)
+        if isinstance(line, Segment) and (isinstance(opt, Failure) or line.duration < opt.duration):
+            if isinstance(opt, Segment):
+                line.optimiser_duration = opt.optimiser_duration
+                line.trajopt_seconds = opt.trajopt_seconds
+                line.optimised_path_duration = opt.duration
+            return line
+        return opt
+
+    def _plan(
+        self, op: Op, q0: np.ndarray, lim: ArmMotionLimits, as_line: bool
+    ) -> Segment | Failure:
+        world = self.cache.get(op.world.obstacles, op.world.held)
+        key = (id(world), as_line, q0.tobytes(), op.q_end.tobytes(), op.allowed)
+        if key not in self._memo:
+            self._memo[key] = self._plan_uncached(world, op, q0, lim, as_line)
+        return self._memo[key]
+
+    def _plan_uncached(self, world, op: Op, q0, lim: ArmMotionLimits, as_line: bool):
+        cfg = self.config
+        v, a, idx = lim.full_velocity, lim.full_acceleration, lim.indices
+        tcp_limit = None
+        if op.carry:
+            mu = self.layout.part_type(op.world.held[op.arm][0]).friction
+            tcp_limit = TcpAccelerationLimit(
+                world.plant,
+                world.plant_context,
+                world.scene.tcp_frame(op.arm),
+                mu,
+                cfg.timing.friction_safety,
+                cfg.timing.gravity,
+                cfg.timing.friction_polygon_sides,
+            )
+        lower = world.plant.GetPositionLowerLimits()
+        upper = world.plant.GetPositionUpperLimits()
+        bounds = {
+            "lower_bound": segment_lower_bound(q0[idx], op.q_end[idx], v[idx], a[idx]),
+            "trapezoid": synchronised_trapezoid_time(q0[idx], op.q_end[idx], v[idx], a[idx]),
+        }
+        if np.max(np.abs(op.q_end - q0)) < 1e-9:
+            return Failure(FailureKind.ZERO_LENGTH, "zero-length segment")
+        extra: list[float] = []
+        guess = None
+        failure = Failure(FailureKind.COLLISION, "no collision-free path")
+        for _ in range(1 if as_line else cfg.trajopt.retries + 1):
+            t_opt, t_solve = None, 0.0
+            if as_line:
+                path = line_path(q0, op.q_end)
+            else:
+                res = optimize_segment(
+                    world.plant,
+                    world.plant_context,
+                    q0,
+                    op.q_end,
+                    idx,
+                    v,
+                    a,
+                    cfg.trajopt,
+                    initial_guess=guess,
+                    extra_samples=extra,
+                )
+                path, t_opt, t_solve = res.path, res.duration, res.seconds
+
+            def check(timing: Timing) -> CheckResult:
+                return check_segment(
+                    world,
+                    timing.trajectory,
+                    op.arm,
+                    q0,
+                    op.q_end,
+                    lower,
+                    upper,
+                    v,
+                    a,
+                    cfg.checks,
+                    allowed=op.allowed,
+                    tcp_limit=tcp_limit,
+                )
+
+            timed = _time_and_check(path, v, a, cfg, tcp_limit, check)
+            if isinstance(timed, Failure):
+                failure = timed
+                break
+            timing, grid, checked = timed
+            if checked.ok:
+                scaling = timing.trajectory.time_scaling()
+                ts = np.asarray(scaling.get_segment_times())
+                sd = np.array([scaling.EvalDerivative(t, 1)[0, 0] for t in ts])
+                return segment_from_timing(
+                    op.arm,
+                    op.kind,
+                    path,
+                    (ts, grid, sd),
+                    label=op.label,
+                    optimiser_duration=t_opt,
+                    path_kind=PathKind.LINE if as_line else PathKind.OPTIMISED,
+                    toppra_seconds=timing.seconds,
+                    trajopt_seconds=t_solve,
+                    checks=checked.checks,
+                    **bounds,
+                )
+            failure = checked.failure
+            if as_line or not checked.colliding_t:
+                break
+            # collided between the optimiser's samples: constrain there and solve again
+            scaling = timing.trajectory.time_scaling()
+            span = path.end_time() - path.start_time()
+            extra += [
+                float(np.clip((scaling.value(t)[0, 0] - path.start_time()) / span, 0.0, 1.0))
+                for t in checked.colliding_t[:: max(1, len(checked.colliding_t) // 6)]
+            ]
+            guess = path
+        if failure.kind is FailureKind.COLLISION:
+            failure = Failure(failure.kind, f"no collision-free path ({failure.detail})")
+        return failure
+
+
+def _time_and_check(path, v, a, cfg: MotionConfig, tcp_limit, check: Callable):
+    """TOPPRA then the dense check; a curvy path can overshoot between grid points, so on a
+    TOPPRA or limit failure re-time on a 4x finer grid, and last, with 10 % lower limits (a
+    cusp in the path defeats collocation).  Returns (timing, grid, check result), or the
+    TIMING failure when the last TOPPRA attempt failed."""
+    n0, m0 = cfg.timing.gridpoints, cfg.timing.limit_margin
+    checked = None
+    for n_grid, margin in ((n0, m0), (4 * n0, m0), (4 * n0, 0.9 * m0)):
+        grid = gridpoints_for(path, n_grid)
+        tcfg = replace(cfg.timing, limit_margin=margin)
+        timing = parameterize(path, v, a, tcfg, tcp_limit=tcp_limit, gridpoints=grid)
+        if isinstance(timing, Failure):
+            continue
+        checked = (timing, grid, check(timing))
+        if checked[2].ok or not checked[2].failure.kind.is_limit:
+            break
+    if isinstance(timing, Failure) or checked is None:
+        return timing
+    return checked
+
+
+# Worker processes: one planner each, built on first use.
+_PLANNER: CandidatePlanner | None = None
+
+
+def init_worker(layout: Workcell, config: MotionConfig) -> None:
+    """Process-pool initializer: this worker's planner."""
+    global _PLANNER
+    _PLANNER = CandidatePlanner(layout, config)
+
+
+def warm_up() -> bool:
+    """Build the empty scene (imports, parsing) while the main process solves IK."""
+    assert _PLANNER is not None
+    _PLANNER.cache.get([])
+    return True
+
+
+def run_in_worker(cand: Candidate, bound: float) -> CandidateResult:
+    assert _PLANNER is not None
+    return _PLANNER.run(cand, bound)
+
+
+def _pruned_by_bound(c: Candidate, best: float) -> CandidateResult:
+    return CandidateResult(
+        c.name,
+        c.arms,
+        c.lower_bound,
+        failure=Failure(
+            FailureKind.PRUNED, f"pruned: lower bound {c.lower_bound:.3f} s >= best {best:.3f} s"
+        ),
+    )
+
+
+def evaluate_candidates(
+    cands: Sequence[Candidate],
+    planner: CandidatePlanner | None,
+    pool: ProcessPoolExecutor | None = None,
+    workers: int = 1,
+    bar=None,
+    prune: bool = True,
+) -> list[CandidateResult]:
+    """Plan candidates in lower-bound order, pruning those that cannot beat the best."""
+    results: list[CandidateResult] = []
+    best = math.inf
+    order = sorted(cands, key=lambda c: c.lower_bound)
+
+    def record(r: CandidateResult) -> None:
+        nonlocal best
+        results.append(r)
+        if r.valid and r.duration < best:
+            best = r.duration
+        if bar is not None:
+            bar.update(1)
+
+    if pool is None or workers <= 1:
+        assert planner is not None
+        for c in order:
+            if prune and c.lower_bound >= best:
+                record(_pruned_by_bound(c, best))
+            else:
+                record(planner.run(c, best if prune else math.inf))
+        return results
+    queue = list(order)
+    running: dict = {}
+    while queue or running:
+        while queue and len(running) < workers:
+            c = queue.pop(0)
+            if prune and c.lower_bound >= best:
+                record(_pruned_by_bound(c, best))
+                continue
+            running[pool.submit(run_in_worker, c, best if prune else math.inf)] = c
+        if not running:
+            break
+        done, _ = wait(list(running), return_when=FIRST_COMPLETED)
+        for f in done:
+            running.pop(f)
+            record(f.result())
+    return results
