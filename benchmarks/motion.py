@@ -18,12 +18,9 @@ from __future__ import annotations
 
 import argparse
 import glob
-import json
 import os
 import platform
 import re
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -33,17 +30,17 @@ REPO = Path(__file__).resolve().parents[1]
 TASKS = ("stacking", "shape")
 
 
-def task_plan(task: str) -> dict:
-    demos = sorted(glob.glob(str(REPO / "plans" / "demos" / "*.yaml")))
-    task_file = str(REPO / f"plans/tasks/{task}.yaml")
-    out = subprocess.run(
-        [sys.executable, "-m", "foon_drake", "plan", task_file, "--demos", *demos, "--json"],
-        capture_output=True,
-        text=True,
-        check=True,
-        cwd=REPO,
-    )
-    return json.loads(out.stdout)
+def task_plan(task: str):
+    """(goal, motion steps) of the stage-3 optimum of ``task``."""
+    from foon_drake.foon.demo import load_goal
+    from foon_drake.foon.io import load_and_merge
+    from foon_drake.foon.retrieval import retrieve
+    from foon_drake.foon.weights import paper_weights
+    from foon_drake.motion.steps import steps_from_plan
+
+    foon = load_and_merge(sorted(glob.glob(str(REPO / "plans" / "demos" / "*.yaml"))))
+    goal = load_goal(REPO / f"plans/tasks/{task}.yaml").state
+    return goal, steps_from_plan(retrieve(foon, goal, paper_weights()).plan)
 
 
 def run(workers_list: list[int]) -> str:
@@ -59,7 +56,8 @@ def run(workers_list: list[int]) -> str:
         node_times, walls = [], {}
         for task in TASKS:
             start = time.perf_counter()
-            timed = plan_motions(plans[task], layout, workers=workers, progress=False)
+            goal, steps = plans[task]
+            timed = plan_motions(task, steps, layout, goal=goal, workers=workers, progress=False)
             walls[task] = time.perf_counter() - start
             node_times += [s.planning_seconds for s in timed.steps]
             if workers == workers_list[0]:

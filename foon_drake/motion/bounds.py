@@ -40,7 +40,7 @@ def synchronised_trapezoid_time(
     (v_s = min v_i / |d_i|, a_s = min a_i / |d_i|).  The benchmark's baseline.
     """
     d = np.abs(np.asarray(q_end, float) - np.asarray(q_start, float))
-    moving = d > 1e-12
+    moving = d > 0.0
     if not moving.any():
         return 0.0
     v_s = float(np.min(np.asarray(v_max, float)[moving] / d[moving]))

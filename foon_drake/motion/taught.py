@@ -94,9 +94,7 @@ def parse_taught(text: str, source: str) -> list[TaughtVia]:
         if not isinstance(match, dict) or set(match) - set(MATCH_KEYS):
             raise InputError(f"{key}.match: keys must be among {', '.join(MATCH_KEYS)}", source)
         out.append(
-            TaughtVia(
-                name, Arm(arm), rad, match.get("action"), match.get("part"), match.get("to")
-            )
+            TaughtVia(name, Arm(arm), rad, match.get("action"), match.get("part"), match.get("to"))
         )
     return out
 

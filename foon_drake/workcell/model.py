@@ -23,7 +23,6 @@ YUMI_URDF = YUMI_DIR / "yumi.urdf"
 YUMI_LIMITS = YUMI_DIR / "limits.yaml"
 
 
-
 class Arm(enum.StrEnum):
     """One of the YuMi's two arms; the value is the suffix of its joint and frame names."""
 

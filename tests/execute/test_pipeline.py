@@ -143,30 +143,34 @@ def test_demo_builds_both_paper_tasks_in_physics(tmp_path):
     assert "Table I" in md and "## Task shape" in md and "shape.html" in md
 
 
-def test_report_markdown_lists_outcome_and_links():
-    from foon_drake.execute.pipeline import report_markdown
+def test_report_markdown_lists_outcome_and_links(tmp_path):
+    """report.md renders the typed result: a failed task names its reason and links its
+    files (a failing physics run of a real plan is built by test_simulate; here the
+    rendering alone, from a result whose parts are made up)."""
+    from types import SimpleNamespace
 
-    entry = {
-        "task": "stacking",
-        "goal_reached": False,
-        "mode": "physics",
-        "reason": "step 2 (pick_place O2 stock->G5): O2 (block_08_O2) not held by gripper l",
-        "integrated_weight": 0.625,
-        "total_duration": 9.7,
-        "motion_wall_seconds": 11.0,
-        "simulated_seconds": 10.2,
-        "simulation_wall_seconds": 12.0,
-        "speed_sim_s_per_wall_s": 0.85,
-        "html": "stacking.html",
-        "png": ["a.png"],
-        "timed": "stacking_timed.json",
-        "result": "stacking_result.json",
-        "steps": [],
-        "parts": [],
-        "stock_untouched": True,
-        "tracking": [],
-        "grasps": [],
-    }
-    md = report_markdown({"wall_seconds": 30.0, "tasks": [entry]}, "TABLES")
+    from foon_drake.execute.pipeline import Report, TaskRun, report_markdown
+
+    sim = SimpleNamespace(
+        goal_reached=False,
+        mode="physics",
+        outcome=SimpleNamespace(
+            reason="step 2 (pick_place O2 stock->G5): O2 (block_08_O2) not held by gripper l",
+            parts=[],
+        ),
+        simulated_seconds=10.2,
+        wall_seconds=12.0,
+        speed=0.85,
+        grasps=[],
+        tracking=[],
+    )
+    files = SimpleNamespace(
+        html=tmp_path / "stacking.html",
+        pngs=[tmp_path / "a.png"],
+        result_json=tmp_path / "stacking_result.json",
+    )
+    timed = SimpleNamespace(total_duration=9.7, steps=[])
+    run = TaskRun("stacking", 0.625, timed, tmp_path / "stacking_timed.json", sim, files, 11.0, 3)
+    md = report_markdown(Report([run], 30.0, tables="TABLES"))
     assert "**NOT reached**: step 2 (pick_place O2 stock->G5)" in md
     assert "[stacking.html](stacking.html)" in md and "TABLES" in md

@@ -11,10 +11,10 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 def test_plan_executable_replans_around_a_component_move(tmp_path) -> None:
+    from foon_drake.execute.replan import plan_executable
     from foon_drake.foon.io import load_and_merge
     from foon_drake.foon.model import AssemblyState
     from foon_drake.foon.weights import UnitWeight, paper_weights
-    from foon_drake.execute.replan import plan_executable
     from foon_drake.workcell.layout import load_layout
 
     from ..motion.conftest import write_big_block_layout
@@ -26,7 +26,9 @@ def test_plan_executable_replans_around_a_component_move(tmp_path) -> None:
     # 36 mm blocks).
     direct = next(u for u in foon.units if u.motion.label == "pick_place O2 stock->G5 onto O1")
     weights = paper_weights().with_unit_weights({direct: UnitWeight(0.5, 0.95, "test")})
-    result = plan_executable(foon, goal, weights, load_layout(write_big_block_layout(tmp_path)), task="t")
+    result = plan_executable(
+        foon, goal, weights, load_layout(write_big_block_layout(tmp_path)), task="t"
+    )
     assert result.ok, result.penalised
     # both component routes (built in G1 or in G4) fail, then the direct route is kept
     assert result.rounds == len(result.penalised) + 1 >= 2

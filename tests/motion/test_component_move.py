@@ -10,10 +10,11 @@ pytestmark = pytest.mark.drake
 
 def test_stage1_component_move_is_planned_with_the_friction_limit() -> None:
     from foon_drake.foon.io import load_and_merge
-    from foon_drake.foon.report import retrieval_json
     from foon_drake.foon.retrieval import retrieve
     from foon_drake.foon.weights import paper_weights
     from foon_drake.motion.planner import plan_motions
+    from foon_drake.motion.steps import steps_from_plan
+    from foon_drake.motion.timed_json import timed_document
     from foon_drake.workcell.layout import load_layout
     from foon_drake.workcell.scene import MIN_GRIP_DEPTH, grasp_depth
 
@@ -26,12 +27,10 @@ def test_stage1_component_move_is_planned_with_the_friction_limit() -> None:
 
     task = load_goal(REPO / "plans" / "tasks" / "stacking.yaml")
     result = retrieve(foon, task.state, paper_weights())
-    plan = retrieval_json("stacking", task.state, foon, result)
-    plan["plan"]["steps"] = plan["plan"]["steps"][:3]  # O1, O2 to G1, then the move
-    plan["goal"] = {"G5": ["O1", "O2"]}
-    timed = plan_motions(plan, layout, workers=2, progress=False)
+    steps = steps_from_plan(result.plan)[:3]  # O1, O2 to G1, then the move
+    timed = plan_motions("stacking", steps, layout, workers=2, progress=False)
     assert timed.ok, timed.failure_line()
-    move = timed.to_json()["steps"][2]
+    move = timed_document(timed)["steps"][2]
     assert move["action"] == "move" and move["parts"] == ["O1", "O2"]
     (grasp,) = move["grasps"]
     assert grasp["part"] == "O1" and grasp["from_cell"] == "G1" and grasp["to_cell"] == "G5"

@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from foon_drake.workcell.model import Arm
+
 pytestmark = pytest.mark.drake
 REPO = Path(__file__).resolve().parents[2]
 
@@ -71,9 +73,9 @@ def test_pruning_does_not_change_the_optimum(two_step_plan) -> None:
     """Plan every candidate of the first step without pruning: same minimum."""
     from dataclasses import replace
 
-    from foon_drake.motion.candidates import Executor
+    from foon_drake.motion.commands import read_plan
     from foon_drake.motion.config import load_config
-    from foon_drake.motion.planner import _steps_from_plan, evaluate_candidates
+    from foon_drake.motion.evaluate import CandidatePlanner, evaluate_candidates
     from foon_drake.motion.primitives import IkSolver, step_candidates
     from foon_drake.motion.situation import SceneCache, WorldState
     from foon_drake.workcell.layout import load_layout
@@ -83,15 +85,15 @@ def test_pruning_does_not_change_the_optimum(two_step_plan) -> None:
     layout = load_layout()
     cache = SceneCache(layout)
     state = WorldState.initial(layout, cache.get([]).scene.home_positions())
-    _task, steps = _steps_from_plan(two_step_plan, "p")
-    cands, _bad = step_candidates(steps[0][0], state, layout, IkSolver(layout, cache, cfg), cfg)
-    ex = Executor(layout, cfg)
-    full = evaluate_candidates(cands, ex, None, 1, prune=False)
-    pruned = evaluate_candidates(cands, ex, None, 1, prune=True)
+    _task, _goal, steps = read_plan(two_step_plan, "p")
+    cands, _bad = step_candidates(steps[0], state, layout, IkSolver(layout, cache, cfg), cfg)
+    planner = CandidatePlanner(layout, cfg)
+    full = evaluate_candidates(cands, planner, prune=False)
+    pruned = evaluate_candidates(cands, planner, prune=True)
     best_full = min(r.duration for r in full if r.valid)
     best_pruned = min(r.duration for r in pruned if r.valid)
     assert best_pruned == pytest.approx(best_full, abs=1e-9)
-    assert sum(r.reason is not None and r.reason.startswith("pruned") for r in pruned) >= 1
+    assert sum(r.pruned for r in pruned) >= 1
 
 
 def _phase_world(layout, stock, cells, held, fingers):
@@ -133,6 +135,7 @@ def _world_at(timed: dict, ti: float):
         if time > ti:
             break
         parts = list(g.get("parts") or [g["part"]])
+        arm = Arm.parse(g["arm"]).value
         if kind == 0:
             if "from_slot" in g:
                 assert stock.pop(g["from_slot"]) == parts[0]
@@ -140,12 +143,12 @@ def _world_at(timed: dict, ti: float):
                 stack = cells[g["from_cell"]]
                 assert stack[g["level"] - 1 :] == parts, (stack, g)
                 del stack[g["level"] - 1 :]
-            held[g["arm"]] = parts
+            held[arm] = parts
         else:
             stack = cells.setdefault(g["to_cell"], [])
             assert len(stack) + 1 == g["to_level"], (stack, g)
             stack += parts
-            del held[g["arm"]]
+            del held[arm]
     return stock, {c: p for c, p in cells.items() if p}, held, transition
 
 
@@ -293,21 +296,24 @@ def test_cell_out_of_reach_is_reported(tmp_path, two_step_plan) -> None:
 def test_dual_arm_switch() -> None:
     """Build O2,O1 in G5, then swap them with both arms: A holds O1 aside, B lifts O2, A puts
     O1 down, B puts O2 on top."""
+    from foon_drake.foon.model import Action, Motion
     from foon_drake.motion.planner import plan_motions
+    from foon_drake.motion.steps import MotionStep
+    from foon_drake.motion.timed_json import timed_document
     from foon_drake.workcell.layout import load_layout
 
     steps = [
-        {"action": "pick_place", "part": "O2", "from": "stock", "to": "G5"},
-        {"action": "pick_place", "part": "O1", "from": "stock", "to": "G5"},
-        {"action": "switch", "at": "G5", "parts": ["O2", "O1"]},
+        MotionStep(0, Motion(Action.PICK_PLACE, ("O2",), "stock", "G5")),
+        MotionStep(1, Motion(Action.PICK_PLACE, ("O1",), "stock", "G5", ("O2",))),
+        MotionStep(2, Motion(Action.SWITCH, ("O2", "O1"), "G5", "G5")),
     ]
-    timed = plan_motions({"task": "swap", "plan": {"steps": steps}}, load_layout(), progress=False)
+    timed = plan_motions("swap", steps, load_layout(), progress=False)
     assert timed.ok, timed.failure_line()
-    data = timed.to_json()
+    data = timed_document(timed)
     sw = data["steps"][2]
     assert sw["arm"] == "both" and sw["at"] == "G5"
     first, second = sw["grasps"]
-    assert {first["arm"], second["arm"]} == {"r", "l"}
+    assert {first["arm"], second["arm"]} == {"right", "left"}
     assert (first["part"], first["level"], first["to_level"]) == ("O1", 2, 1)
     assert (second["part"], second["level"], second["to_level"]) == ("O2", 1, 2)
     assert first["t_closed"] < second["t_close"] < second["t_closed"] < first["t_open"]

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from foon_drake.motion.failure import Failure
+
 pytestmark = pytest.mark.drake
 
 
@@ -37,10 +39,10 @@ def setup():
 
 
 def _limits(world):
-    from foon_drake.motion.candidates import _full_limits
+    from foon_drake.motion.limits import arm_motion_limits
 
-    v, a, idx = _full_limits("r")
-    return v, a, idx
+    lim = arm_motion_limits("r")
+    return lim.full_velocity, lim.full_acceleration, lim.indices
 
 
 def test_toppra_agrees_with_drake_toppra(setup) -> None:
@@ -55,7 +57,7 @@ def test_toppra_agrees_with_drake_toppra(setup) -> None:
         ours = parameterize(path, v, a, cfg.timing, gridpoints=grid)
         m = cfg.timing.limit_margin
         theirs = drake_toppra_duration(path, world.plant, v * m, a * m, grid)
-        assert ours is not None and theirs is not None
+        assert not isinstance(ours, Failure) and theirs is not None
         assert ours.duration == pytest.approx(theirs, rel=0.01)
 
 
@@ -87,17 +89,17 @@ def test_friction_limit_binds_and_holds(setup) -> None:
             res.path.start_time(), res.path.end_time(), 4 * cfg.timing.gridpoints + 1
         ),
     )
-    assert free is not None and carried is not None
+    assert not isinstance(free, Failure) and not isinstance(carried, Failure)
     assert carried.duration > 1.05 * free.duration  # the friction limit binds
     lower, upper = world.plant.GetPositionLowerLimits(), world.plant.GetPositionUpperLimits()
     unlimited = check_segment(
         world, free.trajectory, "r", qa, qb, lower, upper, v, a, cfg.checks, tcp_limit=limit
     )
-    assert unlimited.max_friction_ratio > 1.05  # without it the loose part would slide
+    assert unlimited.checks.max_friction_ratio > 1.05  # without it the loose part would slide
     ok = check_segment(
         world, carried.trajectory, "r", qa, qb, lower, upper, v, a, cfg.checks, tcp_limit=limit
     )
-    assert ok.max_friction_ratio <= 1.01, ok
+    assert ok.checks.max_friction_ratio <= 1.01, ok
     # and the sampled TCP acceleration itself stays inside safety x mu x (g + a_z)
     t = np.linspace(0, carried.duration, 400)
     q = np.asarray(carried.trajectory.vector_values(list(t))).T
