@@ -12,7 +12,7 @@ Conventions
   one node (``("O3",) @ stock``).
 * An :class:`AssemblyState` is the content of the whole grid (cell -> component). It records
   where the assembly stands before and after a unit; it is *not* part of a unit's identity
-  (see ../shared/design/foon-semantics.md: with it, stage 2 would have 17 units, not 16).
+  (README, "Nodes and units": with it, stage 2 would have 17 units, not 16).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Collision-free free-space segments with Drake's KinematicTrajectoryOptimization.
 
-Pattern from design/drake-notes.md: one arm moves (the other arm's control points are bounded
+The pattern (docs/motion.md, step 3): one arm moves (the other arm's control points are bounded
 to where it stands), SNOPT with a capped number of major iterations, a first solve without
 collision constraints, then a warm-started solve with ``MinimumDistanceLowerBoundConstraint``
 at interior samples.  ``is_success()`` is not trusted: the caller checks the result densely

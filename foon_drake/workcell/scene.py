@@ -62,7 +62,7 @@ from foon_drake.workcell.model import (
     tcp_frame_name,
 )
 
-BLOCK_MODULUS = 1.0e7  # Pa, compliant hydroelastic blocks (design/drake-notes.md)
+BLOCK_MODULUS = 1.0e7  # Pa, compliant hydroelastic blocks (docs/execution.md)
 BLOCK_DISSIPATION = 5.0  # s/m, Hunt-Crossley
 PIP_COLOUR = (0.05, 0.05, 0.05, 1.0)
 SLOT_COLOUR = (0.90, 0.88, 0.82, 1.0)
