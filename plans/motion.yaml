@@ -2,8 +2,8 @@
 trajopt:
   control_points: 8             # B-spline control points per free segment (order 4)
   collision_samples: 16         # interior path samples with MinimumDistanceLowerBoundConstraint
-  min_distance: 0.006           # m, lower bound on every unfiltered pair in the optimiser
-  influence_offset: 0.02        # m, distances below min_distance + this enter the constraint
+  clearance_margin: 0.004       # m, the optimiser keeps the workcell's clearance (plans/workcell.yaml) + this
+  influence_offset: 0.02        # m, distances below that minimum + this enter the constraint
   major_iterations: 100         # SNOPT "Major iterations limit" (its time limit is ignored)
   max_duration: 6.0             # s, the optimiser's duration bounds
   min_duration: 0.05
@@ -19,14 +19,11 @@ checks:
   max_tcp_step: 0.005           # m, TCP travel between collision samples
   limit_tolerance: 0.01         # relative overshoot of velocity/acceleration limits accepted
   contact_tolerance: 0.0005     # m, penetration accepted where a held block meets its support
-  min_clearance: 0.002          # m, every other pair keeps at least this (a margin for the simulator)
+                                # (every other pair keeps the workcell's clearance.check)
   endpoint_tolerance: 1.0e-6    # rad
   time_step: 0.002              # s, sampling of velocity and acceleration
 candidates:
-  grasp_yaws: 2                 # best yaws (by IK lower bound) kept at each end
-  max_candidates: 8             # per motion, after sorting by lower bound
-  ik_random_seeds: 1
-  ik_min_distance: 0.002
+  ik_random_seeds: 1            # IK clearance: plans/workcell.yaml (clearance.check + ik_margin)
   hold_height: 0.10             # m above the stack top where the first arm waits in a switch
   hold_offset: 0.10             # m sideways (towards the holding arm) for that waiting pose
 output:

@@ -62,6 +62,13 @@ stock:
   - {slot: 11, xy: [0.40, 0.27], part: O5, arm: l}
   - {slot: 12, xy: [0.47, 0.27], part: O2, arm: l}
 
+# The one clearance (docs/motion.md, "One clearance"): every pair of bodies not in contact by
+# design keeps more than `check` in every dense check, endpoints included; IK poses keep
+# check + ik_margin, so a pose IK accepts is never rejected by the check.
+clearance:
+  check: 0.002                  # m (a margin for the simulator)
+  ik_margin: 0.001              # m
+
 # Top-down grasps (foon_drake/workcell/grasps.py).  The TCP is between the fingertips; it goes
 # to min(block height - tip_clearance, finger length - housing_clearance) below the block top.
 grasp:

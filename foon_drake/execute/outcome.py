@@ -251,6 +251,33 @@ def check_poses(
     return out
 
 
+def observed_grid(
+    layout: Workcell, poses: Mapping[str, RigidTransform], parts: Mapping[str, str]
+) -> dict[str, tuple[str, ...]]:
+    """The grid as the simulation left it: for every cell, the parts whose centre stands
+    within a quarter block width of the cell centre, bottom to top (``parts``: block ->
+    part type)."""
+    out: dict[str, list[tuple[float, str]]] = {}
+    for block, pose in poses.items():
+        p = pose.translation()
+        width = layout.part_type(parts[block]).size[0]
+        for cell in layout.grid.cells:
+            if math.hypot(p[0] - cell.xy[0], p[1] - cell.xy[1]) <= width / 4:
+                out.setdefault(cell.name, []).append((float(p[2]), parts[block]))
+    return {c: tuple(part for _z, part in sorted(v)) for c, v in sorted(out.items())}
+
+
+def goal_mismatch(goal: Mapping[str, Sequence[str]], grid: Mapping[str, Sequence[str]]) -> str:
+    """ "" when ``grid`` is exactly ``goal``; else one line naming the first cell that differs."""
+    for cell in sorted(set(goal) | set(grid)):
+        want, have = tuple(goal.get(cell, ())), tuple(grid.get(cell, ()))
+        if want != have:
+            held = ",".join(have) if have else "nothing"
+            wanted = ",".join(want) if want else "empty"
+            return f"the task's goal is not built at {cell}: it holds {held}, the goal: {wanted}"
+    return ""
+
+
 def describe(result: PartResult) -> str:
     """One line naming the part, where it should be and how far off it is."""
     if not result.on_bench:

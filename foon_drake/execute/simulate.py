@@ -33,7 +33,9 @@ from foon_drake.execute.outcome import (
     check_poses,
     check_stock,
     describe,
+    goal_mismatch,
     grasped_block,
+    observed_grid,
     places_after,
 )
 from foon_drake.motion.timed_json import GraspEvent, TimedPlanFile
@@ -274,6 +276,13 @@ def run_timed(
     reason = ""
     if not reached:
         reason = failure or _final_reason(final)
+    elif timed.goal is not None:  # the plan went as planned: but does it build the goal?
+        blocks = places_after(layout, timed)
+        grid = observed_grid(
+            layout, run.block_poses(ctx), {name: place.part for name, place in blocks.items()}
+        )
+        reason = goal_mismatch(timed.goal.as_dict(), grid)
+        reached = not reason
     if meshcat is not None:
         _camera(meshcat, cfg)
     tracking = []

@@ -3,10 +3,12 @@ trusted: docs/motion.md, "What is trusted").
 
 Collision: signed distances of every unfiltered pair at samples no more than ``max_tcp_step``
 of TCP travel apart; a pair listed in ``allowed`` (a held block and the surface it leaves or
-is put on) may touch within ``contact_tolerance``, every other pair keeps ``min_clearance``.
+is put on) may touch within ``contact_tolerance``, every other pair keeps more than
+``min_clearance`` (the workcell's one clearance, ``layout.clearance.check``).
 Limits: joint positions, velocities and accelerations sampled every ``time_step`` (analytic
 derivatives), within ``limit_tolerance`` of the limits; endpoints exact.  Optionally the
-carried-parts friction ratio.
+carried-parts friction ratio; with ``cartesian`` the speed and acceleration of the TCP and
+the blocks it carries (ABB's 1.5 m/s and 11 m/s^2), within the same tolerance.
 """
 
 from __future__ import annotations
@@ -33,6 +35,8 @@ class Checks:
     max_velocity_ratio: float = 0.0  # |q-dot| / limit, the largest over joints and samples
     max_acceleration_ratio: float = 0.0
     max_friction_ratio: float | None = None  # carried loose parts: <= 1 means they stay put
+    max_tcp_speed_m_s: float = 0.0  # the TCP and the blocks it carries
+    max_tcp_acceleration_m_s2: float = 0.0
 
     @staticmethod
     def worst(items: Iterable[Checks]) -> Checks:
@@ -45,6 +49,8 @@ class Checks:
                 max(out.max_velocity_ratio, c.max_velocity_ratio),
                 max(out.max_acceleration_ratio, c.max_acceleration_ratio),
                 max(friction) if friction else None,
+                max(out.max_tcp_speed_m_s, c.max_tcp_speed_m_s),
+                max(out.max_tcp_acceleration_m_s2, c.max_tcp_acceleration_m_s2),
             )
         return out
 
@@ -54,6 +60,8 @@ class Checks:
             "min_clearance_m": round(float(self.min_clearance_m), 6),
             "max_velocity_ratio": round(self.max_velocity_ratio, 5),
             "max_acceleration_ratio": round(self.max_acceleration_ratio, 5),
+            "max_tcp_speed_m_s": round(self.max_tcp_speed_m_s, 4),
+            "max_tcp_acceleration_m_s2": round(self.max_tcp_acceleration_m_s2, 3),
         }
         if self.max_friction_ratio is not None:
             out["max_friction_ratio"] = round(self.max_friction_ratio, 5)
@@ -130,15 +138,17 @@ def check_segment(
     a_max: np.ndarray,
     config: ChecksConfig,
     *,
+    min_clearance: float,
     allowed: Collection[frozenset[str]] = (),
     tcp_limit=None,
+    cartesian=None,
 ) -> CheckResult:
     """Check one timed segment densely (see the module docstring)."""
     t0, t1 = traj.start_time(), traj.end_time()
     ts = collision_times(world, traj, arm, config.max_tcp_step)
     qs = np.array([traj.value(t).reshape(-1) for t in ts])
     clearance, bad, pair = check_clearance(
-        world, qs, allowed, config.contact_tolerance, config.min_clearance
+        world, qs, allowed, config.contact_tolerance, min_clearance
     )
     n = max(int(np.ceil((t1 - t0) / config.time_step)), 2)
     tt = list(np.linspace(t0, t1, n + 1))
@@ -160,6 +170,10 @@ def check_segment(
             tcp_limit.horizontal_ratio(tcp_limit.inv_dyn(qi, vi, ai))
             for qi, vi, ai in zip(q, v, a, strict=True)
         )
+    speed = accel = 0.0
+    if cartesian is not None:
+        both = np.array([cartesian.ratios(*x) for x in zip(q, v, a, strict=True)])
+        speed, accel = (float(x) for x in both.max(axis=0))
     tol = 1.0 + config.limit_tolerance
     failure = None
     if bad:
@@ -173,6 +187,10 @@ def check_segment(
         failure = Failure(FailureKind.VELOCITY_LIMIT, f"velocity limit x{vr:.3f}")
     elif ar > tol:
         failure = Failure(FailureKind.ACCELERATION_LIMIT, f"acceleration limit x{ar:.3f}")
+    elif cartesian is not None and speed > tol * cartesian.max_speed:
+        failure = Failure(FailureKind.TCP_SPEED_LIMIT, f"TCP speed {speed:.3f} m/s")
+    elif cartesian is not None and accel > tol * cartesian.max_acceleration:
+        failure = Failure(FailureKind.TCP_ACCELERATION_LIMIT, f"TCP acceleration {accel:.2f} m/s^2")
     elif end_err > config.endpoint_tolerance:
         failure = Failure(FailureKind.ENDPOINT, f"endpoint error {end_err:.2e} rad")
     elif friction is not None and friction > tol:
@@ -181,7 +199,7 @@ def check_segment(
         )
     return CheckResult(
         failure,
-        Checks(not bad, clearance, vr, ar, friction),
+        Checks(not bad, clearance, vr, ar, friction, speed, accel),
         end_err,
         tuple(float(ts[i]) for i in bad),
         pair,

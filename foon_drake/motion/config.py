@@ -18,7 +18,7 @@ DEFAULT_CONFIG = REPO_ROOT / "plans" / "motion.yaml"
 class TrajoptConfig:
     control_points: int = 8
     collision_samples: int = 16
-    min_distance: float = 0.006
+    clearance_margin: float = 0.004  # aim at the workcell's clearance + this
     influence_offset: float = 0.02
     major_iterations: int = 100
     max_duration: float = 6.0
@@ -41,17 +41,13 @@ class ChecksConfig:
     max_tcp_step: float = 0.005
     limit_tolerance: float = 0.01
     contact_tolerance: float = 0.0005
-    min_clearance: float = 0.002
     endpoint_tolerance: float = 1e-6
     time_step: float = 0.002
 
 
 @dataclass(frozen=True)
 class CandidatesConfig:
-    grasp_yaws: int = 2
-    max_candidates: int = 8
     ik_random_seeds: int = 1
-    ik_min_distance: float = 0.002
     hold_height: float = 0.10
     hold_offset: float = 0.10
 

@@ -29,10 +29,17 @@ from foon_drake.motion.ops import Op, OpKind
 from foon_drake.motion.primitives import Candidate, Infeasible, arms_label
 from foon_drake.motion.segments import PathKind, Segment, grip_segment, segment_from_timing
 from foon_drake.motion.situation import SceneCache
-from foon_drake.motion.timing import TcpAccelerationLimit, Timing, gridpoints_for, parameterize
+from foon_drake.motion.timing import (
+    CartesianLimit,
+    TcpAccelerationLimit,
+    Timing,
+    gridpoints_for,
+    parameterize,
+)
 from foon_drake.motion.trajopt import line_path, optimize_segment
 from foon_drake.workcell.layout import Workcell
-from foon_drake.workcell.model import Arm, finger_limits
+from foon_drake.workcell.model import Arm, finger_limits, tcp_limits
+from foon_drake.workcell.scene import held_block_name
 
 
 @dataclass
@@ -47,6 +54,7 @@ class CandidateResult:
     failure: Failure | None = None
     segments: list[Segment] = field(default_factory=list)
     checks: Checks | None = None  # the worst over the segments, when valid
+    planned: bool = False  # its planning started (False: pruned by its bound, or no IK)
 
     @property
     def valid(self) -> bool:
@@ -84,6 +92,7 @@ class CandidatePlanner:
         self.layout, self.config = layout, config
         self.cache = SceneCache(layout)
         self.fingers = finger_limits()
+        self.tcp = tcp_limits()
         self._memo: dict[tuple, Segment | Failure] = {}
 
     def run(self, cand: Candidate, bound: float = math.inf) -> CandidateResult:
@@ -153,6 +162,24 @@ class CandidatePlanner:
             return line
         return opt
 
+    def cartesian_limit(self, world, op: Op) -> CartesianLimit:
+        """ABB's TCP speed and acceleration limits for ``op``'s arm, on the TCP and on the
+        centre of every block it carries (welded in the gripper in ``world``)."""
+        tcp = world.scene.tcp_frame(op.arm)
+        points = [(0.0, 0.0, 0.0)]
+        for i, part in enumerate(op.world.held.get(op.arm, ())):
+            body = world.plant.GetBodyByName(held_block_name(op.arm, i, part))
+            x_tb = body.body_frame().CalcPose(world.plant_context, tcp)
+            points.append(tuple(float(x) for x in x_tb.translation()))
+        return CartesianLimit(
+            world.plant,
+            world.plant_context,
+            tcp,
+            tuple(points),
+            self.tcp.max_speed,
+            self.tcp.max_acceleration,
+        )
+
     def _plan(
         self, op: Op, q0: np.ndarray, lim: ArmMotionLimits, as_line: bool
     ) -> Segment | Failure:
@@ -177,6 +204,7 @@ class CandidatePlanner:
                 cfg.timing.gravity,
                 cfg.timing.friction_polygon_sides,
             )
+        cartesian = self.cartesian_limit(world, op)
         lower = world.plant.GetPositionLowerLimits()
         upper = world.plant.GetPositionUpperLimits()
         bounds = {
@@ -202,6 +230,7 @@ class CandidatePlanner:
                     v,
                     a,
                     cfg.trajopt,
+                    min_distance=self.layout.clearance.check + cfg.trajopt.clearance_margin,
                     initial_guess=guess,
                     extra_samples=extra,
                 )
@@ -219,11 +248,13 @@ class CandidatePlanner:
                     v,
                     a,
                     cfg.checks,
+                    min_clearance=self.layout.clearance.check,
                     allowed=op.allowed,
                     tcp_limit=tcp_limit,
+                    cartesian=cartesian,
                 )
 
-            timed = _time_and_check(path, v, a, cfg, tcp_limit, check)
+            timed = _time_and_check(path, v, a, cfg, tcp_limit, cartesian, check)
             if isinstance(timed, Failure):
                 failure = timed
                 break
@@ -261,7 +292,7 @@ class CandidatePlanner:
         return failure
 
 
-def _time_and_check(path, v, a, cfg: MotionConfig, tcp_limit, check: Callable):
+def _time_and_check(path, v, a, cfg: MotionConfig, tcp_limit, cartesian, check: Callable):
     """TOPPRA then the dense check; a curvy path can overshoot between grid points, so on a
     TOPPRA or limit failure re-time on a 4x finer grid, and last, with 10 % lower limits (a
     cusp in the path defeats collocation).  Returns (timing, grid, check result), or the
@@ -271,7 +302,9 @@ def _time_and_check(path, v, a, cfg: MotionConfig, tcp_limit, check: Callable):
     for n_grid, margin in ((n0, m0), (4 * n0, m0), (4 * n0, 0.9 * m0)):
         grid = gridpoints_for(path, n_grid)
         tcfg = replace(cfg.timing, limit_margin=margin)
-        timing = parameterize(path, v, a, tcfg, tcp_limit=tcp_limit, gridpoints=grid)
+        timing = parameterize(
+            path, v, a, tcfg, tcp_limit=tcp_limit, cartesian=cartesian, gridpoints=grid
+        )
         if isinstance(timing, Failure):
             continue
         checked = (timing, grid, check(timing))

@@ -20,6 +20,8 @@ class FailureKind(enum.StrEnum):
     POSITION_LIMIT = "position limit"
     VELOCITY_LIMIT = "velocity limit"
     ACCELERATION_LIMIT = "acceleration limit"
+    TCP_SPEED_LIMIT = "TCP speed limit"  # ABB: 1.5 m/s (TCP and carried blocks)
+    TCP_ACCELERATION_LIMIT = "TCP acceleration limit"  # ABB: 11 m/s^2
     FRICTION_LIMIT = "friction limit"  # loose carried parts would slide
     ENDPOINT = "endpoint"  # the path misses its end configurations
     ZERO_LENGTH = "zero length"  # nothing to move (TOPPRA cannot time it)
@@ -27,7 +29,13 @@ class FailureKind(enum.StrEnum):
 
     @property
     def is_limit(self) -> bool:
-        return self in (FailureKind.VELOCITY_LIMIT, FailureKind.ACCELERATION_LIMIT)
+        """A limit exceeded between TOPPRA's grid points: re-timing may cure it."""
+        return self in (
+            FailureKind.VELOCITY_LIMIT,
+            FailureKind.ACCELERATION_LIMIT,
+            FailureKind.TCP_SPEED_LIMIT,
+            FailureKind.TCP_ACCELERATION_LIMIT,
+        )
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ from foon_drake.motion.evaluate import (
     init_worker,
     warm_up,
 )
-from foon_drake.motion.failure import Failure, explain
+from foon_drake.motion.failure import Failure, FailureKind, explain
 from foon_drake.motion.primitives import Candidate, IkSolver, arms_label, step_candidates
 from foon_drake.motion.situation import SceneCache, WorldState
 from foon_drake.motion.steps import MotionStep, advance, why_not_startable
@@ -60,6 +60,22 @@ class StepResult:
     @property
     def reason(self) -> str | None:
         return None if self.failure is None else str(self.failure)
+
+    def search(self) -> dict[str, int]:
+        """How the branch and bound went: candidates built (and without IK), planned, and
+        pruned by the bound before or during planning."""
+        return {
+            "candidates": len(self.candidates),
+            "without_ik": sum(
+                1
+                for c in self.candidates
+                if c.failure and c.failure.kind is FailureKind.UNREACHABLE and not c.planned
+            ),
+            "planned": sum(c.planned for c in self.candidates),
+            "pruned_before_planning": sum(c.pruned and not c.planned for c in self.candidates),
+            "stopped_by_bound": sum(c.pruned and c.planned for c in self.candidates),
+            "valid": sum(c.valid for c in self.candidates),
+        }
 
     @property
     def arm_label(self) -> str | None:

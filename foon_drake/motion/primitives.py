@@ -10,8 +10,10 @@ the stack), arm B lifts the lower part and holds it aside on its side, A puts it
 where the lower one stood and goes home, B puts its part on top and goes home.  Each op
 moves one arm; the other arm (with what it holds) is an obstacle where it stands.
 
-Candidates differ by arm, stock slot, grasp yaws at both ends and taught via-points; all IK
-is solved here, so the lower bound of each candidate is known before any optimisation.  A
+Candidates differ by arm, stock slot, grasp yaws at both ends and taught via-points - every
+combination whose poses have collision-free IK, none left out; all IK is solved here, so
+the lower bound of each candidate is known before any optimisation (the search over them is
+branch and bound, foon_drake.motion.evaluate).  A
 candidate that cannot be built (no collision-free IK) is reported as :class:`Infeasible`.
 """
 
@@ -95,7 +97,7 @@ class IkSolver:
             x,
             q_fixed=q,
             seeds=[q[idx], *seeds],
-            min_distance=self.config.candidates.ik_min_distance,
+            min_distance=self.layout.clearance.ik,
             random_seeds=self.config.candidates.ik_random_seeds,
             context=w.context,
         )
@@ -157,14 +159,12 @@ class _Source:
         return PickedFrom(cell=self.cell, level=self.level)
 
 
-def _sources(step: MotionStep, state: WorldState, arm: Arm, layout: Workcell) -> list[_Source]:
+def _sources(step: MotionStep, state: WorldState) -> list[_Source]:
+    """Every place the moved parts can be taken from: each stock slot still holding the
+    part type (by either arm: IK decides), or the cell's stack."""
     grasped = step.parts[0]
     if step.source == "stock":
-        return [
-            _Source(s, None, 1, ())
-            for s, p in sorted(state.stock.items())
-            if p == grasped and layout.slot(s).arm == arm  # each slot has its nearer arm
-        ]
+        return [_Source(s, None, 1, ()) for s, p in sorted(state.stock.items()) if p == grasped]
     stack = state.cells.get(step.source, [])
     level = len(stack) - len(step.parts) + 1
     return [_Source(None, step.source, level, tuple(stack[: level - 1]))]
@@ -183,22 +183,14 @@ def transfer_candidates(
     cands: list[Candidate] = []
     bad: list[Infeasible] = []
     for arm in arms:
-        for src in _sources(step, state, arm, layout):
+        for src in _sources(step, state):
             name = f"{arm.word} arm, {src.where}"
             try:
                 cands += _transfers_from(step, state, layout, ik, taught, arm, src, name)
             except Unreachable as exc:
                 bad.append(Infeasible(name, (arm,), Failure(FailureKind.UNREACHABLE, str(exc))))
     cands.sort(key=lambda c: c.lower_bound)
-    # keep the best yaw pairs per (arm, slot): at most n_yaw^2 (by lower bound)
-    n_yaw = config.candidates.grasp_yaws
-    kept, per = [], {}
-    for c in cands:
-        k = (c.arms, c.slot)
-        if per.get(k, 0) < n_yaw * n_yaw:
-            kept.append(c)
-            per[k] = per.get(k, 0) + 1
-    return kept[: config.candidates.max_candidates], bad
+    return cands, bad
 
 
 def _transfers_from(

@@ -241,6 +241,7 @@ def _step_json(step: StepResult) -> dict[str, Any]:
             "duration": round(step.duration, 4),
             "planning_seconds": round(step.planning_seconds, 3),
             "lower_bound": round(sum(g.lower_bound for g in ch.segments), 4) if ch else None,
+            "search": step.search(),
             "grasps": [g.to_json() for g in step.grasps],
             "candidates": [c.to_json() for c in step.candidates],
             "checks": ch.checks.to_json() if ch and ch.checks else None,

@@ -113,6 +113,131 @@ class TcpAccelerationLimit:
         )
 
 
+def _icosphere(subdivisions: int = 1) -> tuple[np.ndarray, list[tuple[int, int, int]]]:
+    """Unit vertices and triangles of a subdivided icosahedron."""
+    t = (1 + 5**0.5) / 2
+    verts = [
+        (-1, t, 0), (1, t, 0), (-1, -t, 0), (1, -t, 0), (0, -1, t), (0, 1, t),
+        (0, -1, -t), (0, 1, -t), (t, 0, -1), (t, 0, 1), (-t, 0, -1), (-t, 0, 1),
+    ]  # fmt: skip
+    faces = [
+        (0, 11, 5), (0, 5, 1), (0, 1, 7), (0, 7, 10), (0, 10, 11), (1, 5, 9), (5, 11, 4),
+        (11, 10, 2), (10, 7, 6), (7, 1, 8), (3, 9, 4), (3, 4, 2), (3, 2, 6), (3, 6, 8),
+        (3, 8, 9), (4, 9, 5), (2, 4, 11), (6, 2, 10), (8, 6, 7), (9, 8, 1),
+    ]  # fmt: skip
+    pts = [np.array(v, float) / np.linalg.norm(v) for v in verts]
+    for _ in range(subdivisions):
+        mid: dict[tuple[int, int], int] = {}
+
+        def middle(i: int, j: int, mid: dict = mid) -> int:
+            key = (min(i, j), max(i, j))
+            if key not in mid:
+                m = pts[i] + pts[j]
+                pts.append(m / np.linalg.norm(m))
+                mid[key] = len(pts) - 1
+            return mid[key]
+
+        new = []
+        for a, b, c in faces:
+            ab, bc, ca = middle(a, b), middle(b, c), middle(c, a)
+            new += [(a, ab, ca), (b, bc, ab), (c, ca, bc), (ab, bc, ca)]
+        faces = new
+    return np.array(pts), faces
+
+
+def ball_polytope(subdivisions: int = 1) -> tuple[np.ndarray, float]:
+    """Directions n_k and a scale r such that {a : n_k . a <= r} lies inside the unit ball.
+
+    The polytope {n_k . a <= 1} circumscribes the unit ball; its vertices (one per triangle
+    of the icosphere, where three of its planes meet) are its farthest points, so scaling by
+    1 / (the largest vertex norm) puts it inside the ball: a linear constraint that
+    guarantees |a| <= a_max, at the price of r in the worst direction (0.934 with 42
+    directions, 0.982 with the 162 used here).
+    """
+    normals, faces = _icosphere(subdivisions)
+    far = max(float(np.linalg.norm(np.linalg.solve(normals[list(f)], np.ones(3)))) for f in faces)
+    return normals, 1.0 / far
+
+
+BALL_NORMALS, BALL_SCALE = ball_polytope(2)
+
+
+@dataclass
+class CartesianLimit:
+    """ABB's Cartesian limits on one arm: the speed and the acceleration of the TCP and of
+    the centres of the blocks it carries (points fixed in the TCP frame) stay within
+    ``max_speed`` and ``max_acceleration`` (times ``margin``).
+
+    For TOPPRA both are second-order constraints on the path: a point P moves with
+    v_P = J_P q' s-dot and a_P = J_P q' s-ddot + (J_P q'' + J-dot_P q') s-dot^2.  The speed
+    enters as |v_P|^2 = |J_P q'|^2 s-dot^2 <= v_max^2 (exact); the acceleration as
+    n_k . a_P <= r a_max over the directions of :data:`BALL_NORMALS` (a polytope inside the
+    ball of radius a_max, so the bound holds in every direction).
+    """
+
+    plant: object  # MultibodyPlant
+    context: object
+    frame: object  # the TCP frame
+    points: tuple[tuple[float, float, float], ...]  # in the TCP frame; (0, 0, 0) is the TCP
+    max_speed: float
+    max_acceleration: float
+
+    def kinematics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """(points, 2, 3): each point's world velocity and acceleration."""
+        from pydrake.multibody.tree import JacobianWrtVariable
+
+        p, c, f = self.plant, self.context, self.frame
+        p.SetPositions(c, q)
+        p.SetVelocities(c, v)
+        world = p.world_frame()
+        out = np.empty((len(self.points), 2, 3))
+        for i, point in enumerate(self.points):
+            jac = p.CalcJacobianTranslationalVelocity(
+                c, JacobianWrtVariable.kV, f, np.asarray(point), world, world
+            )
+            bias = p.CalcBiasTranslationalAcceleration(
+                c, JacobianWrtVariable.kV, f, np.asarray(point), world, world
+            ).reshape(-1)
+            out[i, 0] = jac @ v
+            out[i, 1] = jac @ a + bias
+        return out
+
+    def inv_dyn(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Per point: |v_P|^2 and a_P (quadratic in v, linear in a: toppra's form)."""
+        k = self.kinematics(q, v, a)
+        return np.concatenate([[float(x[0] @ x[0]), *x[1]] for x in k])
+
+    def matrix(self, margin: float) -> tuple[np.ndarray, np.ndarray]:
+        n = len(self.points)
+        m = len(BALL_NORMALS)
+        f = np.zeros((n * (1 + m), 4 * n))
+        g = np.empty(n * (1 + m))
+        for i in range(n):
+            r0 = i * (1 + m)
+            f[r0, 4 * i] = 1.0
+            g[r0] = (margin * self.max_speed) ** 2
+            f[r0 + 1 : r0 + 1 + m, 4 * i + 1 : 4 * i + 4] = BALL_NORMALS
+            g[r0 + 1 : r0 + 1 + m] = margin * self.max_acceleration * BALL_SCALE
+        return f, g
+
+    def constraint(self, dof: int, margin: float):
+        f, g = self.matrix(margin)
+        return toppra.constraint.SecondOrderConstraint(
+            self.inv_dyn,
+            lambda _q: f,
+            lambda _q: g,
+            dof,
+            discretization_scheme=toppra.constraint.DiscretizationType.Collocation,
+        )
+
+    def ratios(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> tuple[float, float]:
+        """The largest point speed and acceleration (m/s, m/s^2) at one sample."""
+        k = self.kinematics(q, v, a)
+        return float(np.max(np.linalg.norm(k[:, 0], axis=1))), float(
+            np.max(np.linalg.norm(k[:, 1], axis=1))
+        )
+
+
 @dataclass
 class Timing:
     """A timed segment: q(t) = path(s(t)), and how it was obtained."""
@@ -143,10 +268,12 @@ def parameterize(
     config: TimingConfig,
     *,
     tcp_limit: TcpAccelerationLimit | None = None,
+    cartesian: CartesianLimit | None = None,
     gridpoints: np.ndarray | None = None,
 ) -> Timing | Failure:
     """Time-optimal rest-to-rest timing of ``path`` under joint velocity/acceleration limits
-    (times ``config.limit_margin``) and optionally the carried-parts friction limit.
+    (times ``config.limit_margin``), optionally ABB's Cartesian limits (``cartesian``, with
+    the same margin) and the carried-parts friction limit.
     When TOPPRA finds no parameterisation the result is a ``TIMING`` failure naming toppra's
     return code; errors that are not TOPPRA's own propagate."""
     start = time.perf_counter()
@@ -162,6 +289,8 @@ def parameterize(
     geo = DrakePath(path)
     if tcp_limit is not None:
         constraints.append(tcp_limit.constraint(geo.dof))
+    if cartesian is not None:
+        constraints.append(cartesian.constraint(geo.dof, m))
     grid = gridpoints if gridpoints is not None else gridpoints_for(path, config.gridpoints)
     try:
         algo = toppra.algorithm.TOPPRA(constraints, geo, gridpoints=grid)

@@ -62,6 +62,7 @@ def optimize_segment(
     a_max: np.ndarray,
     config: TrajoptConfig,
     *,
+    min_distance: float,
     initial_guess: BsplineTrajectory | None = None,
     extra_samples: Sequence[float] = (),
     collisions: bool = True,
@@ -69,6 +70,7 @@ def optimize_segment(
     """A B-spline from rest at ``q0`` to rest at ``q1`` (full plant positions).
 
     Only the indices ``moving`` may change.  ``v_max``/``a_max`` are full-length limits.
+    ``min_distance`` is kept by every unfiltered pair at the collision samples;
     ``extra_samples`` (in [0, 1]) add collision constraints where a previous answer collided.
     """
     start = time.perf_counter()
@@ -110,7 +112,7 @@ def optimize_segment(
         trajopt.SetInitialGuess(trajopt.ReconstructTrajectory(result))
     if collisions:
         constraint = MinimumDistanceLowerBoundConstraint(
-            plant, config.min_distance, plant_context, None, config.influence_offset
+            plant, min_distance, plant_context, None, config.influence_offset
         )
         m = config.collision_samples
         samples = list(np.linspace(0, 1, m + 2)[1:-1]) + [float(s) for s in extra_samples]

@@ -149,6 +149,25 @@ class GraspSettings:
 
 
 @dataclass(frozen=True)
+class Clearance:
+    """The one clearance of the workcell (docs/motion.md, "One clearance").
+
+    Every pair of bodies that is not in contact by design keeps more than ``check`` in every
+    dense check of a trajectory, endpoints included.  IK poses keep ``check + ik_margin``,
+    so a pose the IK accepts can never be rejected by the check; the optimiser aims at
+    ``check`` plus its own margin (plans/motion.yaml, ``trajopt.clearance_margin``).
+    """
+
+    check: float  # m
+    ik_margin: float  # m
+
+    @property
+    def ik(self) -> float:
+        """What IK requires: strictly above what the check requires."""
+        return self.check + self.ik_margin
+
+
+@dataclass(frozen=True)
 class Workcell:
     """Everything in ``plans/workcell.yaml``."""
 
@@ -159,6 +178,7 @@ class Workcell:
     part_types: Mapping[str, PartType]
     stock: tuple[StockSlot, ...]
     grasp: GraspSettings
+    clearance: Clearance
 
     @property
     def bench_top(self) -> float:
@@ -268,7 +288,10 @@ def parse_layout(text: str, source: str = "<string>") -> Workcell:
         raise InputError(f"malformed YAML: {problem}", source=source, location=where) from None
     r = _Reader(source)
     top = r.mapping(
-        tree, "", ["workbench", "robot", "grid", "part_types", "stock", "grasp"], ["units"]
+        tree,
+        "",
+        ["workbench", "robot", "grid", "part_types", "stock", "grasp", "clearance"],
+        ["units"],
     )
     bench = _workbench(r, top["workbench"])
     robot = _robot(r, top["robot"])
@@ -276,7 +299,8 @@ def parse_layout(text: str, source: str = "<string>") -> Workcell:
     grid = _grid(r, top["grid"])
     stock = _stock(r, top["stock"], parts)
     grasp = _grasp(r, top["grasp"])
-    cell = Workcell(source, bench, robot, grid, parts, stock, grasp)
+    clearance = _clearance(r, top["clearance"])
+    cell = Workcell(source, bench, robot, grid, parts, stock, grasp, clearance)
     _check_geometry(r, cell)
     return cell
 
@@ -410,6 +434,14 @@ def _grasp(r: _Reader, node: Any) -> GraspSettings:
         ),
         approach_height=r.number(n["approach_height"], "grasp.approach_height", positive=True),
         yaws=tuple(math.radians(r.number(v, f"grasp.yaws_deg[{i}]")) for i, v in enumerate(yaws)),
+    )
+
+
+def _clearance(r: _Reader, node: Any) -> Clearance:
+    n = r.mapping(node, "clearance", ["check", "ik_margin"])
+    return Clearance(
+        check=r.number(n["check"], "clearance.check", positive=True),
+        ik_margin=r.number(n["ik_margin"], "clearance.ik_margin", positive=True),
     )
 
 

@@ -114,10 +114,15 @@ def arm_limits(arm: str) -> dict[str, np.ndarray]:
     }
 
 
-def tcp_limits() -> dict[str, float]:
-    """ABB's Cartesian figures: max TCP speed (m/s) and acceleration (m/s^2)."""
+@dataclass(frozen=True)
+class TcpLimits:
+    """ABB's Cartesian figures for the YuMi: max TCP speed and acceleration."""
+
+    max_speed: float  # m/s
+    max_acceleration: float  # m/s^2
+
+
+def tcp_limits() -> TcpLimits:
+    """ABB's Cartesian figures (models/yumi/limits.yaml ``tcp``): 1.5 m/s, 11 m/s^2."""
     tcp = model_limits()["tcp"]
-    return {
-        "max_speed": float(tcp["max_speed"]),
-        "max_acceleration": float(tcp["max_acceleration"]),
-    }
+    return TcpLimits(float(tcp["max_speed"]), float(tcp["max_acceleration"]))

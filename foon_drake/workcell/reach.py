@@ -78,7 +78,7 @@ def solve_tcp_ik(
     *,
     q_fixed: np.ndarray | None = None,
     seeds: Iterable[Sequence[float]] = (),
-    min_distance: float = 0.002,
+    min_distance: float | None = None,
     position_tolerance: float = 5e-4,
     angle_tolerance: float = 5e-3,
     random_seeds: int = 3,
@@ -89,8 +89,12 @@ def solve_tcp_ik(
 
     ``q_fixed`` (full position vector, default the home pose) fixes the other arm; ``seeds``
     are 7-vectors for this arm tried first, then the ready seeds and ``random_seeds`` random
-    ones.  ``context`` may be a diagram context of ``scene`` to reuse.
+    ones.  ``context`` may be a diagram context of ``scene`` to reuse.  ``min_distance``
+    defaults to the workcell's IK clearance (``layout.clearance.ik``: above what the dense
+    check of trajectories requires, so an accepted pose is never rejected there).
     """
+    if min_distance is None:
+        min_distance = scene.layout.clearance.ik
     if arm not in ARMS:
         raise ValueError(f"arm must be 'r' or 'l', not {arm!r}")
     plant = scene.plant
@@ -235,14 +239,15 @@ def reachability(
     arms: Sequence[str] = ARMS,
     targets: Iterable[str] | None = None,
     first_only: bool = False,
-    min_distance: float = 0.002,
+    min_distance: float | None = None,
 ) -> list[ReachEntry]:
     """Which arm reaches which slot / cell level top-down, collision-free.
 
     Each target is checked in a planning scene with every stock block in its slot and, for a
     cell at level L, a stack of L blocks in that cell (the top one is the one grasped, the
     fingers open); the other arm stays at home.  ``first_only`` stops at the first yaw that
-    works for a target and arm (enough to decide reachability).
+    works for a target and arm (enough to decide reachability).  ``min_distance`` defaults
+    to the workcell's IK clearance, as the motion level uses it.
     """
     out: list[ReachEntry] = []
     last: dict[str, list[np.ndarray]] = {arm: [] for arm in arms}

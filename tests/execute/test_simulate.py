@@ -88,3 +88,23 @@ def test_block_put_in_the_wrong_cell_fails_the_step_check(layout, tmp_path):
     last = proc.stderr.strip().splitlines()[-1]
     assert last.startswith("foon-drake: goal not reached: step 1 (pick_place O1 stock->G5): ")
     assert "O1 (block_01_O1) is 80.0 mm" in last and "away from G5 level 1" in last
+
+
+def test_goal_mismatch_fails_naming_the_cell(one_step, tmp_path):
+    """Every grasp goes as planned (O1 onto G5), but the task's goal, carried in TIMED.json,
+    is the whole stack: exit 1 naming the cell, even though the plan itself was followed."""
+    doc = json.loads(one_step.read_text(encoding="utf-8"))
+    doc["goal"] = {"G5": ["O1", "O2", "O3"]}
+    timed = write_json(tmp_path / "short.json", doc)
+    proc = run_cli(
+        "simulate", str(timed), "-o", str(tmp_path / "out"), "--kinematic", "--no-progress"
+    )
+    assert proc.returncode == 1, proc.stderr[-2000:]
+    last = proc.stderr.strip().splitlines()[-1]
+    assert "the task's goal is not built at G5: it holds O1, the goal: O1,O2,O3" in last
+    doc["goal"] = {"G5": ["O1"]}
+    timed = write_json(tmp_path / "exact.json", doc)
+    proc = run_cli(
+        "simulate", str(timed), "-o", str(tmp_path / "out2"), "--kinematic", "--no-progress"
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]

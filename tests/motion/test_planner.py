@@ -71,8 +71,6 @@ def test_chosen_is_the_minimum_valid_candidate(timed_two_steps) -> None:
 
 def test_pruning_does_not_change_the_optimum(two_step_plan) -> None:
     """Plan every candidate of the first step without pruning: same minimum."""
-    from dataclasses import replace
-
     from foon_drake.motion.commands import read_plan
     from foon_drake.motion.config import load_config
     from foon_drake.motion.evaluate import CandidatePlanner, evaluate_candidates
@@ -81,7 +79,6 @@ def test_pruning_does_not_change_the_optimum(two_step_plan) -> None:
     from foon_drake.workcell.layout import load_layout
 
     cfg = load_config()
-    cfg = replace(cfg, candidates=replace(cfg.candidates, max_candidates=4, grasp_yaws=2))
     layout = load_layout()
     cache = SceneCache(layout)
     state = WorldState.initial(layout, cache.get([]).scene.home_positions())

@@ -51,7 +51,9 @@ def test_toppra_agrees_with_drake_toppra(setup) -> None:
 
     cfg, _layout, world, qa, qb = setup
     v, a, idx = _limits(world)
-    res = optimize_segment(world.plant, world.plant_context, qa, qb, idx, v, a, cfg.trajopt)
+    res = optimize_segment(
+        world.plant, world.plant_context, qa, qb, idx, v, a, cfg.trajopt, min_distance=0.006
+    )
     for path in (res.path, line_path(qa, qb)):
         grid = gridpoints_for(path, cfg.timing.gridpoints)
         ours = parameterize(path, v, a, cfg.timing, gridpoints=grid)
@@ -68,7 +70,9 @@ def test_friction_limit_binds_and_holds(setup) -> None:
 
     cfg, layout, world, qa, qb = setup
     v, a, idx = _limits(world)
-    res = optimize_segment(world.plant, world.plant_context, qa, qb, idx, v, a, cfg.trajopt)
+    res = optimize_segment(
+        world.plant, world.plant_context, qa, qb, idx, v, a, cfg.trajopt, min_distance=0.006
+    )
     limit = TcpAccelerationLimit(
         world.plant,
         world.plant_context,
@@ -93,11 +97,33 @@ def test_friction_limit_binds_and_holds(setup) -> None:
     assert carried.duration > 1.05 * free.duration  # the friction limit binds
     lower, upper = world.plant.GetPositionLowerLimits(), world.plant.GetPositionUpperLimits()
     unlimited = check_segment(
-        world, free.trajectory, "r", qa, qb, lower, upper, v, a, cfg.checks, tcp_limit=limit
+        world,
+        free.trajectory,
+        "r",
+        qa,
+        qb,
+        lower,
+        upper,
+        v,
+        a,
+        cfg.checks,
+        min_clearance=0.002,
+        tcp_limit=limit,
     )
     assert unlimited.checks.max_friction_ratio > 1.05  # without it the loose part would slide
     ok = check_segment(
-        world, carried.trajectory, "r", qa, qb, lower, upper, v, a, cfg.checks, tcp_limit=limit
+        world,
+        carried.trajectory,
+        "r",
+        qa,
+        qb,
+        lower,
+        upper,
+        v,
+        a,
+        cfg.checks,
+        min_clearance=0.002,
+        tcp_limit=limit,
     )
     assert ok.checks.max_friction_ratio <= 1.01, ok
     # and the sampled TCP acceleration itself stays inside safety x mu x (g + a_z)

@@ -81,8 +81,10 @@ def test_trajopt_keeps_clear_of_the_post_at_its_samples(toy) -> None:
     )
     assert line_clearance < 0
     v, a = np.full(2, 3.0), np.full(2, 10.0)
-    cfg = TrajoptConfig(min_distance=0.01, collision_samples=24)
-    res = optimize_segment(plant, ctx, q0, q1, [0, 1], v, a, cfg, extra_samples=[0.5])
+    cfg = TrajoptConfig(collision_samples=24)
+    res = optimize_segment(
+        plant, ctx, q0, q1, [0, 1], v, a, cfg, min_distance=0.01, extra_samples=[0.5]
+    )
     path = res.path
     t0, t1 = path.start_time(), path.end_time()
     assert np.allclose(path.value(t0).ravel(), q0, atol=1e-6)
@@ -91,7 +93,7 @@ def test_trajopt_keeps_clear_of_the_post_at_its_samples(toy) -> None:
     at_samples = [
         _min_distance(plant, ctx, path.value(t0 + s * (t1 - t0)).ravel()) for s in samples
     ]
-    assert min(at_samples) >= cfg.min_distance - 1e-3
+    assert min(at_samples) >= 0.01 - 1e-3
     assert res.duration == pytest.approx(t1 - t0)
 
 
@@ -159,6 +161,7 @@ def test_check_names_the_colliding_pair(workcell_world) -> None:
         lim.full_velocity,
         lim.full_acceleration,
         ChecksConfig(),
+        min_clearance=0.002,
     )
     assert result.failure is not None and result.failure.kind is FailureKind.COLLISION
     assert result.worst_pair is not None and all(result.worst_pair)
