@@ -16,7 +16,7 @@ import os
 import sys
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -102,6 +102,7 @@ class TaskRun:
                 }
                 for g in sim.grasps
             ],
+            "carried": [asdict(c) for c in sim.carried],
             "tracking": [
                 {
                     "arm": t.arm,
@@ -181,6 +182,16 @@ def tracking_line(t) -> str:
     )
 
 
+def carried_line(c) -> str:
+    touch = (
+        f"fingers touch it ({c.max_finger_force_n:.1f} N)"
+        if c.fingers_touch
+        else "loose (no finger contact)"
+    )
+    fate = "FELL OFF" if c.fell else f"slip {c.slip_mm:.2f} mm"
+    return f"carried {c.part} on {c.on} ({c.step}): {touch}, {fate}"
+
+
 def summary_lines(result, files=None) -> list[str]:
     """A few lines describing a simulation result (a SimResult and its RunFiles)."""
     lines = [
@@ -192,6 +203,7 @@ def summary_lines(result, files=None) -> list[str]:
     lines.append(f"  stock parts untouched: {sum(p.ok for p in stock)}/{len(stock)}")
     lines += [f"  {grasp_line(g)}" for g in result.grasps]
     lines += [f"  {tracking_line(t)}" for t in result.tracking]
+    lines += [f"  {carried_line(c)}" for c in result.carried]
     lines.append(
         "  goal reached" if result.goal_reached else f"  GOAL NOT REACHED: {result.outcome.reason}"
     )
@@ -243,6 +255,7 @@ def report_markdown(report: Report) -> str:
         lines.append(f"\nStock parts untouched: {'yes' if run.stock_untouched else 'NO'}.")
         lines += [_sentence(tracking_line(t)) for t in run.sim.tracking]
         lines += [_sentence(grasp_line(g)) for g in run.sim.grasps]
+        lines += [_sentence(carried_line(c)) for c in run.sim.carried]
         lines.append("")
     return "\n".join(lines) + "\n"
 

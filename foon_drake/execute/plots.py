@@ -1,4 +1,4 @@
-"""PNG plots of a run (matplotlib, Agg): joints against their limits, and an arm timeline.
+"""PNG plots of a run (matplotlib, Agg): joints and TCPs against their limits, a timeline.
 
 Per arm one figure: the planned joint positions and velocities (solid) with the simulated
 ones (dashed, physics mode) and each joint's limits (dotted), the step boundaries marked.
@@ -16,7 +16,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from foon_drake.motion.timed_json import TimedPlanFile
-from foon_drake.workcell.model import ARMS, Arm, arm_joint_names, arm_limits
+from foon_drake.workcell.model import ARMS, Arm, TcpLimits, arm_joint_names, arm_limits
 
 ARM_COLOUR = {"r": "tab:red", "l": "tab:blue"}
 
@@ -71,6 +71,36 @@ def plot_joints(
     for ax in axes[-1]:
         ax.set_xlabel("time [s] (dashed: step boundaries)")
     fig.suptitle(f"{timed.task}: {Arm(arm).word} arm joints over the plan")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return path
+
+
+def plot_tcp(
+    timed: TimedPlanFile,
+    path: str | Path,
+    speed: np.ndarray,
+    acceleration: np.ndarray,
+    limits: TcpLimits,
+) -> Path:
+    """Each TCP's planned speed and acceleration against ABB's limits (one PNG)."""
+    path = Path(path)
+    fig, axes = plt.subplots(2, 1, figsize=(12, 5), sharex=True)
+    for k, arm in enumerate(ARMS):
+        axes[0].plot(timed.t, speed[:, k], color=ARM_COLOUR[arm], lw=1.0, label=f"{arm.word}")
+        axes[1].plot(timed.t, acceleration[:, k], color=ARM_COLOUR[arm], lw=1.0)
+    for ax, limit, unit in (
+        (axes[0], limits.max_speed, "TCP speed [m/s]"),
+        (axes[1], limits.max_acceleration, "TCP acceleration [m/s^2]"),
+    ):
+        ax.axhline(limit, color="k", lw=0.8, ls=":")
+        _step_lines(ax, timed)
+        ax.set_ylabel(unit, fontsize=8)
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[0].set_title(f"{timed.task}: planned TCP speed and acceleration (ABB's limits dotted)")
+    axes[1].set_xlabel("time [s] (dashed: step boundaries)")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=80)

@@ -9,9 +9,10 @@ from pathlib import Path
 from pydrake.geometry import Meshcat
 
 from foon_drake.atomic import write_text_atomic
-from foon_drake.execute.plots import plot_joints, plot_timeline
+from foon_drake.execute.plots import plot_joints, plot_tcp, plot_timeline
 from foon_drake.execute.simulate import SimResult
 from foon_drake.motion.timed_json import TimedPlanFile
+from foon_drake.workcell.model import tcp_limits
 
 
 @dataclass
@@ -67,6 +68,16 @@ def write_run(
         )
         for arm in ("r", "l")
     ]
+    if len(result.planned_tcp_speed):
+        pngs.append(
+            plot_tcp(
+                timed,
+                out / f"{stem}_tcp.png",
+                result.planned_tcp_speed,
+                result.planned_tcp_acceleration,
+                tcp_limits(),
+            )
+        )
     pngs.append(plot_timeline(timed, out / f"{stem}_timeline.png"))
     data = result.to_json()
     data["png"] = [p.name for p in pngs]

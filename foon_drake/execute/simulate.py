@@ -78,6 +78,23 @@ class Tracking:
 
 
 @dataclass
+class CarriedPart:
+    """A part riding on a grasped block (a carried component): did the fingers (pads or
+    the recessed finger above them) touch it, and how far did it slide on the grasped block
+    between closing and opening?  Measured from contact results and poses in physics."""
+
+    step: str
+    arm: str
+    part: str
+    block: str
+    on: str  # the grasped block it stands on (directly or on other riders)
+    fingers_touch: bool  # any contact force between a finger of this arm and the part
+    max_finger_force_n: float
+    slip_mm: float  # largest displacement of the part in the grasped block's frame
+    fell: bool  # it ended off the grasped block (more than half a block width away)
+
+
+@dataclass
 class SimResult:
     task: str
     mode: str  # "physics" | "kinematic (playback, no physics)"
@@ -87,9 +104,14 @@ class SimResult:
     grasps: list[GraspReport]
     tracking: list[Tracking]
     step_checks: list[dict]  # per step: number of parts out of place after it
+    carried: list[CarriedPart] = field(default_factory=list)  # physics: loose carried parts
     samples_t: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
     samples_q: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 14)))
     samples_v: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 14)))
+    planned_tcp_speed: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 2)))
+    planned_tcp_acceleration: np.ndarray = field(
+        repr=False, default_factory=lambda: np.zeros((0, 2))
+    )
     html: str | None = None
 
     @property
@@ -114,6 +136,7 @@ class SimResult:
             "grasps": [asdict(g) for g in self.grasps],
             "tracking": [asdict(t) for t in self.tracking],
             "step_checks": self.step_checks,
+            "carried": [asdict(c) for c in self.carried],
             "html": self.html,
         }
 
@@ -151,11 +174,30 @@ class _Run:
         self.q_log: list[np.ndarray] = []
         self.v_log: list[np.ndarray] = []
         self.ctx = None  # the plant context of the run (set by the runner)
+        self.carried: list[CarriedPart] = []  # loose carried parts (physics runner)
 
     def planned(self, t: float) -> np.ndarray:
         """Planned positions of every trajectory column at ``t`` (linear between samples)."""
         tt = min(max(t, self.timed.t[0]), self.timed.t[-1])
         return np.array([np.interp(tt, self.timed.t, c) for c in self.timed.q.T])
+
+    def planned_tcp(self) -> tuple[np.ndarray, np.ndarray]:
+        """Speed and acceleration (N, 2 arms) of each TCP along the planned trajectory, from
+        forward kinematics of TIMED.json's samples (central differences)."""
+        ctx = self.plant.CreateDefaultContext()
+        q0 = self.plant.GetPositions(ctx)
+        cols = {arm: self.timed.arm_q(arm) for arm in ARMS}
+        p = np.zeros((len(self.timed.t), len(ARMS), 3))
+        for i in range(len(self.timed.t)):
+            q = q0.copy()
+            for arm in ARMS:
+                q[self.arm_q_idx[arm]] = cols[arm][i]
+            self.plant.SetPositions(ctx, q)
+            for k, arm in enumerate(ARMS):
+                p[i, k] = self.tcp[arm].CalcPoseInWorld(ctx).translation()
+        v = np.gradient(p, self.timed.t, axis=0)
+        a = np.gradient(v, self.timed.t, axis=0)
+        return np.linalg.norm(v, axis=2), np.linalg.norm(a, axis=2)
 
     def planned_arm(self, t: float, arm: str) -> np.ndarray:
         row = self.planned(t)
@@ -190,6 +232,12 @@ class _Run:
         depth = grasp_depth(self.layout, g.part, g.riders)
         expected = np.array([0.0, 0.0, -(depth - h / 2)])
         return float(np.linalg.norm((x_wt.inverse() @ x_wb).translation() - expected))
+
+    def relative_position(self, ctx, block: str, base: str) -> np.ndarray:
+        """``block``'s centre in ``base``'s frame."""
+        x_wb = self.plant.EvalBodyPoseInWorld(ctx, self.sd.block_bodies[base])
+        x_wr = self.plant.EvalBodyPoseInWorld(ctx, self.sd.block_bodies[block])
+        return (x_wb.inverse() @ x_wr).translation()
 
     def finger_forces(self, ctx, arm: str, block: str) -> list[float]:
         """Contact force magnitude between each finger of ``arm`` and ``block`` (N)."""
@@ -297,6 +345,7 @@ def run_timed(
                     round(float(np.max(run.tcp_errors[arm])) * 1000, 3),
                 )
             )
+    tcp_speed, tcp_acc = run.planned_tcp()
     result = SimResult(
         task=timed.task,
         mode="kinematic (playback, no physics)" if kinematic else "physics",
@@ -306,11 +355,59 @@ def run_timed(
         grasps=reports,
         tracking=tracking,
         step_checks=step_checks,
+        carried=run.carried,
         samples_t=np.array(run.t_log),
         samples_q=np.array(run.q_log),
         samples_v=np.array(run.v_log),
+        planned_tcp_speed=tcp_speed,
+        planned_tcp_acceleration=tcp_acc,
     )
     return result, meshcat
+
+
+class _RiderMonitor:
+    """Watches the parts riding on grasped blocks during their carries (physics only)."""
+
+    def __init__(self, run: _Run):
+        self.run = run
+        self.watch = []  # (grasp, grasped block, rider block)
+        for g, blocks in carried_blocks(run.layout, run.timed).items():
+            self.watch += [(g, blocks[0], rider) for rider in blocks[1:]]
+        self.ref: dict[int, np.ndarray] = {}
+        self.slip = [0.0] * len(self.watch)
+        self.force = [0.0] * len(self.watch)
+        self.last = [np.zeros(3)] * len(self.watch)
+
+    def update(self, t: float, ctx) -> None:
+        for i, (g, base, rider) in enumerate(self.watch):
+            if not g.t_grip <= t <= g.t_open:
+                continue
+            rel = self.run.relative_position(ctx, rider, base)
+            ref = self.ref.setdefault(i, rel)
+            self.slip[i] = max(self.slip[i], float(np.linalg.norm(rel - ref)))
+            self.last[i] = rel - ref
+            self.force[i] = max(self.force[i], sum(self.run.finger_forces(ctx, g.arm, rider)))
+
+    def results(self) -> list[CarriedPart]:
+        out = []
+        part_of = {slot.block_name: slot.part for slot in self.run.layout.stock}
+        for i, (g, base, rider) in enumerate(self.watch):
+            step = self.run.timed.steps[g.step]
+            width = self.run.layout.part_type(g.part).size[0]
+            out.append(
+                CarriedPart(
+                    step.label(),
+                    g.arm,
+                    part_of[rider],
+                    rider,
+                    base,
+                    self.force[i] > 0.0,
+                    round(self.force[i], 3),
+                    round(self.slip[i] * 1000, 3),
+                    bool(np.linalg.norm(self.last[i][:2]) > width / 2),
+                )
+            )
+        return out
 
 
 def _final_reason(final: list[PartResult]) -> str:
@@ -409,6 +506,7 @@ def _physics(run: _Run, checks, t_end: float, progress: bool):
     )
     t = 0.0
     run.log(0.0, ctx, True)
+    riders = _RiderMonitor(run)
     while t < t_end - 1e-9:
         t_next = min(t + MONITOR_PERIOD, t_end)
         while pending and pending[0][0] <= t_next + 1e-9:
@@ -420,9 +518,11 @@ def _physics(run: _Run, checks, t_end: float, progress: bool):
             failure = failure or msg
         _advance(sim, t_next)
         run.log(t_next, ctx, True)
+        riders.update(t_next, ctx)
         bar.update(min(t_next, bar.total) - min(t, bar.total))
         t = t_next
     bar.close()
+    run.carried = riders.results()
     return reports, step_checks, failure
 
 

@@ -32,6 +32,9 @@ class TimingConfig:
     gridpoints: int = 120
     limit_margin: float = 0.97
     friction_safety: float = 0.5
+    # Test-only: false plans carries of loose parts without the friction limit, to show in
+    # physics what the limit prevents (tests/execute/test_loose_parts.py).
+    carry_friction_limit: bool = True
     friction_polygon_sides: int = 8
     gravity: float = 9.81
 

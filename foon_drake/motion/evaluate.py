@@ -110,6 +110,7 @@ class CandidatePlanner:
                 cand.lower_bound,
                 time.perf_counter() - start,
                 segments=segs,
+                planned=True,
                 **kw,
             )
 
@@ -193,7 +194,7 @@ class CandidatePlanner:
         cfg = self.config
         v, a, idx = lim.full_velocity, lim.full_acceleration, lim.indices
         tcp_limit = None
-        if op.carry:
+        if op.carry and cfg.timing.carry_friction_limit:
             mu = self.layout.part_type(op.world.held[op.arm][0]).friction
             tcp_limit = TcpAccelerationLimit(
                 world.plant,

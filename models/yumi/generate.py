@@ -69,7 +69,13 @@ FINGER_ROOT = 0.004  # part of the finger inside the carriage, below the joint o
 # The TCP sits between the fingertips: finger joint z (0.0837) + finger length (0.040) =
 # 0.1237 m from the gripper base, 0.1307 m from the flange (roboticstoolbox uses Tz = 0.13).
 FINGER_PAD_MU = 0.8
-PAD_MODULUS = 1.0e7  # Pa, compliant hydroelastic pads (see design/drake-notes.md)
+PAD_MODULUS = 1.0e7  # Pa, compliant hydroelastic pads (docs/execution.md)
+# The pad is the last PAD_HEIGHT of the finger, at the tip; above it the finger's inner face
+# is set back by PAD_RECESS, so only the pad touches what the gripper holds.  10 mm keeps a
+# part standing on the grasped block (a carried component, grasped 11 mm deep) out of the
+# pads: it rides on friction alone (docs/motion.md, "Carried loose parts").
+PAD_HEIGHT = 0.010
+PAD_RECESS = 0.0015
 
 # --------------------------------------------------------------------------------------------
 # Acceleration limits.  ABB publishes only the TCP figures (max TCP acceleration 11 m/s^2,
@@ -237,20 +243,32 @@ def gripper_base_prims() -> list[Prim]:
 
 
 def finger_prims() -> list[Prim]:
-    """One finger in its own frame: contact face at x = 0, body on the -x side."""
-    z0, z1 = -FINGER_ROOT, FINGER_LENGTH
+    """One finger in its own frame: contact face at x = 0 (the pad, at the tip), the rest of
+    the finger set back by PAD_RECESS, body on the -x side."""
+    z0, z_pad, z1 = -FINGER_ROOT, FINGER_LENGTH - PAD_HEIGHT, FINGER_LENGTH
+    body = FINGER_THICKNESS - PAD_RECESS
     return [
         Prim(
             "box",
-            (FINGER_THICKNESS, FINGER_WIDTH, z1 - z0),
-            (-FINGER_THICKNESS / 2, 0.0, (z0 + z1) / 2),
+            (FINGER_THICKNESS, FINGER_WIDTH, z1 - z_pad),
+            (-FINGER_THICKNESS / 2, 0.0, (z_pad + z1) / 2),
             (0, 0, 0),
             FINGER_YELLOW,
             True,
             "finger",
             "pad",
             pad=True,
-        )
+        ),
+        Prim(
+            "box",
+            (body, FINGER_WIDTH, z_pad - z0),
+            (-PAD_RECESS - body / 2, 0.0, (z0 + z_pad) / 2),
+            (0, 0, 0),
+            FINGER_YELLOW,
+            True,
+            "finger",
+            "body",
+        ),
     ]
 
 

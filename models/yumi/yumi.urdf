@@ -143,8 +143,8 @@
   <link name="gripper_r_base">
     <inertial>
       <origin xyz="0 0 0.04" rpy="0 0 0"/>
-      <mass value="0.176984"/>
-      <inertia ixx="0.000131263133" ixy="0" ixz="0" iyy="0.000177352717" iyz="0" izz="0.000119832917"/>
+      <mass value="0.182492"/>
+      <inertia ixx="0.000135348233" ixy="0" ixz="0" iyy="0.000182872192" iyz="0" izz="0.000123562292"/>
     </inertial>
     <visual name="gripper_r_base_visual_0"><origin xyz="0 0 0.04" rpy="0 0 0"/><geometry><box size="0.075 0.05 0.08"/></geometry><material name="rgba_0.55_0.56_0.58_1"><color rgba="0.55 0.56 0.58 1"/></material></visual>
     <collision name="gripper_r_base_housing"><origin xyz="0 0 0.04" rpy="0 0 0"/><geometry><box size="0.075 0.05 0.08"/></geometry></collision>
@@ -156,12 +156,14 @@
   </joint>
   <link name="gripper_r_finger_r">
     <inertial>
-      <origin xyz="-0.004 0 0.018" rpy="0 0 0"/>
-      <mass value="0.019008"/>
-      <inertia ixx="3.700224e-06" ixy="0" ixz="0" iyy="3.168e-06" iyz="0" izz="7.34976e-07"/>
+      <origin xyz="-0.00455066445 0 0.0188471761" rpy="0 0 0"/>
+      <mass value="0.016254"/>
+      <inertia ixx="3.26260639e-06" ixy="0" ixz="-5.23351495e-08" iyy="2.78764816e-06" iyz="0" izz="6.08641778e-07"/>
     </inertial>
-    <visual name="gripper_r_finger_r_visual_0"><origin xyz="-0.004 0 0.018" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.044"/></geometry><material name="rgba_0.96_0.78_0.1_1"><color rgba="0.96 0.78 0.1 1"/></material></visual>
-    <collision name="gripper_r_finger_r_pad"><origin xyz="-0.004 0 0.018" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.044"/></geometry><drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="10000000"/><drake:mu_dynamic value="0.8"/><drake:mu_static value="0.8"/></drake:proximity_properties></collision>
+    <visual name="gripper_r_finger_r_visual_0"><origin xyz="-0.004 0 0.035" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.01"/></geometry><material name="rgba_0.96_0.78_0.1_1"><color rgba="0.96 0.78 0.1 1"/></material></visual>
+    <collision name="gripper_r_finger_r_pad"><origin xyz="-0.004 0 0.035" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.01"/></geometry><drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="10000000"/><drake:mu_dynamic value="0.8"/><drake:mu_static value="0.8"/></drake:proximity_properties></collision>
+    <visual name="gripper_r_finger_r_visual_1"><origin xyz="-0.00475 0 0.013" rpy="0 0 0"/><geometry><box size="0.0065 0.02 0.034"/></geometry><material name="rgba_0.96_0.78_0.1_1"><color rgba="0.96 0.78 0.1 1"/></material></visual>
+    <collision name="gripper_r_finger_r_body"><origin xyz="-0.00475 0 0.013" rpy="0 0 0"/><geometry><box size="0.0065 0.02 0.034"/></geometry></collision>
   </link>
   <joint name="gripper_r_joint" type="prismatic">
     <parent link="gripper_r_base"/>
@@ -173,12 +175,14 @@
   </joint>
   <link name="gripper_r_finger_l">
     <inertial>
-      <origin xyz="-0.004 0 0.018" rpy="0 0 0"/>
-      <mass value="0.019008"/>
-      <inertia ixx="3.700224e-06" ixy="0" ixz="0" iyy="3.168e-06" iyz="0" izz="7.34976e-07"/>
+      <origin xyz="-0.00455066445 0 0.0188471761" rpy="0 0 0"/>
+      <mass value="0.016254"/>
+      <inertia ixx="3.26260639e-06" ixy="0" ixz="-5.23351495e-08" iyy="2.78764816e-06" iyz="0" izz="6.08641778e-07"/>
     </inertial>
-    <visual name="gripper_r_finger_l_visual_0"><origin xyz="-0.004 0 0.018" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.044"/></geometry><material name="rgba_0.96_0.78_0.1_1"><color rgba="0.96 0.78 0.1 1"/></material></visual>
-    <collision name="gripper_r_finger_l_pad"><origin xyz="-0.004 0 0.018" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.044"/></geometry><drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="10000000"/><drake:mu_dynamic value="0.8"/><drake:mu_static value="0.8"/></drake:proximity_properties></collision>
+    <visual name="gripper_r_finger_l_visual_0"><origin xyz="-0.004 0 0.035" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.01"/></geometry><material name="rgba_0.96_0.78_0.1_1"><color rgba="0.96 0.78 0.1 1"/></material></visual>
+    <collision name="gripper_r_finger_l_pad"><origin xyz="-0.004 0 0.035" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.01"/></geometry><drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="10000000"/><drake:mu_dynamic value="0.8"/><drake:mu_static value="0.8"/></drake:proximity_properties></collision>
+    <visual name="gripper_r_finger_l_visual_1"><origin xyz="-0.00475 0 0.013" rpy="0 0 0"/><geometry><box size="0.0065 0.02 0.034"/></geometry><material name="rgba_0.96_0.78_0.1_1"><color rgba="0.96 0.78 0.1 1"/></material></visual>
+    <collision name="gripper_r_finger_l_body"><origin xyz="-0.00475 0 0.013" rpy="0 0 0"/><geometry><box size="0.0065 0.02 0.034"/></geometry></collision>
   </link>
   <joint name="gripper_r_joint_m" type="prismatic">
     <parent link="gripper_r_base"/>
@@ -368,8 +372,8 @@
   <link name="gripper_l_base">
     <inertial>
       <origin xyz="0 0 0.04" rpy="0 0 0"/>
-      <mass value="0.176984"/>
-      <inertia ixx="0.000131263133" ixy="0" ixz="0" iyy="0.000177352717" iyz="0" izz="0.000119832917"/>
+      <mass value="0.182492"/>
+      <inertia ixx="0.000135348233" ixy="0" ixz="0" iyy="0.000182872192" iyz="0" izz="0.000123562292"/>
     </inertial>
     <visual name="gripper_l_base_visual_0"><origin xyz="0 0 0.04" rpy="0 0 0"/><geometry><box size="0.075 0.05 0.08"/></geometry><material name="rgba_0.55_0.56_0.58_1"><color rgba="0.55 0.56 0.58 1"/></material></visual>
     <collision name="gripper_l_base_housing"><origin xyz="0 0 0.04" rpy="0 0 0"/><geometry><box size="0.075 0.05 0.08"/></geometry></collision>
@@ -381,12 +385,14 @@
   </joint>
   <link name="gripper_l_finger_r">
     <inertial>
-      <origin xyz="-0.004 0 0.018" rpy="0 0 0"/>
-      <mass value="0.019008"/>
-      <inertia ixx="3.700224e-06" ixy="0" ixz="0" iyy="3.168e-06" iyz="0" izz="7.34976e-07"/>
+      <origin xyz="-0.00455066445 0 0.0188471761" rpy="0 0 0"/>
+      <mass value="0.016254"/>
+      <inertia ixx="3.26260639e-06" ixy="0" ixz="-5.23351495e-08" iyy="2.78764816e-06" iyz="0" izz="6.08641778e-07"/>
     </inertial>
-    <visual name="gripper_l_finger_r_visual_0"><origin xyz="-0.004 0 0.018" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.044"/></geometry><material name="rgba_0.96_0.78_0.1_1"><color rgba="0.96 0.78 0.1 1"/></material></visual>
-    <collision name="gripper_l_finger_r_pad"><origin xyz="-0.004 0 0.018" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.044"/></geometry><drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="10000000"/><drake:mu_dynamic value="0.8"/><drake:mu_static value="0.8"/></drake:proximity_properties></collision>
+    <visual name="gripper_l_finger_r_visual_0"><origin xyz="-0.004 0 0.035" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.01"/></geometry><material name="rgba_0.96_0.78_0.1_1"><color rgba="0.96 0.78 0.1 1"/></material></visual>
+    <collision name="gripper_l_finger_r_pad"><origin xyz="-0.004 0 0.035" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.01"/></geometry><drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="10000000"/><drake:mu_dynamic value="0.8"/><drake:mu_static value="0.8"/></drake:proximity_properties></collision>
+    <visual name="gripper_l_finger_r_visual_1"><origin xyz="-0.00475 0 0.013" rpy="0 0 0"/><geometry><box size="0.0065 0.02 0.034"/></geometry><material name="rgba_0.96_0.78_0.1_1"><color rgba="0.96 0.78 0.1 1"/></material></visual>
+    <collision name="gripper_l_finger_r_body"><origin xyz="-0.00475 0 0.013" rpy="0 0 0"/><geometry><box size="0.0065 0.02 0.034"/></geometry></collision>
   </link>
   <joint name="gripper_l_joint" type="prismatic">
     <parent link="gripper_l_base"/>
@@ -398,12 +404,14 @@
   </joint>
   <link name="gripper_l_finger_l">
     <inertial>
-      <origin xyz="-0.004 0 0.018" rpy="0 0 0"/>
-      <mass value="0.019008"/>
-      <inertia ixx="3.700224e-06" ixy="0" ixz="0" iyy="3.168e-06" iyz="0" izz="7.34976e-07"/>
+      <origin xyz="-0.00455066445 0 0.0188471761" rpy="0 0 0"/>
+      <mass value="0.016254"/>
+      <inertia ixx="3.26260639e-06" ixy="0" ixz="-5.23351495e-08" iyy="2.78764816e-06" iyz="0" izz="6.08641778e-07"/>
     </inertial>
-    <visual name="gripper_l_finger_l_visual_0"><origin xyz="-0.004 0 0.018" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.044"/></geometry><material name="rgba_0.96_0.78_0.1_1"><color rgba="0.96 0.78 0.1 1"/></material></visual>
-    <collision name="gripper_l_finger_l_pad"><origin xyz="-0.004 0 0.018" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.044"/></geometry><drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="10000000"/><drake:mu_dynamic value="0.8"/><drake:mu_static value="0.8"/></drake:proximity_properties></collision>
+    <visual name="gripper_l_finger_l_visual_0"><origin xyz="-0.004 0 0.035" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.01"/></geometry><material name="rgba_0.96_0.78_0.1_1"><color rgba="0.96 0.78 0.1 1"/></material></visual>
+    <collision name="gripper_l_finger_l_pad"><origin xyz="-0.004 0 0.035" rpy="0 0 0"/><geometry><box size="0.008 0.02 0.01"/></geometry><drake:proximity_properties><drake:compliant_hydroelastic/><drake:hydroelastic_modulus value="10000000"/><drake:mu_dynamic value="0.8"/><drake:mu_static value="0.8"/></drake:proximity_properties></collision>
+    <visual name="gripper_l_finger_l_visual_1"><origin xyz="-0.00475 0 0.013" rpy="0 0 0"/><geometry><box size="0.0065 0.02 0.034"/></geometry><material name="rgba_0.96_0.78_0.1_1"><color rgba="0.96 0.78 0.1 1"/></material></visual>
+    <collision name="gripper_l_finger_l_body"><origin xyz="-0.00475 0 0.013" rpy="0 0 0"/><geometry><box size="0.0065 0.02 0.034"/></geometry></collision>
   </link>
   <joint name="gripper_l_joint_m" type="prismatic">
     <parent link="gripper_l_base"/>

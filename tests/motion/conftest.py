@@ -88,3 +88,12 @@ def write_big_block_layout(folder: Path) -> Path:
 @pytest.fixture(scope="session")
 def big_block_layout_path(tmp_path_factory) -> Path:
     return write_big_block_layout(tmp_path_factory.mktemp("layout"))
+
+
+@pytest.fixture(scope="session")
+def reference_plans() -> dict:
+    """The regression cases of tests/motion/reference planned once (1 worker): name ->
+    TimedPlan."""
+    from .reference.make_reference import cases, plan_case
+
+    return {name: plan_case(task, goal, steps) for name, task, goal, steps in cases()}

@@ -69,12 +69,13 @@ def test_chosen_is_the_minimum_valid_candidate(timed_two_steps) -> None:
                 assert c["lower_bound"] >= s["duration"] - 1e-3
 
 
-def test_pruning_does_not_change_the_optimum(two_step_plan) -> None:
-    """Plan every candidate of the first step without pruning: same minimum."""
+def test_branch_and_bound_equals_exhaustive_evaluation(two_step_plan) -> None:
+    """Every right-arm candidate of the first step (>= 16: slots x grasp yaws x placement
+    yaws), planned exhaustively without pruning and by branch and bound: the same choice."""
     from foon_drake.motion.commands import read_plan
     from foon_drake.motion.config import load_config
     from foon_drake.motion.evaluate import CandidatePlanner, evaluate_candidates
-    from foon_drake.motion.primitives import IkSolver, step_candidates
+    from foon_drake.motion.primitives import IkSolver, transfer_candidates
     from foon_drake.motion.situation import SceneCache, WorldState
     from foon_drake.workcell.layout import load_layout
 
@@ -83,14 +84,22 @@ def test_pruning_does_not_change_the_optimum(two_step_plan) -> None:
     cache = SceneCache(layout)
     state = WorldState.initial(layout, cache.get([]).scene.home_positions())
     _task, _goal, steps = read_plan(two_step_plan, "p")
-    cands, _bad = step_candidates(steps[0], state, layout, IkSolver(layout, cache, cfg), cfg)
+    ik = IkSolver(layout, cache, cfg)
+    cands, _bad = transfer_candidates(steps[0], state, layout, ik, cfg, arms=[Arm.RIGHT])
+    assert len(cands) >= 16
     planner = CandidatePlanner(layout, cfg)
     full = evaluate_candidates(cands, planner, prune=False)
     pruned = evaluate_candidates(cands, planner, prune=True)
-    best_full = min(r.duration for r in full if r.valid)
-    best_pruned = min(r.duration for r in pruned if r.valid)
-    assert best_pruned == pytest.approx(best_full, abs=1e-9)
-    assert sum(r.pruned for r in pruned) >= 1
+    assert all(r.planned for r in full), [(r.name, r.reason) for r in full if not r.planned]
+    assert not any(r.pruned for r in full)
+    best_full = min((r for r in full if r.valid), key=lambda r: r.duration)
+    best_pruned = min((r for r in pruned if r.valid), key=lambda r: r.duration)
+    assert best_pruned.name == best_full.name
+    assert best_pruned.duration == pytest.approx(best_full.duration, abs=1e-9)
+    assert sum(r.pruned for r in pruned) >= len(cands) // 2  # the bound does the work
+    for r in full:  # the bound is a bound
+        if r.valid:
+            assert r.lower_bound <= r.duration + 1e-9
 
 
 def _phase_world(layout, stock, cells, held, fingers):
@@ -149,6 +158,29 @@ def _world_at(timed: dict, ti: float):
     return stock, {c: p for c, p in cells.items() if p}, held, transition
 
 
+def tcp_by_finite_differences(layout, t: np.ndarray, q: np.ndarray) -> tuple[float, float]:
+    """Largest TCP speed and acceleration of either arm from the 100 Hz samples alone:
+    forward kinematics of an empty planning scene, then first and second differences."""
+    from foon_drake.workcell.scene import build_planning_scene
+
+    scene = build_planning_scene(layout)
+    ctx = scene.plant.CreateDefaultContext()
+    speed = acc = 0.0
+    for arm in ("r", "l"):
+        frame = scene.tcp_frame(arm)
+        p = []
+        for row in q:
+            scene.plant.SetPositions(ctx, row)
+            p.append(frame.CalcPoseInWorld(ctx).translation())
+        p = np.array(p)
+        dt = np.diff(t)[:, None]
+        v = np.diff(p, axis=0) / dt
+        a = np.diff(v, axis=0) / dt[1:]
+        speed = max(speed, float(np.max(np.linalg.norm(v, axis=1))))
+        acc = max(acc, float(np.max(np.linalg.norm(a[:-1], axis=1))))
+    return speed, acc
+
+
 def recheck_timed(timed: dict) -> int:
     """Re-check a TIMED.json alone: limits by finite differences, collisions in scenes rebuilt
     from the grasp events (not the planner's scenes or checker). Returns samples checked."""
@@ -173,6 +205,9 @@ def recheck_timed(timed: dict) -> int:
     a = np.diff(v, axis=0) / dt[1:]
     assert np.max(np.abs(v) / vmax) <= 1.01
     assert np.max(np.abs(a[:-1]) / amax) <= 1.01  # the last interval is shorter than 10 ms
+    tcp_speed, tcp_acc = tcp_by_finite_differences(layout, t, q[:, :14])
+    assert tcp_speed <= 1.5 * 1.02, tcp_speed  # ABB: 1.5 m/s
+    assert tcp_acc <= 11.0 * 1.02, tcp_acc  # ABB: 11 m/s^2
     worlds = {}
     checked = 0
     for i, ti in enumerate(t):
@@ -318,3 +353,18 @@ def test_dual_arm_switch() -> None:
     arms = {s["arm"] for s in sw["segments"]}
     assert arms == {"right", "left"}
     assert sw["duration"] == pytest.approx(sum(s["duration"] for s in sw["segments"]), abs=1e-3)
+
+
+@pytest.mark.parametrize("name", ["stacking", "shape", "component_move"])
+def test_independent_recheck_of_the_paper_plans(reference_plans, name) -> None:
+    """The stage-3 optima and the stage-1 component move: every 100 Hz sample within joint
+    limits (velocity, acceleration 1 %) and ABB's TCP limits (2 %), no collision - recomputed
+    from TIMED.json alone."""
+    from foon_drake.motion.timed_json import timed_document
+
+    timed = timed_document(reference_plans[name])
+    assert timed["ok"]
+    assert recheck_timed(json.loads(json.dumps(timed))) > 0
+    for step in timed["steps"]:
+        assert step["checks"]["max_tcp_speed_m_s"] <= 1.5 * 1.01
+        assert step["checks"]["max_tcp_acceleration_m_s2"] <= 11.0 * 1.01

@@ -9,13 +9,12 @@ from pathlib import Path
 
 import pytest
 
-from .reference.make_reference import cases, plan_case, summarise
+from .reference.make_reference import summarise
 
 pytestmark = pytest.mark.drake
 REFERENCE = json.loads(
     (Path(__file__).parent / "reference" / "paper_plans.json").read_text(encoding="utf-8")
 )
-CASES = {name: (task, goal, steps) for name, task, goal, steps in cases()}
 
 
 def _pruned(reason: str | None) -> bool:
@@ -23,9 +22,9 @@ def _pruned(reason: str | None) -> bool:
 
 
 @pytest.mark.parametrize("name", sorted(REFERENCE))
-def test_same_results_as_the_reference(name: str) -> None:
+def test_same_results_as_the_reference(reference_plans, name: str) -> None:
     want = REFERENCE[name]
-    got = summarise(plan_case(*CASES[name]))
+    got = summarise(reference_plans[name])
     assert got["total_duration"] == pytest.approx(want["total_duration"], abs=1e-6)
     assert len(got["steps"]) == len(want["steps"])
     for g, w in zip(got["steps"], want["steps"], strict=True):
