@@ -6,6 +6,16 @@ so that the CLI can print one line and exit with status 2.
 
 from __future__ import annotations
 
+MAX_MESSAGE_CHARS = 300  # a value quoted in a message is cut to keep the error one short line
+
+
+def one_line(text: str, limit: int | None = None) -> str:
+    """``text`` on one line (line breaks shown as ``\\n``), at most ``limit`` characters."""
+    text = text.replace("\r", "\\r").replace("\n", "\\n")
+    if limit is not None and len(text) > limit:
+        text = text[: limit - 3] + "..."
+    return text
+
 
 class FoonError(Exception):
     """Root of every error raised on purpose by foon-drake."""
@@ -18,7 +28,10 @@ class InputError(FoonError):
     "step 3"), and the message says what is wrong.
     """
 
+    max_chars = MAX_MESSAGE_CHARS
+
     def __init__(self, message: str, source: str | None = None, location: str | None = None):
+        message = one_line(str(message), self.max_chars)
         super().__init__(message)
         self.message = message
         self.source = source
@@ -31,8 +44,18 @@ class InputError(FoonError):
         return InputError(self.message, source, self.location)
 
     def __str__(self) -> str:
-        where = ": ".join(part for part in (self.source, self.location) if part)
+        where = ": ".join(one_line(str(p)) for p in (self.source, self.location) if p)
         return f"{where}: {self.message}" if where else self.message
+
+
+class OutputError(InputError):
+    """An output path that cannot be written (a folder, a FIFO, a read-only place...).
+
+    Exit status 2 like bad input: the command line named it. The message says what was kept
+    and where when finished work could not be written to it (so it is never cut short).
+    """
+
+    max_chars = 2000
 
 
 class NoPlanError(FoonError):

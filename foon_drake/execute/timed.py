@@ -5,11 +5,18 @@ Format (docs/motion.md): task, total_duration, layout, initial_stock {slot: part
 grasped block first, then the blocks riding on it), from_slot |
 from_cell + level, to_cell, to_level, t_close, t_open}]) and trajectory {joint_names, t, q}.
 Every error raises :class:`InputError` naming the file and the key.
+
+The file is physics input and is validated like any other input before anything is
+simulated (:func:`check_trajectory`): every joint name is a YuMi joint and appears once,
+sample times start at or after 0 and increase strictly, the duration is at most
+``MAX_TIMED_DURATION`` and the samples at most ``MAX_TIMED_SAMPLES``
+(:mod:`foon_drake.limits`), every position lies within its joint's limits and every
+velocity between samples within its joint's velocity limit (with a 5 % margin for the
+file's rounding); the first violation names the joint and the time.
 """
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -19,7 +26,21 @@ from typing import Any
 import numpy as np
 
 from foon_drake.errors import InputError
-from foon_drake.workcell.model import ARMS, arm_joint_names, finger_joint_names
+from foon_drake.limits import MAX_STACK_HEIGHT, MAX_TIMED_DURATION, MAX_TIMED_SAMPLES
+from foon_drake.readers import read_json
+from foon_drake.workcell.model import (
+    ARMS,
+    FINGER_STROKE,
+    arm_joint_names,
+    arm_limits,
+    finger_joint_names,
+)
+
+# Positions may exceed a limit by this much (the file rounds to 1e-7 rad); velocities
+# between samples by this fraction plus the rounding of times (1e-4 s) and positions.
+POSITION_SLACK = 1e-6
+VELOCITY_MARGIN = 0.05
+FINGER_SPEED = 0.025  # m/s, each finger (models/yumi/limits.yaml)
 
 _ARM_NAMES = {"r": "r", "l": "l", "right": "r", "left": "l"}
 
@@ -100,14 +121,7 @@ class TimedPlanFile:
 
 def load_timed(path: str | Path) -> TimedPlanFile:
     """Read TIMED.json (``InputError`` on an unreadable or malformed file)."""
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror}", str(path)) from None
-    except json.JSONDecodeError as exc:
-        raise InputError(f"malformed JSON: {exc.msg}", str(path), f"line {exc.lineno}") from None
-    return parse_timed(data, str(path))
+    return parse_timed(read_json(path, "TIMED.json"), str(path))
 
 
 def _fail(source: str, where: str, message: str) -> InputError:
@@ -145,45 +159,33 @@ def parse_timed(data: Any, source: str = "<timed>") -> TimedPlanFile:
     for key in ("task", "steps", "trajectory", "initial_stock"):
         if key not in data:
             raise _fail(source, key, "missing key")
+    if not isinstance(data["task"], str):
+        raise _fail(source, "task", f"expected a task name, got {data['task']!r}")
     stock = data["initial_stock"]
     if not isinstance(stock, dict):
         raise _fail(source, "initial_stock", "expected an object {slot: part}")
-    try:
-        initial_stock = {int(k): str(v) for k, v in stock.items()}
-    except ValueError:
-        raise _fail(source, "initial_stock", "slot keys must be integers") from None
+    initial_stock = {}
+    for k, v in stock.items():
+        if not k.isdigit() or len(k) > 6 or not isinstance(v, str):
+            raise _fail(
+                source, f"initial_stock.{k}", "expected a slot number -> a part type name"
+            )
+        initial_stock[int(k)] = v
     traj = data["trajectory"]
     if not isinstance(traj, dict):
         raise _fail(source, "trajectory", "expected an object")
-    names = traj.get("joint_names")
-    if not (isinstance(names, list) and all(isinstance(n, str) for n in names)):
-        raise _fail(source, "trajectory.joint_names", "expected a list of joint names")
-    needed = [n for arm in ARMS for n in (*arm_joint_names(arm), finger_joint_names(arm)[0])]
-    missing = [n for n in needed if n not in names]
-    if missing:
-        raise _fail(source, "trajectory.joint_names", f"missing joint(s) {missing}")
-    try:
-        t = np.asarray(traj.get("t"), dtype=float)
-        q = np.asarray(traj.get("q"), dtype=float)
-    except (TypeError, ValueError):
-        raise _fail(source, "trajectory", "t and q must be numbers") from None
-    if t.ndim != 1 or len(t) < 2:
-        raise _fail(source, "trajectory.t", "expected at least two sample times")
-    if q.shape != (len(t), len(names)):
-        raise _fail(
-            source,
-            "trajectory.q",
-            f"expected {len(t)} rows of {len(names)} values, got shape {q.shape}",
-        )
-    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
-        raise _fail(source, "trajectory", "non-finite value")
-    if np.any(np.diff(t) <= 0):
-        raise _fail(source, "trajectory.t", "sample times must increase strictly")
+    names, t, q = check_trajectory(traj, source)
     steps = data["steps"]
     if not isinstance(steps, list):
         raise _fail(source, "steps", "expected a list")
     parsed = [_step(s, i, source, t[0], t[-1]) for i, s in enumerate(steps)]
-    total = float(data.get("total_duration", t[-1] - t[0]))
+    total = float(t[-1] - t[0])
+    if data.get("total_duration") is not None:
+        total = _num(data, "total_duration", source, "top level")
+        if not 0 <= total <= MAX_TIMED_DURATION:
+            raise _fail(
+                source, "total_duration", f"must be in [0, {MAX_TIMED_DURATION:g}] s, got {total}"
+            )
     layout = data.get("layout")
     return TimedPlanFile(
         source=source,
@@ -199,6 +201,100 @@ def parse_timed(data: Any, source: str = "<timed>") -> TimedPlanFile:
     )
 
 
+def _known_joints() -> dict[str, tuple[float, float, float]]:
+    """Every joint a TIMED.json may name: (lower, upper, velocity limit)."""
+    known = {}
+    for arm in ARMS:
+        lim = arm_limits(arm)
+        for j, name in enumerate(arm_joint_names(arm)):
+            known[name] = (lim["q_lower"][j], lim["q_upper"][j], lim["v_upper"][j])
+        for name in finger_joint_names(arm):
+            known[name] = (0.0, FINGER_STROKE, FINGER_SPEED)
+    return known
+
+
+def check_trajectory(traj: Mapping, source: str) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """Validate ``trajectory`` {joint_names, t, q} as physics input (module docstring)."""
+    where = "trajectory"
+    names = traj.get("joint_names")
+    if not (isinstance(names, list) and all(isinstance(n, str) for n in names)):
+        raise _fail(source, f"{where}.joint_names", "expected a list of joint names")
+    known = _known_joints()
+    seen: set[str] = set()
+    for name in names:
+        if name not in known:
+            raise _fail(source, f"{where}.joint_names", f"unknown joint {name!r} (not the YuMi's)")
+        if name in seen:
+            raise _fail(source, f"{where}.joint_names", f"joint {name!r} is listed twice")
+        seen.add(name)
+    needed = [n for arm in ARMS for n in (*arm_joint_names(arm), finger_joint_names(arm)[0])]
+    missing = [n for n in needed if n not in seen]
+    if missing:
+        raise _fail(source, f"{where}.joint_names", f"missing joint(s) {missing}")
+    raw_t, raw_q = traj.get("t"), traj.get("q")
+    if not isinstance(raw_t, list) or len(raw_t) < 2:
+        raise _fail(source, f"{where}.t", "expected a list of at least two sample times")
+    if len(raw_t) > MAX_TIMED_SAMPLES:
+        raise _fail(
+            source, f"{where}.t", f"{len(raw_t)} samples; at most {MAX_TIMED_SAMPLES} are read"
+        )
+    if not isinstance(raw_q, list) or len(raw_q) != len(raw_t):
+        raise _fail(source, f"{where}.q", f"expected {len(raw_t)} rows, one per sample time")
+    for i, row in enumerate(raw_q):
+        if not isinstance(row, list) or len(row) != len(names):
+            raise _fail(source, f"{where}.q[{i}]", f"expected a list of {len(names)} numbers")
+    try:
+        t = np.array(raw_t, dtype=float)
+        q = np.array(raw_q, dtype=float)
+    except (TypeError, ValueError):
+        raise _fail(source, where, "t and q must be numbers") from None
+    if any(isinstance(v, bool) for v in raw_t) or not np.all(np.isfinite(t)):
+        raise _fail(source, f"{where}.t", "sample times must be finite numbers")
+    if not np.all(np.isfinite(q)):
+        i, j = np.argwhere(~np.isfinite(q))[0]
+        raise _fail(source, f"{where}.q[{i}]", f"joint {names[j]}: non-finite value")
+    if t[0] < 0:
+        raise _fail(source, f"{where}.t", f"sample times start at {t[0]} s, before 0")
+    steps_dt = np.diff(t)
+    if np.any(steps_dt <= 0):
+        i = int(np.argmax(steps_dt <= 0)) + 1
+        raise _fail(
+            source,
+            f"{where}.t[{i}]",
+            f"sample times must increase strictly: t = {t[i]} s after {t[i - 1]} s",
+        )
+    if t[-1] - t[0] > MAX_TIMED_DURATION:
+        raise _fail(
+            source,
+            f"{where}.t",
+            f"the trajectory lasts {t[-1] - t[0]:.6g} s; at most {MAX_TIMED_DURATION:g} s are "
+            "simulated",
+        )
+    lower, upper, speed = (np.array([known[n][k] for n in names]) for k in range(3))
+    outside = (q < lower - POSITION_SLACK) | (q > upper + POSITION_SLACK)
+    if outside.any():
+        i, j = np.argwhere(outside)[0]
+        raise _fail(
+            source,
+            f"{where}.q[{i}]",
+            f"joint {names[j]} at t = {t[i]:.4f} s: {q[i, j]:.6g} is outside its limits "
+            f"[{lower[j]:.6g}, {upper[j]:.6g}]",
+        )
+    dq = np.abs(np.diff(q, axis=0))
+    allowed = speed * (1 + VELOCITY_MARGIN) * (steps_dt[:, None] + 1e-4) + 2 * POSITION_SLACK
+    fast = dq > allowed
+    if fast.any():
+        i, j = np.argwhere(fast)[0]
+        v = dq[i, j] / steps_dt[i]
+        raise _fail(
+            source,
+            f"{where}.q[{i + 1}]",
+            f"joint {names[j]} between t = {t[i]:.4f} s and {t[i + 1]:.4f} s: speed "
+            f"{v:.6g} exceeds its velocity limit {speed[j]:.6g}",
+        )
+    return list(names), t, q
+
+
 def _step(node: Any, i: int, source: str, t0: float, t1: float) -> TimedStep:
     where = f"steps[{i}]"
     if not isinstance(node, dict):
@@ -207,15 +303,30 @@ def _step(node: Any, i: int, source: str, t0: float, t1: float) -> TimedStep:
     if not isinstance(grasps_raw, list):
         raise _fail(source, f"{where}.grasps", "expected a list")
     grasps = tuple(_grasp(g, i, j, source, t0, t1) for j, g in enumerate(grasps_raw))
+    parts = node.get("parts", [])
+    if not (isinstance(parts, list) and all(isinstance(p, str) for p in parts)):
+        raise _fail(source, f"{where}.parts", "expected a list of part types")
+    for key in ("part", "from", "to", "arm"):
+        if node.get(key) is not None and not isinstance(node[key], str):
+            raise _fail(source, f"{where}.{key}", f"expected a string, got {node[key]!r}")
+    start = _num(node, "start_time", source, where)
+    duration = _num(node, "duration", source, where)
+    if duration < 0 or not t0 - 1e-6 <= start <= t1 + 1e-6:
+        raise _fail(
+            source,
+            where,
+            f"start_time {start} s and duration {duration} s must lie in the trajectory's "
+            f"[{t0}, {t1}] s",
+        )
     return TimedStep(
         index=i,
         action=_str(node, "action", source, where),
-        part=str(node.get("part") or "+".join(map(str, node.get("parts", [])))),
+        part=str(node.get("part") or "+".join(parts)),
         source=str(node.get("from", "")),
         target=str(node.get("to", "")),
         arm=str(node.get("arm", "")),
-        start_time=_num(node, "start_time", source, where),
-        duration=_num(node, "duration", source, where),
+        start_time=start,
+        duration=duration,
         grasps=grasps,
     )
 
@@ -233,12 +344,18 @@ def _grasp(node: Any, step: int, j: int, source: str, t0: float, t1: float) -> G
         raise _fail(source, where, "needs exactly one of from_slot and from_cell")
     if from_slot is not None and (isinstance(from_slot, bool) or not isinstance(from_slot, int)):
         raise _fail(source, f"{where}.from_slot", "expected a slot number")
+    if from_cell is not None and not isinstance(from_cell, str):
+        raise _fail(source, f"{where}.from_cell", "expected a cell name")
     level = node.get("level")
-    if from_cell is not None and not isinstance(level, int):
-        raise _fail(source, f"{where}.level", "a grasp from a cell needs its stack level")
+    if from_cell is not None and not _is_level(level):
+        raise _fail(
+            source,
+            f"{where}.level",
+            f"a grasp from a cell needs its stack level 1..{MAX_STACK_HEIGHT}",
+        )
     to_level = node.get("to_level")
-    if not isinstance(to_level, int) or not 1 <= to_level <= 3:
-        raise _fail(source, f"{where}.to_level", "expected a stack level 1..3")
+    if not _is_level(to_level):
+        raise _fail(source, f"{where}.to_level", f"expected a stack level 1..{MAX_STACK_HEIGHT}")
     parts = node.get("parts")
     if parts is None:
         parts = [_str(node, "part", source, where)]
@@ -261,6 +378,12 @@ def _grasp(node: Any, step: int, j: int, source: str, t0: float, t1: float) -> G
         t_close=t_close,
         t_open=t_open,
         t_closed=_closed_time(node, t_close, t_open, source, where),
+    )
+
+
+def _is_level(value: Any) -> bool:
+    return (
+        isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= MAX_STACK_HEIGHT
     )
 
 

@@ -35,6 +35,8 @@ from foon_drake.foon.model import (
     Observation,
 )
 from foon_drake.foon.world import StepImpossible, observe_step
+from foon_drake.limits import MAX_DEMO_STEPS, MAX_STACK_HEIGHT
+from foon_drake.readers import parse_yaml, read_yaml
 
 # Keys each action takes (besides ``action``): required, then optional.
 STEP_KEYS: dict[Action, tuple[str, ...]] = {
@@ -84,26 +86,11 @@ class Demonstration:
 
 
 def _read_yaml(path: str | os.PathLike[str]) -> tuple[Any, yaml.Node | None, str]:
-    source = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("file not found", source) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read file ({exc.__class__.__name__})", source) from None
-    return (*_parse_yaml_text(text, source), source)
+    return (*read_yaml(path), str(path))
 
 
 def _parse_yaml_text(text: str, source: str) -> tuple[Any, yaml.Node | None]:
-    try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else None
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise InputError(f"malformed YAML: {problem}", source, where) from None
-    return data, node
+    return parse_yaml(text, source)
 
 
 def _child(node: yaml.Node | None, key: str) -> yaml.Node | None:
@@ -121,6 +108,12 @@ def _line(node: yaml.Node | None) -> int | None:
 def _at(node: yaml.Node | None) -> str | None:
     line = _line(node)
     return f"line {line}" if line else None
+
+
+_HEIGHT_RULE = (
+    f"a stack is at most {MAX_STACK_HEIGHT} parts high (the workcell's stack levels "
+    f"1-{MAX_STACK_HEIGHT})"
+)
 
 
 # -- goals -----------------------------------------------------------------------------------
@@ -144,6 +137,10 @@ def parse_goal(value: Any, source: str, node: yaml.Node | None = None) -> Assemb
                 raise InputError(
                     f"goal: unknown part {part!r} at {cell} (parts are O1-O5)", source, where
                 )
+        if len(parts) > MAX_STACK_HEIGHT:
+            raise InputError(
+                f"goal: {cell} stacks {len(parts)} parts; {_HEIGHT_RULE}", source, where
+            )
         grid[cell] = tuple(parts)
     return AssemblyState.from_mapping(grid)
 
@@ -245,13 +242,44 @@ def parse_demonstration(
         raise InputError(
             "missing key 'steps' (a non-empty list of manipulations)", source, _at(steps_node)
         )
+    if len(raw_steps) > MAX_DEMO_STEPS:
+        raise InputError(
+            f"{len(raw_steps)} steps; a demonstration has at most {MAX_DEMO_STEPS}",
+            source,
+            _at(steps_node),
+        )
     item_nodes = steps_node.value if isinstance(steps_node, yaml.SequenceNode) else []
     steps = tuple(
         _parse_step(raw, i + 1, source, item_nodes[i] if i < len(item_nodes) else None)
         for i, raw in enumerate(raw_steps)
     )
+    _check_heights(steps, source)
     name = Path(source).stem if source != "<string>" else task
     return Demonstration(task, goal, steps, source, name)
+
+
+def _check_heights(steps: tuple[Step, ...], source: str) -> None:
+    """No step of a demonstration file stacks higher than the workcell allows (counting
+    parts only: an impossible step is :func:`replay`'s to report)."""
+    heights: dict[str, int] = {}
+    for index, step in enumerate(steps, start=1):
+        if step.action is Action.SWITCH:
+            continue
+        if step.action is Action.PICK_PLACE:
+            moved = 1
+        else:
+            below = heights.get(step.source, 0)
+            moved = below if step.action is Action.MOVE else min(below, 1)
+            heights[step.source] = below - moved
+        heights[step.target] = heights.get(step.target, 0) + moved
+        if heights[step.target] > MAX_STACK_HEIGHT:
+            where = f"line {step.line}, step {index}" if step.line else f"step {index}"
+            raise InputError(
+                f"{step.action.value}: {step.target} would hold {heights[step.target]} parts; "
+                f"{_HEIGHT_RULE}",
+                source,
+                where,
+            )
 
 
 def load_demonstration(path: str | os.PathLike[str]) -> Demonstration:

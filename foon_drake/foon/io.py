@@ -16,18 +16,14 @@ from foon_drake.errors import InputError
 from foon_drake.foon import jsonformat
 from foon_drake.foon.demo import load_demonstration, subgraph
 from foon_drake.foon.graph import Foon, merge
+from foon_drake.readers import read_text
 
 READ_SUFFIXES = (".yaml", ".yml", ".json", ".txt")
 WRITE_SUFFIXES = (".json", ".txt", ".graphml")
 
 
 def _read_text(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError("file not found", str(path)) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"cannot read file ({exc.__class__.__name__})", str(path)) from None
+    return read_text(path, "FOON file")
 
 
 def load_foon(path: str | os.PathLike[str]) -> Foon:

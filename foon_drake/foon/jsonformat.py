@@ -32,6 +32,8 @@ from foon_drake.foon.model import (
     Observation,
 )
 from foon_drake.foon.world import rebuild_unit
+from foon_drake.limits import MAX_FOON_UNITS
+from foon_drake.readers import parse_json
 
 FORMAT_NAME = "foon-drake"
 FORMAT_VERSION = 1
@@ -95,6 +97,11 @@ class _Reader:
             raise self.fail(f"expected a list of parts O1-O5, got {value!r}", where)
         return tuple(value)
 
+    def step(self, value: Any, where: str) -> int:
+        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+            raise self.fail(f"an observation's step must be a positive integer: {value!r}", where)
+        return value
+
     def node(self, text: Any, where: str) -> ObjectState:
         try:
             return ObjectState.parse(text)
@@ -125,7 +132,7 @@ class _Reader:
             observations = [
                 Observation(
                     str(o["demo"]),
-                    int(o["step"]),
+                    self.step(o["step"], where),
                     self.grid(o["before"], where),
                     self.grid(o["after"], where),
                 )
@@ -133,7 +140,7 @@ class _Reader:
             ]
         except KeyError as exc:
             raise self.fail(f"missing key {exc.args[0]!r}", where) from None
-        except (ValueError, TypeError) as exc:
+        except (ValueError, TypeError, AttributeError) as exc:
             raise self.fail(f"bad value ({exc})", where) from None
         unit = FunctionalUnit(inputs, motion, outputs)
         _check_unit_consistent(unit, self.fail, where)
@@ -149,10 +156,7 @@ def _check_unit_consistent(unit: FunctionalUnit, fail, where: str) -> None:
 
 def loads(text: str, source: str = "<string>") -> Foon:
     reader = _Reader(source)
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise reader.fail(f"malformed JSON: {exc.msg}", f"line {exc.lineno}") from None
+    data = parse_json(text, source)
     if not isinstance(data, dict) or data.get("format") != FORMAT_NAME:
         raise reader.fail(f'not a {FORMAT_NAME} FOON file (missing "format": "{FORMAT_NAME}")')
     version = data.get("version")
@@ -161,6 +165,8 @@ def loads(text: str, source: str = "<string>") -> Foon:
     units = data.get("units")
     if not isinstance(units, list):
         raise reader.fail("missing key 'units'")
+    if len(units) > MAX_FOON_UNITS:
+        raise reader.fail(f"{len(units)} units; a FOON file has at most {MAX_FOON_UNITS}")
     pooled: dict[FunctionalUnit, set[Observation]] = {}
     for index, entry in enumerate(units, start=1):
         unit, observations = reader.unit(entry, f"unit {index}")

@@ -1,5 +1,14 @@
 """The public FOON text format (``//``-separated units), for assembly FOONs.
 
+**What is read: assembly FOONs only.** Every object must be parts O1-O5 at a location
+(``in [stock]`` or ``at [G1]``..``at [G9]``) and every motion an assembly manipulation
+(pick_place, move, move_top, switch), so that each unit is a consistent manipulation of the
+grid. General FOON files (the FOON-111 kitchen subgraphs: ``mixing bowl``, ``contains
+{flour}``, ``M1 attach Assumed Assumed``) are refused at the first object or motion outside
+that subset with ``not an assembly FOON: object 'mixing bowl' has no grid location`` (or
+``... holds 'flour', not a part O1-O5``, ``... is at [bowl], not at a grid location``,
+``... unknown motion 'attach'``), naming the file and line.
+
 This lets FOONs travel between this project and the FOON authors' tools (see
 ../shared/design/foon-text-format.md). What this writer produces for one unit::
 
@@ -34,7 +43,7 @@ Reading (:func:`loads_text`) is tolerant of the public variants: ``#`` header an
 lines, blank lines, CRLF line ends, objects and motions without ids, ids reused for different
 objects (ids are ignored: a node is its parts and location), extra integer columns and ``!``
 goal markers on object lines (ignored), every motion time form (``1:06 1:12``,
-``<1:06,1:12>``, ``<1:06-1:12>``, ``<Assumed>``, none) optionally followed by
+``<1:06,1:12>``, ``<1:06-1:12>``, ``<Assumed>``, ``Assumed``, none) optionally followed by
 ``<entity> <success rate>`` (the rate is returned by :func:`read_text_weights`), states with
 ``{a,b}``/``[object]`` extras in their own column or after a space, and state labels this
 model does not know (ignored). The parts of an object come from ``contains {..}``, else from
@@ -70,6 +79,7 @@ from foon_drake.foon.model import (
     paper_name,
 )
 from foon_drake.foon.world import StepImpossible, observe_step, rebuild_unit
+from foon_drake.limits import MAX_FOON_UNITS
 
 OBSERVED = "# observed"
 ASSUMED = "<Assumed>"
@@ -152,7 +162,10 @@ def dumps_text(foon: Foon, weights: Mapping[FunctionalUnit, float] | None = None
 _TAG_RE = re.compile(r"^([OSM])([0-9]*)$")
 _STATE_RE = re.compile(r"^(?P<label>[^{\[]*?)\s*(?P<extra>[{\[].*)?$")
 _PAPER_NAME_RE = re.compile(r"^(?:O[0-9]+)+$")
-_TIME_RE = re.compile(r"^(?:[0-9]+:[0-9]+(?:[.:][0-9]+)?|<[^<>]*>)$")
+_TIME_RE = re.compile(r"^(?:[0-9]+:[0-9]+(?:[.:][0-9]+)?|<[^<>]*>|Assumed)$", re.IGNORECASE)
+_PART_LIKE_RE = re.compile(r"^O[0-9]+$")
+_CELL_LIKE_RE = re.compile(r"^G[0-9]+$")
+NOT_ASSEMBLY = "not an assembly FOON"
 _MOVE_LABEL_RE = re.compile(
     r"^(?P<action>\S+)\s+(?P<parts>\S+)\s+(?P<source>[^\s-]+)->(?P<target>\S+)"
     r"(?:\s+onto\s+(?P<onto>\S+))?$"
@@ -219,11 +232,18 @@ class _TextReader:
             raise self.fail(f"{what}: no parts listed")
         for name in names:
             if name not in PARTS:
+                if not _PART_LIKE_RE.match(name):
+                    raise self.fail(f"{NOT_ASSEMBLY}: {what} holds {name!r}, not a part O1-O5")
                 raise self.fail(f"{what}: unknown part {name!r} (parts are O1-O5)")
         return names
 
     def location(self, text: str, what: str) -> str:
         if text not in LOCATIONS:
+            if not _CELL_LIKE_RE.match(text):
+                raise self.fail(
+                    f"{NOT_ASSEMBLY}: {what} is at [{text}], not at a grid location "
+                    "(stock, G1-G9)"
+                )
             raise self.fail(f"{what}: unknown cell {text!r} (locations are stock, G1-G9)")
         return text
 
@@ -340,8 +360,8 @@ class _TextReader:
         if match is None or action is None:
             known = ", ".join(a.value for a in Action)
             raise self.fail(
-                f"unknown motion {label!r} (expected an action ({known}) or a "
-                "label like 'pick_place O3 stock->G5 onto O1,O2')"
+                f"{NOT_ASSEMBLY}: unknown motion {label!r} (expected an action ({known}) or "
+                "a label like 'pick_place O3 stock->G5 onto O1,O2')"
             )
         parts = self.parts(match["parts"], what)
         source = self.location(match["source"], what)
@@ -387,8 +407,8 @@ class _TextReader:
         for obj in (*unit.inputs, *unit.outputs):
             if obj.location is None:
                 raise self.fail(
-                    f"object {obj.label!r} has no location (a state like "
-                    "'at [G5]' or 'in [stock]')",
+                    f"{NOT_ASSEMBLY}: object {obj.label!r} has no grid location (a state "
+                    "like 'at [G5]' or 'in [stock]')",
                     obj.line,
                 )
         grid: dict[str, Component] = {}
@@ -434,6 +454,8 @@ class _TextReader:
                 )
             read = rebuilt
         self.units.setdefault(read, set()).update(unit.observations)
+        if len(self.units) > MAX_FOON_UNITS:
+            raise self.fail(f"more than {MAX_FOON_UNITS} units; a FOON file has at most that")
         if unit.rate is not None:
             self.weights.setdefault(read, unit.rate)
 

@@ -26,9 +26,12 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import yaml
+
 from foon_drake.errors import InputError
 from foon_drake.foon.demo import _at, _child, _read_yaml
 from foon_drake.foon.model import LOCATIONS, PARTS, Action, FunctionalUnit, Motion
+from foon_drake.limits import MAX_WEIGHT_ENTRIES
 
 STEP_KINDS: tuple[str, ...] = (
     "pick_place_to_empty",
@@ -171,24 +174,60 @@ def parse_weight_table(data: Any, source: str, node=None) -> WeightTable:
     if missing:
         raise InputError(f"defaults lack step kind {missing[0]!r}", source, _at(dnode))
     overrides = []
-    onode = _child(node, "overrides")
-    onodes = onode.value if onode is not None and hasattr(onode, "value") else []
-    for i, raw in enumerate(data.get("overrides") or [], start=1):
-        where = _at(onodes[i - 1]) if i - 1 < len(onodes) else f"override {i}"
-        overrides.append(_parse_override(raw, source, where or f"override {i}"))
+    for raw, where in _entries(data, "overrides", node, source):
+        overrides.append(_parse_override(raw, source, where))
     units = {}
-    unode = _child(node, "units")
-    unodes = unode.value if unode is not None and hasattr(unode, "value") else []
-    for i, raw in enumerate(data.get("units") or [], start=1):
-        where = _at(unodes[i - 1]) if i - 1 < len(unodes) else f"unit {i}"
+    for raw, where in _entries(data, "units", node, source):
         if not isinstance(raw, Mapping) or not isinstance(raw.get("unit"), str):
             raise InputError("a units entry needs 'unit' (a unit label)", source, where)
+        extra = sorted(map(str, set(raw) - {"unit", "success_rate", "efficiency", "note"}))
+        if extra:
+            raise InputError(f"a units entry takes no key {extra[0]!r}", source, where)
         sr = _probability(raw.get("success_rate"), source, where, "success_rate")
         eff = _probability(raw.get("efficiency"), source, where, "efficiency")
-        note = raw.get("note")
+        note = _note(raw, source, where)
         origin = f"{os.path.basename(source)}:{where}" + (f" ({note})" if note else "")
         units[raw["unit"]] = UnitWeight(sr, eff, origin)
     return WeightTable(defaults, tuple(overrides), {}, units, name=os.path.basename(source))
+
+
+def _entries(data: Mapping, key: str, node, source: str):
+    """The items of the list ``key`` (absent or null: none), each with where it is."""
+    raw = data.get(key)
+    knode = _child(node, key)
+    if raw is None:
+        return []
+    if not isinstance(raw, list):
+        raise InputError(f"'{key}' must be a list, not {type(raw).__name__}", source, _at(knode))
+    if len(raw) > MAX_WEIGHT_ENTRIES:
+        raise InputError(
+            f"{len(raw)} {key}; a weight table has at most {MAX_WEIGHT_ENTRIES}", source, _at(knode)
+        )
+    nodes = knode.value if isinstance(knode, yaml.SequenceNode) else []
+    return [
+        (item, (_at(nodes[i]) if i < len(nodes) else None) or f"{key} {i + 1}")
+        for i, item in enumerate(raw)
+    ]
+
+
+def _note(raw: Mapping, source: str, where: str) -> str | None:
+    note = raw.get("note")
+    if note is not None and not isinstance(note, str):
+        raise InputError(f"'note' must be text, not {type(note).__name__}", source, where)
+    return note
+
+
+def _match_text(key: str, value: Any, source: str, where: str) -> str:
+    """A match value: a name, or (for part/parts/onto) a list of names."""
+    if isinstance(value, list) and key in ("part", "parts", "onto"):
+        if not value or not all(isinstance(v, str) for v in value):
+            raise InputError(f"match {key}: expected a list of part names", source, where)
+        return ",".join(value)
+    if not isinstance(value, str):
+        raise InputError(
+            f"match {key}: expected a name, not {type(value).__name__} {value!r}", source, where
+        )
+    return value
 
 
 def _parse_override(raw: Any, source: str, where: str) -> Override:
@@ -203,7 +242,7 @@ def _parse_override(raw: Any, source: str, where: str) -> Override:
             raise InputError(
                 f"unknown match key {key!r} (known: {', '.join(MATCH_KEYS)})", source, where
             )
-        text = ",".join(value) if isinstance(value, list) else str(value)
+        text = _match_text(key, value, source, where)
         if key in ("from", "to") and text not in LOCATIONS:
             raise InputError(f"unknown location {text!r} in match", source, where)
         if key in ("part", "parts") and not all(p in PARTS for p in text.split(",")):
@@ -226,8 +265,9 @@ def _parse_override(raw: Any, source: str, where: str) -> Override:
         else None
     )
     origin = f"{os.path.basename(source)}:{where}"
-    if raw.get("note"):
-        origin += f" ({raw['note']})"
+    note = _note(raw, source, where)
+    if note:
+        origin += f" ({note})"
     return Override(tuple(match), sr, eff, origin)
 
 

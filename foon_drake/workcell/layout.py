@@ -22,9 +22,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from foon_drake.errors import InputError
+from foon_drake.limits import MAX_STACK_HEIGHT
+from foon_drake.readers import parse_yaml, read_text
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_LAYOUT = REPO_ROOT / "plans" / "workcell.yaml"
@@ -32,7 +32,7 @@ DEFAULT_LAYOUT = REPO_ROOT / "plans" / "workcell.yaml"
 ARMS = ("r", "l")
 GRID_ROWS = 3
 GRID_COLS = 3
-MAX_LEVEL = 3
+MAX_LEVEL = MAX_STACK_HEIGHT  # stack levels 1-3 (foon_drake/limits.py)
 
 # Gripper facts (models/yumi): two fingers of 0..25 mm stroke each, so the jaw opens 50 mm.
 GRIPPER_MAX_OPENING = 0.050
@@ -250,23 +250,12 @@ def _join(key: str, name: str) -> str:
 
 def load_layout(path: str | Path = DEFAULT_LAYOUT) -> Workcell:
     """Read and validate a workcell file."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror}", source=str(path)) from None
-    return parse_layout(text, source=str(path))
+    return parse_layout(read_text(path, "workcell file"), source=str(path))
 
 
 def parse_layout(text: str, source: str = "<string>") -> Workcell:
     """Parse and validate workcell YAML ``text``; ``source`` names it in errors."""
-    try:
-        tree = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else None
-        problem = getattr(exc, "problem", None) or "malformed YAML"
-        raise InputError(f"malformed YAML: {problem}", source=source, location=where) from None
+    tree, _ = parse_yaml(text, source)
     r = _Reader(source)
     top = r.mapping(
         tree, "", ["workbench", "robot", "grid", "part_types", "stock", "grasp"], ["units"]

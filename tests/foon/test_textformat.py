@@ -289,7 +289,7 @@ BAD = [
         "not in [0, 1]",
     ),
     ("two motions", PICK.replace("O2\tO1\t1", "M2\tmove\nO2\tO1\t1"), 5, "second motion line"),
-    ("no location", PICK.replace("S3\tat\t[G1]\n", ""), 5, "has no location"),
+    ("no location", PICK.replace("S3\tat\t[G1]\n", ""), 5, "has no grid location"),
     (
         "two locations",
         PICK.replace("S3\tat\t[G1]", "S3\tat\t[G1]\nS4\tat\t[G2]"),
