@@ -7,10 +7,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from foon_drake.errors import InputError
 from foon_drake.paths import plans_dir
+from foon_drake.readers import read_yaml
 
 
 def default_config_path() -> Path:
@@ -69,20 +68,52 @@ _SECTIONS = {
         "held_tolerance",
     ),
 }
-_STRINGS = {"contact_model", "discrete_contact_approximation"}
+_STRINGS = {
+    "contact_model": ("point", "hydroelastic", "hydroelastic_with_fallback"),
+    "discrete_contact_approximation": ("", "tamsi", "sap", "similar", "lagged"),
+}
 _VECTORS = {"arm_kp": 7, "arm_kd": 7, "camera_position": 3, "camera_target": 3}
+# Allowed ranges (low, high); a low bound in _OPEN_LOW excludes itself. Values outside make
+# Drake fail without a name, divide by zero or simulate nonsense (docs/inputs.md).
+_RANGES: dict[str, tuple[float, float]] = {
+    "time_step": (0.0, 0.01),
+    "sap_near_rigid_threshold": (0.0, 1.0),
+    "relaxation_time": (0.0, 10.0),
+    "arm_kp": (0.0, 1e6),
+    "arm_kd": (0.0, 1e5),
+    "finger_kp": (0.0, 1e6),
+    "finger_kd": (0.0, 1e4),
+    "grip_squeeze": (0.0, 0.025),
+    "squeeze_ramp": (0.0, 1.0),
+    "settle_time": (0.0, 60.0),
+    "publish_rate": (0.0, 1000.0),
+    "camera_position": (-100.0, 100.0),
+    "camera_target": (-100.0, 100.0),
+    "position_tolerance": (0.0, 0.1),
+    "angle_tolerance_deg": (0.0, 180.0),
+    "stock_tolerance": (0.0, 0.1),
+    "stock_angle_tolerance_deg": (0.0, 180.0),
+    "held_tolerance": (0.0, 0.1),
+}
+_OPEN_LOW = {
+    "time_step",
+    "arm_kp",
+    "finger_kp",
+    "squeeze_ramp",
+    "publish_rate",
+    "position_tolerance",
+    "angle_tolerance_deg",
+    "stock_tolerance",
+    "stock_angle_tolerance_deg",
+    "held_tolerance",
+}
 
 
 def load_config(path: str | Path | None = None) -> SimConfig:
     """Read and validate a simulation YAML; errors name the file and the key."""
     path = Path(path) if path else default_config_path()
     source = str(path)
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror}", source) from None
-    except yaml.YAMLError as exc:
-        raise InputError(f"malformed YAML: {exc}", source) from None
+    data, _ = read_yaml(path, "simulation settings file")
     if not isinstance(data, dict):
         raise InputError("expected a mapping of sections", source)
     values: dict[str, Any] = {}
@@ -107,21 +138,25 @@ def load_config(path: str | Path | None = None) -> SimConfig:
 
 def _value(raw: Any, key: str, source: str, where: str) -> Any:
     if key in _STRINGS:
-        if not isinstance(raw, str):
-            raise InputError("expected a string", source, where)
+        if raw not in _STRINGS[key]:
+            known = ", ".join(repr(v) for v in _STRINGS[key])
+            raise InputError(f"expected one of {known}, got {raw!r}", source, where)
         return raw
     if key in _VECTORS:
         n = _VECTORS[key]
         if not (isinstance(raw, list) and len(raw) == n):
             raise InputError(f"expected a list of {n} numbers", source, where)
-        return tuple(_number(v, source, where) for v in raw)
-    value = _number(raw, source, where)
-    if value < 0:
-        raise InputError("must not be negative", source, where)
-    return value
+        return tuple(_number(v, key, source, f"{where}[{i}]") for i, v in enumerate(raw))
+    return _number(raw, key, source, where)
 
 
-def _number(raw: Any, source: str, where: str) -> float:
+def _number(raw: Any, key: str, source: str, where: str) -> float:
     if isinstance(raw, bool) or not isinstance(raw, int | float):
         raise InputError(f"expected a number, got {raw!r}", source, where)
-    return float(raw)
+    value = float(raw)
+    low, high = _RANGES[key]
+    open_low = key in _OPEN_LOW
+    if not (math.isfinite(value) and (low < value if open_low else low <= value) and value <= high):
+        bracket = "(" if open_low else "["
+        raise InputError(f"must be in {bracket}{low:g}, {high:g}], got {raw!r}", source, where)
+    return value

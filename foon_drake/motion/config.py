@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from foon_drake.errors import InputError
+from foon_drake.readers import read_yaml
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_CONFIG = REPO_ROOT / "plans" / "motion.yaml"
@@ -70,6 +70,25 @@ class MotionConfig:
     output: OutputConfig = OutputConfig()
 
 
+# Upper bounds (positive and finite hold for every value); docs/inputs.md.
+_AT_MOST = {
+    "limit_margin": 1.0,
+    "friction_safety": 1.0,
+    "limit_tolerance": 1.0,
+    "max_duration": 600.0,
+    "control_points": 100,
+    "collision_samples": 1000,
+    "major_iterations": 10000,
+    "retries": 100,
+    "gridpoints": 10000,
+    "friction_polygon_sides": 64,
+    "grasp_yaws": 64,
+    "max_candidates": 1000,
+    "ik_random_seeds": 100,
+    "rate_hz": 1000.0,
+}
+
+
 def _section(cls: type, raw: Any, source: str, key: str):
     if raw is None:
         return cls()
@@ -88,6 +107,11 @@ def _section(cls: type, raw: Any, source: str, key: str):
             continue
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise InputError(f"{key}.{name}: expected a number, got {value!r}", source)
+        if not math.isfinite(value) or value > _AT_MOST.get(name, math.inf):
+            high = _AT_MOST.get(name, math.inf)
+            raise InputError(
+                f"{key}.{name}: must be finite and at most {high:g}, got {value!r}", source
+            )
         if isinstance(default, int) and not isinstance(default, bool):
             if int(value) != value:
                 raise InputError(f"{key}.{name}: expected an integer, got {value!r}", source)
@@ -101,12 +125,7 @@ def _section(cls: type, raw: Any, source: str, key: str):
 def load_config(path: str | Path = DEFAULT_CONFIG) -> MotionConfig:
     """Read and validate the motion settings (one-line InputError on anything wrong)."""
     source = str(path)
-    try:
-        data = yaml.safe_load(Path(path).read_text(encoding="utf-8")) or {}
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror}", source) from None
-    except yaml.YAMLError as exc:
-        raise InputError(f"malformed YAML: {str(exc).splitlines()[0]}", source) from None
+    data = read_yaml(path, "motion settings file")[0] or {}
     if not isinstance(data, dict):
         raise InputError("expected a mapping at the top level", source)
     sections = {f.name: f.type for f in fields(MotionConfig)}

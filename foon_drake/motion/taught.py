@@ -16,10 +16,9 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import yaml
-
 from foon_drake.errors import InputError
 from foon_drake.motion.primitives import TaughtVia
+from foon_drake.readers import parse_yaml, read_text
 from foon_drake.workcell.model import arm_limits
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -29,10 +28,7 @@ MATCH_KEYS = ("action", "part", "to")
 
 def parse_taught(text: str, source: str) -> list[TaughtVia]:
     """Parse one taught file; every problem is a one-line InputError naming the key."""
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise InputError(f"malformed YAML: {str(exc).splitlines()[0]}", source) from None
+    data, _ = parse_yaml(text, source)
     if (
         not isinstance(data, dict)
         or set(data) != {"taught"}
@@ -84,8 +80,10 @@ def load_taught(directory: str | Path | None = None) -> list[TaughtVia]:
     """Every via-point in ``directory``/*.yaml (default plans/taught; missing dir: none)."""
     d = Path(directory) if directory is not None else DEFAULT_TAUGHT_DIR
     if not d.is_dir():
+        if directory is not None:  # asked for by name: not silently nothing
+            raise InputError("not a folder of taught via-points (*.yaml)", str(d))
         return []
     out = []
     for path in sorted(d.glob("*.yaml")):
-        out += parse_taught(path.read_text(encoding="utf-8"), str(path))
+        out += parse_taught(read_text(path, "taught file"), str(path))
     return out
