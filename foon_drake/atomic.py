@@ -41,7 +41,7 @@ def resolve_target(path: str | os.PathLike[str]) -> Path:
     target = Path(os.path.realpath(path))
     try:
         info = os.stat(target)
-    except FileNotFoundError:
+    except (FileNotFoundError, NotADirectoryError):  # a new file (its folder is checked later)
         return target
     except OSError as exc:
         raise OutputError(f"cannot write: {exc.strerror}", str(path)) from None

@@ -4,7 +4,8 @@ Each pipeline stage registers its own sub-commands through a ``register(subparse
 in a small ``commands`` module, so this file only wires them together. Drake-level commands
 import pydrake lazily, inside the command, so the task-level commands start fast.
 
-Exit status: 0 success, 1 no plan / goal not reached, 2 bad input (one line on stderr).
+Exit status: 0 success, 1 no plan / goal not reached, 2 bad input or an unusable output
+path (one line on stderr), 130 interrupted (Ctrl-C). docs/inputs.md lists them per command.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import sys
 from collections.abc import Sequence
 
 from foon_drake import __version__
-from foon_drake.errors import FoonError, InputError
+from foon_drake.errors import FoonError, InputError, one_line
 
 # Modules that contribute sub-commands, in the order they appear in ``--help``.
 COMMAND_MODULES = (
@@ -28,6 +29,7 @@ COMMAND_MODULES = (
 EXIT_OK = 0
 EXIT_NO_RESULT = 1
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
 
 
 class _Parser(argparse.ArgumentParser):
@@ -66,7 +68,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.stderr.write(f"foon-drake: error: {exc}\n")
         return EXIT_BAD_INPUT
     except FoonError as exc:
-        sys.stderr.write(f"foon-drake: {exc}\n")
+        sys.stderr.write(f"foon-drake: {one_line(str(exc))}\n")
         return EXIT_NO_RESULT
     except BrokenPipeError:  # e.g. piped into `head`: not an error of ours
         import os
@@ -75,7 +77,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_OK
     except KeyboardInterrupt:
         sys.stderr.write("foon-drake: interrupted\n")
-        return 130
+        return EXIT_INTERRUPTED
+    except OSError as exc:  # the file system changed under a running command
+        where = f"{exc.filename}: " if exc.filename else ""
+        reason = exc.strerror or exc.__class__.__name__
+        sys.stderr.write(f"foon-drake: error: {one_line(where + reason)}\n")
+        return EXIT_BAD_INPUT
 
 
 if __name__ == "__main__":

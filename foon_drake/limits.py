@@ -10,6 +10,7 @@ from __future__ import annotations
 
 # Bytes and nesting (foon_drake.readers): every input file.
 MAX_INPUT_BYTES = 64 * 1024 * 1024  # the largest shipped input is under 1 MiB
+MAX_YAML_CHARS = 4 * 1024 * 1024  # YAML (demos, goals, tables, settings) parses slowly
 MAX_DEPTH = 64  # nesting of mappings / lists; every format of ours needs fewer than 8
 MAX_INT_DIGITS = 30  # no count, index or level of ours comes near 10^30
 

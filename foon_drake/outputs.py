@@ -118,9 +118,7 @@ def _keep(data: bytes, name: str) -> Path | None:
         return None
 
 
-def write_output(
-    path: str | os.PathLike[str], data: str | bytes, *, keep: bool = False
-) -> Path:
+def write_output(path: str | os.PathLike[str], data: str | bytes, *, keep: bool = False) -> Path:
     """Write ``data`` to ``path`` atomically; on failure raise a one-line OutputError.
 
     With ``keep`` (finished long work) the data is first saved in the temporary folder and

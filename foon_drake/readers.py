@@ -22,7 +22,7 @@ from typing import Any
 import yaml
 
 from foon_drake.errors import InputError
-from foon_drake.limits import MAX_DEPTH, MAX_INPUT_BYTES, MAX_INT_DIGITS
+from foon_drake.limits import MAX_DEPTH, MAX_INPUT_BYTES, MAX_INT_DIGITS, MAX_YAML_CHARS
 
 
 def _megabytes(n: int) -> str:
@@ -82,7 +82,12 @@ def _line_of(mark: Any) -> str | None:
     return f"line {mark.line + 1}" if mark is not None else None
 
 
-class _StrictLoader(yaml.SafeLoader):
+# libyaml's parser (C) when PyYAML has it: six times faster, and it refuses nesting deeper
+# than 1000 itself; the pure-Python composer below counts the depth instead.
+_SafeLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _StrictLoader(_SafeLoader):
     """SafeLoader that refuses duplicate keys, deep nesting and numbers that do not fit."""
 
     source = "<string>"
@@ -151,13 +156,34 @@ def _short(text: Any, n: int = 24) -> str:
     return text if len(text) <= n else text[: n - 3] + "..."
 
 
+def _check_node_depth(node: yaml.Node, source: str) -> None:
+    stack = [(node, 1)]
+    while stack:
+        current, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise InputError(
+                f"nested deeper than {MAX_DEPTH} levels", source, _line_of(current.start_mark)
+            )
+        if isinstance(current, yaml.SequenceNode):
+            stack.extend((child, depth + 1) for child in current.value)
+        elif isinstance(current, yaml.MappingNode):
+            stack.extend((v, depth + 1) for _, v in current.value)
+
+
 def parse_yaml(text: str, source: str = "<string>") -> tuple[Any, yaml.Node | None]:
     """The data of a YAML document and its node tree (for line numbers)."""
+    if len(text) > MAX_YAML_CHARS:
+        raise InputError(
+            f"YAML file too large ({len(text)} characters; the limit is {MAX_YAML_CHARS})",
+            source,
+        )
     loader = None
     try:
         loader = _StrictLoader(text)
         loader.source = source
         node = loader.get_single_node()
+        if node is not None:
+            _check_node_depth(node, source)
         data = loader.construct_document(node) if node is not None else None
     except InputError:
         raise
@@ -165,9 +191,9 @@ def parse_yaml(text: str, source: str = "<string>") -> tuple[Any, yaml.Node | No
         problem = exc.problem or exc.context or "malformed YAML"
         raise InputError(f"malformed YAML: {problem}", source, _line_of(exc.problem_mark)) from None
     except yaml.reader.ReaderError as exc:
-        line = text.count("\n", 0, exc.position) + 1
+        line = text.count("\n", 0, exc.position) + 1 if exc.position is not None else None
         problem = f"malformed YAML: character #x{exc.character:04x} is not allowed"
-        raise InputError(problem, source, f"line {line}") from None
+        raise InputError(problem, source, f"line {line}" if line else None) from None
     except yaml.YAMLError as exc:
         first = str(exc).splitlines()[0] if str(exc) else exc.__class__.__name__
         raise InputError(f"malformed YAML: {first}", source) from None
@@ -258,4 +284,3 @@ def parse_json(text: str, source: str = "<string>") -> Any:
 def read_json(path: str | os.PathLike[str], what: str = "file") -> Any:
     """Read and parse a JSON file; see :func:`parse_json`."""
     return parse_json(read_text(path, what), str(path))
-

@@ -87,17 +87,28 @@ def print_result(result, files=None, out=sys.stdout) -> None:
     out.write("\n".join(summary_lines(result, files)) + "\n")
 
 
+def _written(out: Path, names: list[str]) -> None:
+    sys.stdout.write(f"written to {out}: {', '.join(names)}\n")
+
+
 def cmd_simulate(args: argparse.Namespace) -> int:
     from foon_drake.execute.config import load_config
-    from foon_drake.execute.recording import write_run
-    from foon_drake.execute.simulate import make_meshcat, run_timed
     from foon_drake.execute.timed import load_timed
+    from foon_drake.outputs import check_output_dir, staged_dir
 
     path = Path(args.timed)
     timed = load_timed(path)
     layout = resolve_layout(args.layout, timed.layout, path)
     cfg = load_config(args.config)
     out = Path(args.output_dir) if args.output_dir else path.with_name(f"{path.stem}_sim")
+    check_output_dir(out)
+
+    from foon_drake.drakelog import route_drake_logging
+
+    route_drake_logging()
+    from foon_drake.execute.recording import write_run
+    from foon_drake.execute.simulate import make_meshcat, run_timed
+
     meshcat = None
     if args.meshcat:
         meshcat = make_meshcat()
@@ -110,7 +121,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         meshcat=meshcat,
         progress=not args.no_progress,
     )
-    files = write_run(out, timed, result, meshcat)
+    with staged_dir(out) as stage:
+        files = write_run(stage, timed, result, meshcat)
+    files = files.moved_to(out)
     print_result(result, files)
     if not result.goal_reached:
         sys.stderr.write(f"foon-drake: goal not reached: {result.outcome.reason}\n")
@@ -118,20 +131,51 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def cmd_run(args: argparse.Namespace) -> int:
-    from foon_drake.execute.pipeline import run_goal
+def _check_run_inputs(args: argparse.Namespace, goal: str | None, demos: list[str]) -> Path:
+    """Read every input of ``run``/``demo`` before anything is created (the pipeline reads
+    them again: they are small) and check the output folder; returns it."""
+    from foon_drake.execute.config import load_config
+    from foon_drake.outputs import check_output_dir
+    from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
 
-    report = run_goal(
-        args.goal,
-        args.demos,
-        Path(args.output_dir),
-        weights=args.weights,
-        layout=args.layout,
-        kinematic=args.kinematic,
-        live=args.meshcat,
-        config=args.config,
-        progress=not args.no_progress,
-    )
+    if goal is not None:
+        from foon_drake.foon.demo import load_goal
+        from foon_drake.foon.io import load_and_merge
+        from foon_drake.foon.weights import load_weight_table
+
+        load_goal(goal)
+        if args.weights:
+            load_weight_table(args.weights)
+        load_and_merge(demos)
+    load_layout(getattr(args, "layout", None) or DEFAULT_LAYOUT)
+    load_config(args.config)
+    out = Path(args.output_dir)
+    check_output_dir(out)
+    from foon_drake.drakelog import route_drake_logging
+
+    route_drake_logging()
+    return out
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    out = _check_run_inputs(args, args.goal, args.demos)
+    from foon_drake.execute.pipeline import run_goal
+    from foon_drake.outputs import staged_dir
+
+    with staged_dir(out) as stage:
+        report = run_goal(
+            args.goal,
+            args.demos,
+            stage,
+            weights=args.weights,
+            layout=args.layout,
+            kinematic=args.kinematic,
+            live=args.meshcat,
+            config=args.config,
+            progress=not args.no_progress,
+        )
+        names = sorted(p.name for p in stage.iterdir())
+    _written(out, names)
     if not report["goal_reached"]:
         sys.stderr.write(f"foon-drake: goal not reached: {report['reason']}\n")
         return EXIT_FAILED
@@ -139,15 +183,20 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    out = _check_run_inputs(args, None, [])
     from foon_drake.execute.pipeline import run_demo
+    from foon_drake.outputs import staged_dir
 
-    report = run_demo(
-        Path(args.output_dir),
-        kinematic=args.kinematic,
-        live=args.meshcat,
-        config=args.config,
-        progress=not args.no_progress,
-    )
+    with staged_dir(out) as stage:
+        report = run_demo(
+            stage,
+            kinematic=args.kinematic,
+            live=args.meshcat,
+            config=args.config,
+            progress=not args.no_progress,
+        )
+        names = sorted(p.name for p in stage.iterdir())
+    _written(out, names)
     failed = [t["task"] for t in report["tasks"] if not t["goal_reached"]]
     if failed:
         reasons = "; ".join(

@@ -53,7 +53,8 @@ def summary_lines(result, files=None) -> list[str]:
         "  goal reached" if result.goal_reached else f"  GOAL NOT REACHED: {result.outcome.reason}"
     )
     if files is not None:
-        lines.append(f"  recording {files.html}; plots {', '.join(str(p) for p in files.pngs)}")
+        html = files.html.name if files.html else "none"
+        lines.append(f"  recording {html}; plots {', '.join(p.name for p in files.pngs)}")
     return lines
 
 

@@ -7,6 +7,7 @@ The timeline shows which arm does what in every step, and when each gripper is c
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import matplotlib
@@ -15,11 +16,20 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from foon_drake.atomic import write_bytes_atomic
 from foon_drake.execute.timed import TimedPlanFile
 from foon_drake.workcell.model import ARMS, arm_joint_names, arm_limits
 
 ARM_LABEL = {"r": "right", "l": "left"}
 ARM_COLOUR = {"r": "tab:red", "l": "tab:blue"}
+
+
+def _save(fig, path: Path, dpi: int) -> None:
+    """Render ``fig`` as PNG and write it atomically (never a half-written plot)."""
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=dpi)
+    plt.close(fig)
+    write_bytes_atomic(path, buffer.getvalue())
 
 
 def planned_velocities(timed: TimedPlanFile, arm: str) -> np.ndarray:
@@ -73,9 +83,7 @@ def plot_joints(
         ax.set_xlabel("time [s] (dashed: step boundaries)")
     fig.suptitle(f"{timed.task}: {ARM_LABEL[arm]} arm joints over the plan")
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+    _save(fig, path, dpi=80)
     return path
 
 
@@ -125,7 +133,5 @@ def plot_timeline(timed: TimedPlanFile, path: str | Path) -> Path:
     ax.set_xlim(float(timed.t[0]), float(timed.t[-1]))
     ax.set_title(f"{timed.task}: arm timeline, total {timed.total_duration:.2f} s")
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    _save(fig, path, dpi=90)
     return path

@@ -22,6 +22,14 @@ class RunFiles:
     result_json: Path
     pngs: list[Path]
 
+    def moved_to(self, folder: Path) -> RunFiles:
+        """The same files after they were moved into ``folder`` (a staged output)."""
+        return RunFiles(
+            folder / self.html.name if self.html else None,
+            folder / self.result_json.name,
+            [folder / p.name for p in self.pngs],
+        )
+
     def to_json(self, base: Path | None = None) -> dict:
         def rel(p: Path | None) -> str | None:
             if p is None:

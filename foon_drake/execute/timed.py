@@ -167,9 +167,7 @@ def parse_timed(data: Any, source: str = "<timed>") -> TimedPlanFile:
     initial_stock = {}
     for k, v in stock.items():
         if not k.isdigit() or len(k) > 6 or not isinstance(v, str):
-            raise _fail(
-                source, f"initial_stock.{k}", "expected a slot number -> a part type name"
-            )
+            raise _fail(source, f"initial_stock.{k}", "expected a slot number -> a part type name")
         initial_stock[int(k)] = v
     traj = data["trajectory"]
     if not isinstance(traj, dict):
@@ -382,9 +380,7 @@ def _grasp(node: Any, step: int, j: int, source: str, t0: float, t1: float) -> G
 
 
 def _is_level(value: Any) -> bool:
-    return (
-        isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= MAX_STACK_HEIGHT
-    )
+    return isinstance(value, int) and not isinstance(value, bool) and 1 <= value <= MAX_STACK_HEIGHT
 
 
 def _closed_time(node: Mapping, t_close: float, t_open: float, source: str, where: str):

@@ -7,8 +7,8 @@ import json
 import sys
 from pathlib import Path
 
-from foon_drake.atomic import write_text_atomic
 from foon_drake.errors import InputError, NoPlanError
+from foon_drake.outputs import check_output, check_output_dir, staged_dir, write_output
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -74,8 +74,8 @@ def cmd_learn(args: argparse.Namespace) -> int:
     from foon_drake.foon.io import WRITE_SUFFIXES, load_and_merge, save_foon
     from foon_drake.foon.report import format_counts
 
-    if args.output and Path(args.output).suffix.lower() not in WRITE_SUFFIXES:
-        raise InputError(f"unknown output type (expected {', '.join(WRITE_SUFFIXES)})", args.output)
+    if args.output:
+        _check_foon_output(args.output, WRITE_SUFFIXES)
     foon = load_and_merge(args.inputs)
     weights = _weights(args.weights)
     if args.output:
@@ -114,10 +114,15 @@ def cmd_learn(args: argparse.Namespace) -> int:
 def cmd_convert(args: argparse.Namespace) -> int:
     from foon_drake.foon.io import WRITE_SUFFIXES, load_foon, save_foon
 
-    if Path(args.output).suffix.lower() not in WRITE_SUFFIXES:
-        raise InputError(f"unknown output type (expected {', '.join(WRITE_SUFFIXES)})", args.output)
+    _check_foon_output(args.output, WRITE_SUFFIXES)
     save_foon(load_foon(args.input), args.output)
     return 0
+
+
+def _check_foon_output(path: str, suffixes: tuple[str, ...]) -> None:
+    if Path(path).suffix.lower() not in suffixes:
+        raise InputError(f"unknown output type (expected {', '.join(suffixes)})", path)
+    check_output(path)
 
 
 def cmd_show(args: argparse.Namespace) -> int:
@@ -126,6 +131,7 @@ def cmd_show(args: argparse.Namespace) -> int:
 
     if Path(args.output).suffix.lower() not in (".svg", ".png"):
         raise InputError("the figure must be .svg or .png", args.output)
+    check_output(args.output)
     foon = load_and_merge(args.inputs)
     title = args.title or ", ".join(Path(p).stem for p in args.inputs)
     draw_foon(foon, args.output, title=title, show_assembly=not args.no_assembly)
@@ -138,14 +144,18 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from foon_drake.foon.report import format_counts, format_plan, retrieval_json
     from foon_drake.foon.retrieval import retrieve
 
+    if args.output:
+        check_output(args.output)
+    if args.max_trees is not None and args.max_trees < 1:
+        raise InputError(f"--max-trees must be at least 1, not {args.max_trees}")
     goal = load_goal(args.goal)
     weights = _weights(args.weights)
     foon = load_and_merge(args.demos) if args.demos else load_foon(args.foon)
     limits = {"max_trees": args.max_trees} if args.method == "paper" and args.max_trees else {}
     result = retrieve(foon, goal.state, weights, args.method, **limits)
     data = retrieval_json(goal.task, goal.state, foon, result)
-    if args.output:
-        write_text_atomic(args.output, json.dumps(data, indent=1) + "\n")
+    if args.output and result.plan is not None:  # exit 1 writes nothing
+        write_output(args.output, json.dumps(data, indent=1) + "\n")
     if args.json:
         _print_json(data)
     else:
@@ -168,10 +178,14 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from foon_drake.foon.experiment import format_tables, run_reproduction, weight_differences
     from foon_drake.paths import plans_dir
 
-    rep = run_reproduction(plans_dir(), _weights(args.weights), args.method)
+    weights = _weights(args.weights)
+    if args.output_dir:
+        check_output_dir(args.output_dir)
+    rep = run_reproduction(plans_dir(), weights, args.method)
     text = format_tables(rep)
     if args.output_dir:
-        _write_reproduction(rep, text, Path(args.output_dir))
+        with staged_dir(args.output_dir) as stage:
+            _write_reproduction(rep, text, stage)
     if args.json:
         _print_json(rep.to_json())
     else:
@@ -188,9 +202,8 @@ def _write_reproduction(rep, text: str, out: Path) -> None:
     from foon_drake.foon.draw import draw_foon
     from foon_drake.foon.graph import Foon
 
-    out.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(out / "tables.txt", text + "\n")
-    write_text_atomic(out / "reproduce.json", json.dumps(rep.to_json(), indent=1) + "\n")
+    write_output(out / "tables.txt", text + "\n")
+    write_output(out / "reproduce.json", json.dumps(rep.to_json(), indent=1) + "\n")
     figures = {
         "fig11_optimal_stacking.svg": (3, "stacking", "Fig. 11: optimal stacking"),
         "fig13_optimal_shape.svg": (3, "shape", "Fig. 13: optimal shape constructing"),

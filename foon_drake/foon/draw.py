@@ -31,10 +31,10 @@ import networkx as nx
 from matplotlib.figure import Figure
 from matplotlib.patches import Ellipse, FancyArrowPatch, FancyBboxPatch, Rectangle
 
-from foon_drake.atomic import write_bytes_atomic
 from foon_drake.errors import InputError
 from foon_drake.foon.graph import Foon
 from foon_drake.foon.model import CELLS, AssemblyState, FunctionalUnit, paper_name
+from foon_drake.outputs import write_output
 
 FORMATS = {".svg": "svg", ".png": "png", ".pdf": "pdf"}
 AUTO_ASSEMBLY_MAX_UNITS = 12  # show assembly nodes by default up to this many units
@@ -391,4 +391,4 @@ def draw_foon(
     if show_assembly is None:
         show_assembly = len(foon) <= AUTO_ASSEMBLY_MAX_UNITS
     data = _render(foon, fmt, title, set(highlight or ()), show_assembly, dpi)
-    write_bytes_atomic(target, data)
+    write_output(target, data)

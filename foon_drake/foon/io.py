@@ -11,11 +11,11 @@ import os
 from collections.abc import Iterable
 from pathlib import Path
 
-from foon_drake.atomic import write_text_atomic
 from foon_drake.errors import InputError
 from foon_drake.foon import jsonformat
 from foon_drake.foon.demo import load_demonstration, subgraph
 from foon_drake.foon.graph import Foon, merge
+from foon_drake.outputs import write_output
 from foon_drake.readers import read_text
 
 READ_SUFFIXES = (".yaml", ".yml", ".json", ".txt")
@@ -71,4 +71,4 @@ def save_foon(foon: Foon, path: str | os.PathLike[str]) -> None:
             f"unknown output type {p.suffix or '(none)'!r} (expected {', '.join(WRITE_SUFFIXES)})",
             str(p),
         )
-    write_text_atomic(p, format_foon(foon, p.suffix))
+    write_output(p, format_foon(foon, p.suffix))

@@ -67,6 +67,8 @@ def plan_json(plan: Plan | None, foon: Foon | None) -> dict[str, Any] | None:
 def retrieval_json(
     task: str, goal: AssemblyState, foon: Foon, result: RetrievalResult
 ) -> dict[str, Any]:
+    """A retrieval as plain data. No wall times: equal inputs give byte-equal files (the
+    time is printed by ``plan`` and kept in :attr:`RetrievalResult.seconds`)."""
     counts = foon.counts()
     return {
         "task": task,
@@ -84,7 +86,6 @@ def retrieval_json(
         "trees_enumerated": result.trees_enumerated,
         "best_tree_executable": result.best_tree_executable,
         "expansions": result.expansions,
-        "seconds": result.seconds,
         "reason": result.reason,
         "plan": plan_json(result.plan, foon),
     }

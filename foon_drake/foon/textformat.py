@@ -241,8 +241,7 @@ class _TextReader:
         if text not in LOCATIONS:
             if not _CELL_LIKE_RE.match(text):
                 raise self.fail(
-                    f"{NOT_ASSEMBLY}: {what} is at [{text}], not at a grid location "
-                    "(stock, G1-G9)"
+                    f"{NOT_ASSEMBLY}: {what} is at [{text}], not at a grid location (stock, G1-G9)"
                 )
             raise self.fail(f"{what}: unknown cell {text!r} (locations are stock, G1-G9)")
         return text

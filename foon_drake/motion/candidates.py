@@ -4,6 +4,7 @@ the candidate can still beat the best one found so far."""
 from __future__ import annotations
 
 import math
+import signal
 import time
 from dataclasses import dataclass, field, replace
 
@@ -271,6 +272,9 @@ _EXECUTOR: Executor | None = None
 
 def _init_worker(layout: Workcell, config: MotionConfig) -> None:
     global _EXECUTOR
+    # Ctrl-C is the main process's to handle (it shuts the pool down); a worker that got it
+    # too would print a traceback of its own.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     _EXECUTOR = Executor(layout, config)
 
 

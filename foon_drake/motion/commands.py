@@ -8,10 +8,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 
-from foon_drake.atomic import write_text_atomic
+from foon_drake.drakelog import route_drake_logging
 from foon_drake.errors import InputError
+from foon_drake.limits import MAX_PLAN_STEPS, MAX_WORKERS
+from foon_drake.outputs import check_output, write_output
+from foon_drake.readers import read_json, read_yaml
 
 
 def register(subparsers) -> None:
@@ -52,21 +54,19 @@ def _layout(path: str | None):
 
 
 def _workers(n: int) -> int:
-    if n < 1:
-        raise InputError(f"--workers must be at least 1, not {n}")
+    if not 1 <= n <= MAX_WORKERS:
+        raise InputError(f"--workers must be 1..{MAX_WORKERS}, not {n}")
     return n
 
 
 def cmd_motion(args: argparse.Namespace) -> int:
     workers = _workers(args.workers)
-    try:
-        text = Path(args.plan).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror}", args.plan) from None
-    try:
-        plan = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InputError(f"malformed JSON: {exc.msg}", args.plan, f"line {exc.lineno}") from None
+    check_output(args.output)  # before the planning, not after
+    plan = read_json(args.plan, "plan file")
+    steps = (plan.get("plan") or {}).get("steps") if isinstance(plan, dict) else None
+    if isinstance(steps, list) and len(steps) > MAX_PLAN_STEPS:
+        raise InputError(f"{len(steps)} steps; a plan has at most {MAX_PLAN_STEPS}", args.plan)
+    route_drake_logging()
     from foon_drake.motion.config import DEFAULT_CONFIG, load_config
     from foon_drake.motion.planner import plan_motions
 
@@ -83,7 +83,7 @@ def cmd_motion(args: argparse.Namespace) -> int:
         source=args.plan,
     )
     data = timed.to_json()
-    write_text_atomic(args.output, json.dumps(data) + "\n")
+    write_output(args.output, json.dumps(data) + "\n", keep=True)
     for s in timed.steps:
         status = f"{s.duration:6.3f} s" if s.ok else "FAILED"
         sys.stderr.write(
@@ -104,7 +104,7 @@ def cmd_measure(args: argparse.Namespace) -> int:
     import yaml
 
     from foon_drake.foon.io import load_and_merge
-    from foon_drake.foon.weights import default_table_path
+    from foon_drake.foon.weights import default_table_path, parse_weight_table
     from foon_drake.motion.measure import (
         measure_units,
         weight_table_yaml,
@@ -112,13 +112,13 @@ def cmd_measure(args: argparse.Namespace) -> int:
     )
 
     workers = _workers(args.workers)
+    check_output(args.output)  # before the measuring, not after
     foon = load_and_merge(args.foon)
     layout, _ = _layout(args.layout)
     base_path = args.base or default_table_path()
-    try:
-        base = yaml.safe_load(Path(base_path).read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as exc:
-        raise InputError(f"cannot read the base weight table: {exc}", base_path) from None
+    base, node = read_yaml(base_path, "base weight table")
+    parse_weight_table(base, str(base_path), node)  # its defaults are copied: must be valid
+    route_drake_logging()
     ms = measure_units(foon, layout, workers=workers, progress=not args.no_progress)
     t_ref, weights = weights_from_measurements(ms, args.mapping)
     doc = weight_table_yaml(base, ms, t_ref, weights, args.mapping)
@@ -127,7 +127,8 @@ def cmd_measure(args: argparse.Namespace) -> int:
         "# W_SR = 1 with a valid trajectory, 0.01 without; W_e from the time-optimal duration\n"
         "# (docs/motion.md, foon_drake/motion/measure.py).\n"
     )
-    write_text_atomic(args.output, header + yaml.safe_dump(doc, sort_keys=False, width=200))
+    text = header + yaml.safe_dump(doc, sort_keys=False, width=200)
+    write_output(args.output, text, keep=True)
     bad = sum(1 for m in ms if not m.ok)
     sys.stderr.write(
         f"measure: {len(ms)} units, {len(ms) - bad} executable, {bad} not; T_ref = "

@@ -30,17 +30,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from foon_drake.outputs import check_output, write_output
     from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
+
+    if args.html:
+        check_output(args.html)  # before the minute of IK, not after
+    layout = load_layout(args.layout or DEFAULT_LAYOUT)
+
+    from foon_drake.drakelog import route_drake_logging
+
+    route_drake_logging()
     from foon_drake.workcell.reach import format_table, reachability, table_json
 
-    layout = load_layout(args.layout or DEFAULT_LAYOUT)
     start = time.perf_counter()
     entries = reachability(layout, first_only=args.first_only)
     seconds = time.perf_counter() - start
     if args.html:
-        from foon_drake.workcell.viz import write_workcell_html
+        from foon_drake.workcell.viz import workcell_html
 
-        write_workcell_html(layout, args.html)
+        write_output(args.html, workcell_html(layout), keep=True)
     unreachable = sorted(
         {(e.target, e.level) for e in entries}
         - {(e.target, e.level) for e in entries if e.reachable}

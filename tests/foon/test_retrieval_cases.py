@@ -71,7 +71,7 @@ def test_plan_cli_json_schema(capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["task"] == "stacking" and data["goal"] == {"G5": ["O1", "O2", "O3"]}
     assert data["foon"]["functional_units"] == 16 and data["method"] == "exact"
-    assert data["trees_enumerated"] is None and data["seconds"] >= 0
+    assert data["trees_enumerated"] is None and "seconds" not in data  # no wall times
     plan = data["plan"]
     assert plan["functional_units"] == 3
     assert plan["integrated_weight"] == pytest.approx(0.625, abs=1e-3)
