@@ -97,11 +97,11 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from foon_drake.outputs import check_output_dir, staged_dir
 
     path = Path(args.timed)
+    out = Path(args.output_dir) if args.output_dir else path.with_name(f"{path.stem}_sim")
+    check_output_dir(out)
     timed = load_timed(path)
     layout = resolve_layout(args.layout, timed.layout, path)
     cfg = load_config(args.config)
-    out = Path(args.output_dir) if args.output_dir else path.with_name(f"{path.stem}_sim")
-    check_output_dir(out)
 
     from foon_drake.drakelog import route_drake_logging
 
@@ -138,6 +138,9 @@ def _check_run_inputs(args: argparse.Namespace, goal: str | None, demos: list[st
     from foon_drake.outputs import check_output_dir
     from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
 
+    out = Path(args.output_dir)
+    check_output_dir(out)
+
     if goal is not None:
         from foon_drake.foon.demo import load_goal
         from foon_drake.foon.io import load_and_merge
@@ -149,8 +152,6 @@ def _check_run_inputs(args: argparse.Namespace, goal: str | None, demos: list[st
         load_and_merge(demos)
     load_layout(getattr(args, "layout", None) or DEFAULT_LAYOUT)
     load_config(args.config)
-    out = Path(args.output_dir)
-    check_output_dir(out)
     from foon_drake.drakelog import route_drake_logging
 
     route_drake_logging()

@@ -178,7 +178,7 @@ def parse_timed(data: Any, source: str = "<timed>") -> TimedPlanFile:
         raise _fail(source, "steps", "expected a list")
     parsed = [_step(s, i, source, t[0], t[-1]) for i, s in enumerate(steps)]
     total = float(t[-1] - t[0])
-    if data.get("total_duration") is not None:
+    if "total_duration" in data:
         total = _num(data, "total_duration", source, "top level")
         if not 0 <= total <= MAX_TIMED_DURATION:
             raise _fail(

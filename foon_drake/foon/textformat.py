@@ -279,7 +279,22 @@ class _TextReader:
             Observation(demo, step, self.grid(fields[3]), self.grid(fields[4]))
         )
 
+    def close_object(self, unit: _Unit) -> None:
+        """The last object read has all its states: it must have a location (so a general
+        FOON file is named as such at its first object, not at a later line)."""
+        objects = unit.outputs if unit.motion_label is not None else unit.inputs
+        if objects and objects[-1].location is None:
+            raise self._no_location(objects[-1])
+
+    def _no_location(self, obj: _Object) -> InputError:
+        return self.fail(
+            f"{NOT_ASSEMBLY}: object {obj.label!r} has no grid location (a state like "
+            "'at [G5]' or 'in [stock]')",
+            obj.line,
+        )
+
     def object_line(self, fields: list[str], unit: _Unit) -> None:
+        self.close_object(unit)
         if len(fields) < 2 or not fields[1].strip("! "):
             raise self.fail("object line without a label")
         label = fields[1].strip().strip("!").strip()
@@ -324,6 +339,7 @@ class _TextReader:
         # Other states (``whole``, ``near [G4]``...) carry nothing this model knows: skipped.
 
     def motion_line(self, fields: list[str], unit: _Unit) -> None:
+        self.close_object(unit)
         if unit.motion_label is not None:
             raise self.fail(f"a second motion line in the unit starting at line {unit.start}")
         if len(fields) < 2 or not fields[1].strip():
@@ -405,11 +421,7 @@ class _TextReader:
             raise self.fail(f"the unit starting at line {unit.start} has no motion line")
         for obj in (*unit.inputs, *unit.outputs):
             if obj.location is None:
-                raise self.fail(
-                    f"{NOT_ASSEMBLY}: object {obj.label!r} has no grid location (a state "
-                    "like 'at [G5]' or 'in [stock]')",
-                    obj.line,
-                )
+                raise self._no_location(obj)
         grid: dict[str, Component] = {}
         for obj in unit.inputs:
             if obj.location != STOCK:
