@@ -28,3 +28,4 @@ MAX_PLAN_STEPS = 100  # steps of a plan given to `motion` (about 2 s of planning
 MAX_TIMED_DURATION = 600.0  # s of robot motion in a TIMED.json (the paper's plans: 10-13 s)
 MAX_TIMED_SAMPLES = 200_000  # trajectory samples in a TIMED.json (100 Hz: 2000 s)
 MAX_WORKERS = 64  # --workers
+MAX_STOCK_SLOTS = 100  # stock slots of a layout (its overlap check is quadratic); 12 shipped

@@ -696,3 +696,17 @@ def test_failed_final_write_keeps_the_result_and_says_where(tmp_path, monkeypatc
     finally:
         kept.unlink()
     assert not (tmp_path / "TIMED.json").exists()
+
+
+def test_docs_list_every_size_limit_with_its_value():
+    import foon_drake.limits as limits
+
+    rows = {
+        line.split("|")[1].strip(" `"): line
+        for line in (REPO / "docs" / "inputs.md").read_text(encoding="utf-8").splitlines()
+        if line.startswith("| `MAX_")
+    }
+    names = [n for n in dir(limits) if n.startswith("MAX_")]
+    assert sorted(rows) == sorted(names)
+    for name in names:
+        assert f"| {getattr(limits, name)} " in rows[name], rows[name]

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from foon_drake.errors import InputError
-from foon_drake.limits import MAX_STACK_HEIGHT
+from foon_drake.limits import MAX_STACK_HEIGHT, MAX_STOCK_SLOTS
 from foon_drake.readers import parse_yaml, read_text
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -358,6 +358,8 @@ def _grid(r: _Reader, node: Any) -> Grid:
 def _stock(r: _Reader, node: Any, parts: Mapping[str, PartType]) -> tuple[StockSlot, ...]:
     if not isinstance(node, list) or not node:
         raise r.fail("stock", "expected a list of slots")
+    if len(node) > MAX_STOCK_SLOTS:
+        raise r.fail("stock", f"{len(node)} slots; a layout has at most {MAX_STOCK_SLOTS}")
     slots: list[StockSlot] = []
     for i, spec in enumerate(node):
         key = f"stock[{i}]"
