@@ -168,18 +168,13 @@ def _commit(stage: Path, out: Path, shown: str) -> list[Path]:
             for name in names:
                 source = stage / name
                 target = resolve_target(out / name)
-                if source.is_dir():
-                    if target.exists():
-                        shutil.rmtree(target)
-                    shutil.move(str(source), str(target))
-                else:
-                    try:
-                        os.replace(source, target)
-                    except OSError as exc:  # a symlink onto another file system
-                        if exc.errno != errno.EXDEV:
-                            raise
-                        write_bytes_atomic(target, source.read_bytes())
-                        source.unlink()
+                try:
+                    os.replace(source, target)
+                except OSError as exc:  # a symlink onto another file system
+                    if exc.errno != errno.EXDEV:
+                        raise
+                    write_bytes_atomic(target, source.read_bytes())
+                    source.unlink()
                 moved.append(target)
             stage.rmdir()
         except OSError as exc:

@@ -83,7 +83,8 @@ def _line_of(mark: Any) -> str | None:
 
 
 # libyaml's parser (C) when PyYAML has it: six times faster, and it refuses nesting deeper
-# than 1000 itself; the pure-Python composer below counts the depth instead.
+# than 1000 itself (the pure-Python one runs out of recursion instead: caught below). The
+# composed node tree is then checked against MAX_DEPTH, with the line.
 _SafeLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 
@@ -91,19 +92,6 @@ class _StrictLoader(_SafeLoader):
     """SafeLoader that refuses duplicate keys, deep nesting and numbers that do not fit."""
 
     source = "<string>"
-    depth = 0
-
-    def compose_node(self, parent, index):  # type: ignore[override]
-        self.depth += 1
-        try:
-            if self.depth > MAX_DEPTH:
-                mark = self.peek_event().start_mark
-                raise InputError(
-                    f"nested deeper than {MAX_DEPTH} levels", self.source, _line_of(mark)
-                )
-            return super().compose_node(parent, index)
-        finally:
-            self.depth -= 1
 
     def construct_mapping(self, node, deep=False):  # type: ignore[override]
         if isinstance(node, yaml.MappingNode):

@@ -710,3 +710,17 @@ def test_docs_list_every_size_limit_with_its_value():
     assert sorted(rows) == sorted(names)
     for name in names:
         assert f"| {getattr(limits, name)} " in rows[name], rows[name]
+
+
+def test_staged_folder_leaves_nothing_on_failure_and_everything_on_success(tmp_path):
+    from foon_drake.outputs import staged_dir
+
+    out = tmp_path / "new" / "out"
+    with pytest.raises(RuntimeError), staged_dir(out) as stage:
+        (stage / "stacking.html").write_text("half", encoding="utf-8")
+        raise RuntimeError("interrupted half-way")
+    assert not (tmp_path / "new").exists()  # the folders it made are gone again
+    with staged_dir(out) as stage:
+        for name in ("report.json", "a.png", "report.md"):
+            (stage / name).write_text(name, encoding="utf-8")
+    assert sorted(p.name for p in out.iterdir()) == ["a.png", "report.json", "report.md"]
