@@ -125,6 +125,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         files = write_run(stage, timed, result, meshcat)
     files = files.moved_to(out)
     print_result(result, files)
+    _written(out, [p.name for p in (files.html, *files.pngs, files.result_json) if p])
     if not result.goal_reached:
         sys.stderr.write(f"foon-drake: goal not reached: {result.outcome.reason}\n")
         return EXIT_FAILED
