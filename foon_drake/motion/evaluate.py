@@ -13,6 +13,7 @@ run in worker processes that each build their own scenes.
 from __future__ import annotations
 
 import math
+import signal
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -321,7 +322,9 @@ _PLANNER: CandidatePlanner | None = None
 
 
 def init_worker(layout: Workcell, config: MotionConfig) -> None:
-    """Process-pool initializer: this worker's planner."""
+    """Process-pool initializer: this worker's planner.  Workers ignore Ctrl-C: the main
+    process handles it and shuts the pool down (no traceback from every worker)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     global _PLANNER
     _PLANNER = CandidatePlanner(layout, config)
 

@@ -22,16 +22,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from foon_drake.errors import InputError
+from foon_drake.limits import MAX_STACK_HEIGHT, MAX_STOCK_SLOTS
 from foon_drake.paths import plans_dir
+from foon_drake.readers import parse_yaml, read_text
 from foon_drake.workcell.model import ARMS, Arm
 
 DEFAULT_LAYOUT = plans_dir() / "workcell.yaml"
 GRID_ROWS = 3
 GRID_COLS = 3
-MAX_LEVEL = 3
+MAX_LEVEL = MAX_STACK_HEIGHT  # stack levels 1-3 (foon_drake/limits.py)
 
 # Gripper facts (models/yumi): two fingers of 0..25 mm stroke each, so the jaw opens 50 mm.
 GRIPPER_MAX_OPENING = 0.050
@@ -269,23 +269,12 @@ def _join(key: str, name: str) -> str:
 
 def load_layout(path: str | Path = DEFAULT_LAYOUT) -> Workcell:
     """Read and validate a workcell file."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputError(f"cannot read: {exc.strerror}", source=str(path)) from None
-    return parse_layout(text, source=str(path))
+    return parse_layout(read_text(path, "workcell file"), source=str(path))
 
 
 def parse_layout(text: str, source: str = "<string>") -> Workcell:
     """Parse and validate workcell YAML ``text``; ``source`` names it in errors."""
-    try:
-        tree = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark is not None else None
-        problem = getattr(exc, "problem", None) or "malformed YAML"
-        raise InputError(f"malformed YAML: {problem}", source=source, location=where) from None
+    tree, _ = parse_yaml(text, source)
     r = _Reader(source)
     top = r.mapping(
         tree,
@@ -392,6 +381,8 @@ def _grid(r: _Reader, node: Any) -> Grid:
 def _stock(r: _Reader, node: Any, parts: Mapping[str, PartType]) -> tuple[StockSlot, ...]:
     if not isinstance(node, list) or not node:
         raise r.fail("stock", "expected a list of slots")
+    if len(node) > MAX_STOCK_SLOTS:
+        raise r.fail("stock", f"{len(node)} slots; a layout has at most {MAX_STOCK_SLOTS}")
     slots: list[StockSlot] = []
     for i, spec in enumerate(node):
         key = f"stock[{i}]"
