@@ -207,6 +207,20 @@ class _JsonProblem(Exception):
     pass
 
 
+def yaml_child(node: yaml.Node | None, key: str) -> yaml.Node | None:
+    """The value node under ``key`` of a YAML mapping node (None if absent)."""
+    if isinstance(node, yaml.MappingNode):
+        for k, v in node.value:
+            if isinstance(k, yaml.ScalarNode) and k.value == key:
+                return v
+    return None
+
+
+def yaml_line(node: yaml.Node | None) -> str | None:
+    """``line N`` of a YAML node, for error messages (None without a node)."""
+    return f"line {node.start_mark.line + 1}" if node is not None else None
+
+
 def _pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     obj: dict[str, Any] = {}
     for key, value in pairs:

@@ -36,7 +36,7 @@ from foon_drake.foon.model import (
 )
 from foon_drake.foon.world import StepImpossible, observe_step
 from foon_drake.limits import MAX_DEMO_STEPS, MAX_STACK_HEIGHT
-from foon_drake.readers import parse_yaml, read_yaml
+from foon_drake.readers import parse_yaml, read_yaml, yaml_child, yaml_line
 
 # Keys each action takes (besides ``action``): required, then optional.
 STEP_KEYS: dict[Action, tuple[str, ...]] = {
@@ -85,29 +85,11 @@ class Demonstration:
 # -- YAML with line numbers ------------------------------------------------------------------
 
 
-def _read_yaml(path: str | os.PathLike[str]) -> tuple[Any, yaml.Node | None, str]:
-    return (*read_yaml(path), str(path))
-
-
-def _parse_yaml_text(text: str, source: str) -> tuple[Any, yaml.Node | None]:
-    return parse_yaml(text, source)
-
-
-def _child(node: yaml.Node | None, key: str) -> yaml.Node | None:
-    if isinstance(node, yaml.MappingNode):
-        for k, v in node.value:
-            if isinstance(k, yaml.ScalarNode) and k.value == key:
-                return v
-    return None
+_child, _at = yaml_child, yaml_line  # short local names for the many error sites below
 
 
 def _line(node: yaml.Node | None) -> int | None:
     return node.start_mark.line + 1 if node is not None else None
-
-
-def _at(node: yaml.Node | None) -> str | None:
-    line = _line(node)
-    return f"line {line}" if line else None
 
 
 _HEIGHT_RULE = (
@@ -160,7 +142,7 @@ def _require_mapping(data: Any, source: str, what: str) -> Mapping:
 
 def load_goal(path: str | os.PathLike[str]) -> Goal:
     """Read a goal file (``task:`` and ``goal:``)."""
-    data, node, source = _read_yaml(path)
+    data, node, source = (*read_yaml(path), str(path))
     data = _require_mapping(data, source, "'task' and 'goal'")
     unknown = sorted(set(data) - {"task", "goal", "steps"})
     if unknown:
@@ -283,12 +265,12 @@ def _check_heights(steps: tuple[Step, ...], source: str) -> None:
 
 
 def load_demonstration(path: str | os.PathLike[str]) -> Demonstration:
-    data, node, source = _read_yaml(path)
+    data, node, source = (*read_yaml(path), str(path))
     return parse_demonstration(data, source, node)
 
 
 def demonstration_from_yaml(text: str, source: str = "<string>") -> Demonstration:
-    data, node = _parse_yaml_text(text, source)
+    data, node = parse_yaml(text, source)
     return parse_demonstration(data, source, node)
 
 

@@ -48,6 +48,16 @@ from foon_drake.foon.model import CELLS, AssemblyState, Component, FunctionalUni
 from foon_drake.foon.process import NotExecutable, Plan, goal_nodes, replay_process
 from foon_drake.foon.weights import WeightTable
 
+__all__ = [
+    "RetrievalResult",
+    "diagnose",
+    "execution_order",
+    "relevant_units",
+    "retrieve",
+    "retrieve_exact",
+    "retrieve_paper",
+]
+
 COST_SCALE = 1e9  # integer cost units per unit of -log W
 _CELL = {cell: i for i, cell in enumerate(CELLS)}
 _EMPTY: tuple[Component, ...] = ((),) * len(CELLS)
@@ -560,14 +570,3 @@ def retrieve(
     if method == "paper":
         return retrieve_paper(foon, goal, weights, **limits)
     raise ValueError(f"unknown retrieval method {method!r} (exact or paper)")
-
-
-__all__ = [
-    "RetrievalResult",
-    "diagnose",
-    "execution_order",
-    "relevant_units",
-    "retrieve",
-    "retrieve_exact",
-    "retrieve_paper",
-]

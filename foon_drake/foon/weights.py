@@ -29,9 +29,9 @@ from typing import Any
 import yaml
 
 from foon_drake.errors import InputError
-from foon_drake.foon.demo import _at, _child, _read_yaml
 from foon_drake.foon.model import LOCATIONS, PARTS, Action, FunctionalUnit, Motion
 from foon_drake.limits import MAX_WEIGHT_ENTRIES
+from foon_drake.readers import read_yaml, yaml_child, yaml_line
 
 STEP_KINDS: tuple[str, ...] = (
     "pick_place_to_empty",
@@ -157,14 +157,16 @@ def parse_weight_table(data: Any, source: str, node=None) -> WeightTable:
         raise InputError("a weight table is a mapping with 'defaults'", source, "line 1")
     unknown = sorted(set(data) - {"defaults", "overrides", "units", "description"})
     if unknown:
-        raise InputError(f"unknown key {unknown[0]!r}", source, _at(_child(node, unknown[0])))
+        raise InputError(
+            f"unknown key {unknown[0]!r}", source, yaml_line(yaml_child(node, unknown[0]))
+        )
     raw_defaults = data.get("defaults")
-    dnode = _child(node, "defaults")
+    dnode = yaml_child(node, "defaults")
     if not isinstance(raw_defaults, Mapping):
         raise InputError("missing key 'defaults'", source)
     defaults = {}
     for kind, raw in raw_defaults.items():
-        where = _at(_child(dnode, str(kind)))
+        where = yaml_line(yaml_child(dnode, str(kind)))
         if kind not in STEP_KINDS:
             raise InputError(
                 f"unknown step kind {kind!r} (known: {', '.join(STEP_KINDS)})", source, where
@@ -172,7 +174,7 @@ def parse_weight_table(data: Any, source: str, node=None) -> WeightTable:
         defaults[kind] = _pair(raw, source, where, f"defaults.{kind}")
     missing = [k for k in STEP_KINDS if k not in defaults]
     if missing:
-        raise InputError(f"defaults lack step kind {missing[0]!r}", source, _at(dnode))
+        raise InputError(f"defaults lack step kind {missing[0]!r}", source, yaml_line(dnode))
     overrides = []
     for raw, where in _entries(data, "overrides", node, source):
         overrides.append(_parse_override(raw, source, where))
@@ -194,18 +196,22 @@ def parse_weight_table(data: Any, source: str, node=None) -> WeightTable:
 def _entries(data: Mapping, key: str, node, source: str):
     """The items of the list ``key`` (absent or null: none), each with where it is."""
     raw = data.get(key)
-    knode = _child(node, key)
+    knode = yaml_child(node, key)
     if raw is None:
         return []
     if not isinstance(raw, list):
-        raise InputError(f"'{key}' must be a list, not {type(raw).__name__}", source, _at(knode))
+        raise InputError(
+            f"'{key}' must be a list, not {type(raw).__name__}", source, yaml_line(knode)
+        )
     if len(raw) > MAX_WEIGHT_ENTRIES:
         raise InputError(
-            f"{len(raw)} {key}; a weight table has at most {MAX_WEIGHT_ENTRIES}", source, _at(knode)
+            f"{len(raw)} {key}; a weight table has at most {MAX_WEIGHT_ENTRIES}",
+            source,
+            yaml_line(knode),
         )
     nodes = knode.value if isinstance(knode, yaml.SequenceNode) else []
     return [
-        (item, (_at(nodes[i]) if i < len(nodes) else None) or f"{key} {i + 1}")
+        (item, (yaml_line(nodes[i]) if i < len(nodes) else None) or f"{key} {i + 1}")
         for i, item in enumerate(raw)
     ]
 
@@ -272,7 +278,7 @@ def _parse_override(raw: Any, source: str, where: str) -> Override:
 
 
 def load_weight_table(path: str | os.PathLike[str]) -> WeightTable:
-    data, node, source = _read_yaml(path)
+    (data, node), source = read_yaml(path), str(path)
     return parse_weight_table(data, source, node)
 
 

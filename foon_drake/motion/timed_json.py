@@ -502,6 +502,9 @@ def _step(node: Any, i: int, source: str, t0: float, t1: float) -> TimedStep:
     where = f"steps[{i}]"
     if not isinstance(node, dict):
         raise _fail(source, where, "expected an object")
+    parts = node.get("parts", [])
+    if not (isinstance(parts, list) and all(isinstance(p, str) for p in parts)):
+        raise _fail(source, f"{where}.parts", "expected a list of part types")
     try:
         motion = motion_from_json(node)
     except KeyError as exc:
