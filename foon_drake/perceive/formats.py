@@ -1,0 +1,43 @@
+"""Reading and writing recordings by path: ``.csv`` files and ROS 2 bag directories."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from foon_drake.errors import InputError
+from foon_drake.perceive.bagformat import Storage, is_bag, read_bag, write_bag
+from foon_drake.perceive.csvformat import read_csv, write_csv
+from foon_drake.perceive.tracks import Recording
+
+BAG_FILE_SUFFIXES = (".db3", ".mcap")
+
+
+def is_recording_path(path: str | os.PathLike[str]) -> bool:
+    """True for a ``.csv`` file, a bag directory or a bag's ``.db3``/``.mcap`` file."""
+    p = Path(path)
+    return p.suffix.lower() in (".csv", *BAG_FILE_SUFFIXES) or is_bag(p)
+
+
+def load_recording(path: str | os.PathLike[str]) -> Recording:
+    """Read a recording: a ``.csv`` file or a bag (its directory, or the file inside it)."""
+    p = Path(path)
+    if p.suffix.lower() == ".csv":
+        return read_csv(p)
+    if p.suffix.lower() in BAG_FILE_SUFFIXES and p.is_file():
+        return read_bag(p.parent)
+    if p.is_dir():
+        return read_bag(p)
+    if not p.exists():
+        raise InputError("recording not found", str(p))
+    raise InputError("not a recording (expected a .csv file or a ROS 2 bag directory)", str(p))
+
+
+def save_recording(
+    recording: Recording, path: str | os.PathLike[str], storage: Storage | str = Storage.SQLITE3
+) -> None:
+    """Write a ``.csv`` file, or a bag directory for any other path (atomically)."""
+    if Path(path).suffix.lower() == ".csv":
+        write_csv(recording, path)
+    else:
+        write_bag(recording, path, storage)
