@@ -149,10 +149,7 @@ def write_bag(
         staged = work / target.name
         events = []
         with Writer(staged, version=9, storage_plugin=plugin) as writer:
-            for is_hand, tracks, prefix in (
-                (False, recording.parts, PARTS_TOPIC),
-                (True, recording.hands, HANDS_TOPIC),
-            ):
+            for tracks, prefix in ((recording.parts, PARTS_TOPIC), (recording.hands, HANDS_TOPIC)):
                 for name, track in tracks.items():
                     conn = writer.add_connection(prefix + name, POSE_STAMPED, typestore=store)
                     for i in range(len(track)):

@@ -71,13 +71,16 @@ def parse_csv(text: str, source: str = "<string>") -> Recording:
             )
         t = _number(cells[0], "t", label, source, where)
         at = f"{label} at t={t:.3f}"
-        xyz = tuple(_number(c, k, at, source, where) for c, k in zip(cells[2:5], "xyz"))
+        xyz = tuple(
+            _number(c, k, at, source, where) for c, k in zip(cells[2:5], "xyz", strict=True)
+        )
         q_cells = cells[5:9]
         if is_hand and all(c == "" for c in q_cells):
             quat = None
         else:
             quat = tuple(
-                _number(c, k, at, source, where) for c, k in zip(q_cells, ("qw", "qx", "qy", "qz"))
+                _number(c, k, at, source, where)
+                for c, k in zip(q_cells, ("qw", "qx", "qy", "qz"), strict=True)
             )
         builder.add(name, is_hand, t, xyz, quat, where)  # type: ignore[arg-type]
     if not header_seen:

@@ -287,7 +287,7 @@ class _Human:
         warp = self.u(-0.4, 0.4)
         hesitate = self.u(0.2, 0.8) if self.rng.uniform() < 0.3 else 0.0
         grasp_t = start + reach
-        for p, target in zip(parts, targets):
+        for p, target in zip(parts, targets, strict=True):
             path = _arc(tl.pos[p], target, lift, warp)
             yaw1 = tl.yaw[p] + yaw
             self._carry(p, t, carry, hesitate, path, yaw1)

@@ -25,6 +25,7 @@ Every ambiguity left is an :class:`~foon_drake.errors.InputError` naming the par
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 from collections.abc import Mapping, Sequence
@@ -305,7 +306,7 @@ def find_rests(
     starts = np.flatnonzero(breaks)
     ends = np.append(starts[1:], n)
     rests = []
-    for a, b in zip(starts, ends):
+    for a, b in zip(starts, ends, strict=True):
         if not still[a] or b - a < th.min_rest_samples:
             continue
         if t[b - 1] - t[a] < th.min_rest_duration:
@@ -399,7 +400,8 @@ def _merge_rests(
                 )
             w_prev, w_new = prev.samples, rest.samples
             xyz = tuple(
-                (w_prev * a_ + w_new * b_) / (w_prev + w_new) for a_, b_ in zip(prev.xyz, rest.xyz)
+                (w_prev * a_ + w_new * b_) / (w_prev + w_new)
+                for a_, b_ in zip(prev.xyz, rest.xyz, strict=True)
             )
             out[-1] = Rest(
                 prev.part,
@@ -678,7 +680,7 @@ def segment(
             )
         rests = _merge_rests(rests, t, s, geo, hands, th, notes)
         rests_of[name] = tuple(rests)
-        transits += [Transit(name, a, b) for a, b in zip(rests, rests[1:])]
+        transits += [Transit(name, a, b) for a, b in itertools.pairwise(rests)]
     replay = _Replay(geo, th, source)
     for name, rests in rests_of.items():
         replay.start(name, rests[0])
