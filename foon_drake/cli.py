@@ -20,6 +20,7 @@ from foon_drake.errors import FoonError, InputError
 # Modules that contribute sub-commands, in the order they appear in ``--help``.
 COMMAND_MODULES = (
     "foon_drake.foon.commands",
+    "foon_drake.perceive.commands",
     "foon_drake.workcell.commands",
     "foon_drake.motion.commands",
     "foon_drake.execute.commands",

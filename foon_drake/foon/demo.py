@@ -44,6 +44,9 @@ STEP_KEYS: dict[Action, tuple[str, ...]] = {
     Action.SWITCH: ("at",),
 }
 OPTIONAL_STEP_KEYS = {Action.PICK_PLACE: ("from",)}  # ``from: stock`` may be written out
+# Any step may carry what segmentation inferred about it (``foon-drake segment``): the time
+# span in the recording (s) and a confidence in [0, 1]. They are checked, then not used.
+ANNOTATION_KEYS = ("span", "confidence")
 
 
 @dataclass(frozen=True)
@@ -195,7 +198,7 @@ def _parse_step(raw: Any, index: int, source: str, node: yaml.Node | None) -> St
             f"unknown action {action_name!r} (known: {known})", source, where
         ) from None
     required = STEP_KEYS[action]
-    allowed = {"action", *required, *OPTIONAL_STEP_KEYS.get(action, ())}
+    allowed = {"action", *required, *OPTIONAL_STEP_KEYS.get(action, ()), *ANNOTATION_KEYS}
     for key in raw:
         if key not in allowed:
             raise InputError(
@@ -206,6 +209,7 @@ def _parse_step(raw: Any, index: int, source: str, node: yaml.Node | None) -> St
     for key in required:
         if key not in raw:
             raise InputError(f"{action.value} needs key {key!r}", source, where)
+    _check_annotations(raw, source, where)
     part = raw.get("part")
     if action is Action.PICK_PLACE:
         if part not in PARTS:
@@ -226,6 +230,24 @@ def _parse_step(raw: Any, index: int, source: str, node: yaml.Node | None) -> St
         target=raw.get("at") if action is Action.SWITCH else raw.get("to"),
         line=_line(node),
     )
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and value == value
+
+
+def _check_annotations(raw: Mapping, source: str, where: str) -> None:
+    span = raw.get("span")
+    if "span" in raw and not (
+        isinstance(span, list)
+        and len(span) == 2
+        and all(_number(v) for v in span)
+        and span[0] <= span[1]
+    ):
+        raise InputError("'span' must be [start, end] in seconds, start <= end", source, where)
+    confidence = raw.get("confidence")
+    if "confidence" in raw and not (_number(confidence) and 0 <= confidence <= 1):
+        raise InputError("'confidence' must be a number in [0, 1]", source, where)
 
 
 def parse_demonstration(

@@ -1,15 +1,18 @@
 """Reading and writing FOONs by file extension.
 
-Inputs: a demonstration (``.yaml``/``.yml``, turned into its subgraph), this project's JSON
-(``.json``) or the public FOON text format (``.txt``). Outputs: ``.json``, ``.txt``,
-``.graphml``. Every write is atomic.
+Inputs: a demonstration (``.yaml``/``.yml``, turned into its subgraph), a recording (a
+``.csv`` file or a ROS 2 bag directory, segmented on the fly by :mod:`foon_drake.perceive`;
+the inferred steps are reported), this project's JSON (``.json``) or the public FOON text
+format (``.txt``). Outputs: ``.json``, ``.txt``, ``.graphml``. Every write is atomic.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable
+import sys
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from foon_drake.atomic import write_text_atomic
 from foon_drake.errors import InputError
@@ -17,7 +20,19 @@ from foon_drake.foon import jsonformat
 from foon_drake.foon.demo import load_demonstration, subgraph
 from foon_drake.foon.graph import Foon, merge
 
-READ_SUFFIXES = (".yaml", ".yml", ".json", ".txt")
+if TYPE_CHECKING:
+    from foon_drake.workcell.layout import Workcell
+
+READ_SUFFIXES = (".yaml", ".yml", ".json", ".txt", ".csv", "a ROS 2 bag directory")
+RECORDING_SUFFIXES = (".csv", ".db3", ".mcap")
+
+
+def report_to_stderr(lines: list[str]) -> None:
+    """The default report of steps inferred from a recording: on stderr, ``foon-drake:`` first."""
+    for line in lines:
+        sys.stderr.write(f"foon-drake: {line}\n")
+
+
 WRITE_SUFFIXES = (".json", ".txt", ".graphml")
 
 
@@ -30,10 +45,32 @@ def _read_text(path: Path) -> str:
         raise InputError(f"cannot read file ({exc.__class__.__name__})", str(path)) from None
 
 
-def load_foon(path: str | os.PathLike[str]) -> Foon:
-    """Read one input file as a FOON (a demonstration becomes its subgraph)."""
+def is_recording(path: str | os.PathLike[str]) -> bool:
+    """A ``.csv`` file, a ROS 2 bag directory (or the ``.db3``/``.mcap`` file in one)."""
+    p = Path(path)
+    return p.suffix.lower() in RECORDING_SUFFIXES or p.is_dir()
+
+
+def load_foon(
+    path: str | os.PathLike[str],
+    *,
+    layout: Workcell | None = None,
+    report: Callable[[list[str]], None] | None = report_to_stderr,
+) -> Foon:
+    """Read one input as a FOON (a demonstration becomes its subgraph).
+
+    A recording is segmented with ``layout`` (default plans/workcell.yaml) and ``report``
+    receives the lines saying which steps were inferred (``None``: silent).
+    """
     p = Path(path)
     suffix = p.suffix.lower()
+    if is_recording(p):
+        from foon_drake.perceive.learn import describe_inferred, segment_file
+
+        _, seg = segment_file(p, layout)
+        if report is not None:
+            report(describe_inferred(seg))
+        return subgraph(seg.demonstration())
     if suffix in (".yaml", ".yml"):
         return subgraph(load_demonstration(p))
     if suffix == ".json":
@@ -47,9 +84,14 @@ def load_foon(path: str | os.PathLike[str]) -> Foon:
     )
 
 
-def load_and_merge(paths: Iterable[str | os.PathLike[str]]) -> Foon:
-    """Merge the inputs in the order given (Algorithm 1)."""
-    return merge(*(load_foon(p) for p in paths))
+def load_and_merge(
+    paths: Iterable[str | os.PathLike[str]],
+    *,
+    layout: Workcell | None = None,
+    report: Callable[[list[str]], None] | None = report_to_stderr,
+) -> Foon:
+    """Merge the inputs in the order given (Algorithm 1); recordings as in :func:`load_foon`."""
+    return merge(*(load_foon(p, layout=layout, report=report) for p in paths))
 
 
 def format_foon(foon: Foon, suffix: str) -> str:

@@ -396,7 +396,7 @@ def _merge_rests(
             if lifted or (hidden and _hand_visited(prev.t_end, rest.t_start, prev.xyz, hands, th)):
                 notes.append(
                     f"{rest.part} lifted at t={prev.t_end:.2f} and put back at "
-                    f"{rest.place.label} by t={rest.t_start:.2f}: a no-op, dropped"
+                    f"{rest.place.label} by t={rest.t_start:.2f} (a no-op)"
                 )
             w_prev, w_new = prev.samples, rest.samples
             xyz = tuple(
@@ -520,7 +520,7 @@ class _Replay:
             self.where[tr.part] = dst
             self.notes.append(
                 f"{tr.part} moved within the stock ({src.label} -> {dst.label}) at "
-                f"t={tr.t_leave:.2f}-{tr.t_arrive:.2f}: not a step, dropped"
+                f"t={tr.t_leave:.2f}-{tr.t_arrive:.2f} (not a step)"
             )
             return None
         if dst.in_stock:

@@ -1,0 +1,104 @@
+"""Perception sub-commands: ``record`` (demonstration -> recording) and ``segment``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from foon_drake.errors import InputError
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "record", help="simulate a human doing a demonstration: a recording of its tracks"
+    )
+    p.add_argument("demo", help="demonstration .yaml (plans/demos format)")
+    p.add_argument("-o", "--output", required=True, help="REC.csv, or a directory for a ROS 2 bag")
+    p.add_argument(
+        "--noise",
+        default="default",
+        help="preset default|limit|none, then key=value overrides, e.g. "
+        "'limit,rate_hz=15:15' (docs/recordings.md)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same file)")
+    p.add_argument("--storage", choices=("sqlite3", "mcap"), default="sqlite3", help="bag storage")
+    p.add_argument("--layout", help="workcell file (default plans/workcell.yaml)")
+    p.set_defaults(func=cmd_record)
+
+    p = subparsers.add_parser(
+        "segment", help="infer the demonstration in a recording (CSV or ROS 2 bag)"
+    )
+    p.add_argument("recording", help="REC.csv or a ROS 2 bag directory")
+    p.add_argument("-o", "--output", required=True, help="the inferred demonstration .yaml")
+    p.add_argument("--review", metavar="DIR", help="also write DIR/<name>.html to review it")
+    p.add_argument(
+        "--taught", metavar="TAUGHT.yaml", help="also write the carried paths as taught via-points"
+    )
+    p.add_argument("--task", help="task name (default: the file name without _<number>)")
+    p.add_argument("--layout", help="workcell file (default plans/workcell.yaml)")
+    p.set_defaults(func=cmd_segment)
+
+
+def _layout(path: str | None):
+    from foon_drake.workcell.layout import load_layout
+
+    return load_layout(path) if path else load_layout()
+
+
+def cmd_record(args: argparse.Namespace) -> int:
+    from foon_drake.foon.demo import load_demonstration
+    from foon_drake.perceive.demofile import recording_summary
+    from foon_drake.perceive.formats import save_recording
+    from foon_drake.perceive.recorder import Noise, record
+
+    try:
+        noise = Noise.parse(args.noise)
+    except ValueError as exc:
+        raise InputError(str(exc), "--noise") from None
+    out = Path(args.output)
+    if out.suffix.lower() in (".yaml", ".yml", ".json", ".txt"):
+        raise InputError("the recording must be a .csv file or a bag directory", str(out))
+    demo = load_demonstration(args.demo)
+    recording, log = record(demo, _layout(args.layout), noise, args.seed, str(out))
+    save_recording(recording, out, args.storage)
+    kind = "CSV" if out.suffix.lower() == ".csv" else f"ROS 2 bag ({args.storage})"
+    print(
+        f"recorded {demo.name}: {len(demo.steps)} steps, {recording_summary(recording)}, "
+        f"{len(log.noops)} no-op lift(s), {len(log.nudges)} nudge(s) -> {out} ({kind})"
+    )
+    return 0
+
+
+def cmd_segment(args: argparse.Namespace) -> int:
+    from foon_drake.atomic import write_text_atomic
+    from foon_drake.foon.demo import demonstration_from_yaml, subgraph
+    from foon_drake.perceive.demofile import format_segmented
+    from foon_drake.perceive.learn import describe_inferred, segment_file
+
+    out = Path(args.output)
+    if out.suffix.lower() not in (".yaml", ".yml"):
+        raise InputError("the inferred demonstration must be a .yaml file", str(out))
+    layout = _layout(args.layout)
+    recording, seg = segment_file(args.recording, layout, task=args.task)
+    text = format_segmented(seg, recording)
+    subgraph(demonstration_from_yaml(text, str(out)))  # what we write must learn as is
+    write_text_atomic(out, text)
+    for line in describe_inferred(seg):
+        print(line)
+    for note in seg.notes:
+        print(f"  dropped: {note}")
+    print(f"written to {out}")
+    if args.review:
+        from foon_drake.perceive.review import write_review
+
+        page = write_review(args.review, recording, seg, layout)
+        print(f"review page: {page}")
+    if args.taught:
+        from foon_drake.perceive.taught_paths import format_taught, taught_paths
+
+        paths = taught_paths(recording, seg)
+        write_text_atomic(args.taught, format_taught(paths))
+        print(f"{len(paths)} taught path(s) written to {args.taught}")
+    sys.stdout.flush()
+    return 0

@@ -1,0 +1,188 @@
+"""The review page of one segmented recording: a standalone HTML file with embedded plots.
+
+* part heights over time with every detected step shaded (low-confidence steps in red) and
+  each rest marked;
+* per step, a top view of the grid (and stock) before and after it, the moved parts outlined;
+* the step table with spans, confidences and doubts, and the dropped no-ops.
+
+Rendering uses :class:`matplotlib.figure.Figure` directly (no pyplot, no GUI backend).
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import os
+from pathlib import Path
+
+from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
+
+from foon_drake.atomic import write_text_atomic
+from foon_drake.perceive.demofile import recording_summary
+from foon_drake.perceive.segment import InferredStep, Segmentation
+from foon_drake.perceive.tracks import Recording, part_type
+from foon_drake.workcell.layout import Workcell, load_layout
+
+
+def _png(fig: Figure) -> str:
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=90, bbox_inches="tight")
+    return base64.b64encode(buffer.getvalue()).decode("ascii")
+
+
+def _colour(layout: Workcell, part: str):
+    return layout.part_type(part_type(part)).colour
+
+
+def heights_figure(recording: Recording, seg: Segmentation, layout: Workcell) -> Figure:
+    """Height above the bench of every part over time, with the steps and rests."""
+    fig = Figure(figsize=(11, 4.2))
+    ax = fig.add_subplot()
+    t0 = recording.start
+    bench = layout.bench_top
+    for name, track in sorted(recording.parts.items()):
+        moved = len(seg.rests.get(name, ())) > 1
+        ax.plot(
+            track.t - t0,
+            1000 * (track.xyz[:, 2] - bench),
+            ".",
+            ms=2 if moved else 1,
+            color=_colour(layout, name),
+            alpha=0.9 if moved else 0.25,
+            label=name if moved else None,
+        )
+        for rest in seg.rests.get(name, ()):
+            ax.plot(
+                [rest.t_start - t0, rest.t_end - t0],
+                [1000 * (rest.xyz[2] - bench)] * 2,
+                "-",
+                lw=3,
+                color=_colour(layout, name),
+                alpha=0.5,
+            )
+    for i, step in enumerate(seg.steps, start=1):
+        a, b = (v - t0 for v in step.span)
+        ax.axvspan(a, b, color="tab:red" if step.low_confidence else "0.6", alpha=0.18, lw=0)
+        ax.text(
+            (a + b) / 2,
+            0.97,
+            str(i),
+            ha="center",
+            va="top",
+            fontsize=8,
+            transform=ax.get_xaxis_transform(),
+        )
+    ax.set_xlabel(f"time since the first sample (s; t = {t0:.3f} in the file)")
+    ax.set_ylabel("height above the bench (mm)")
+    ax.set_title("part heights; shaded: detected steps (red: low confidence); bars: rests")
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=7, ncol=8, loc="upper left", markerscale=4)
+    return fig
+
+
+def _draw_scene(ax, layout: Workcell, grid, moved: set[str], title: str) -> None:
+    pitch = layout.grid.pitch
+    for cell in layout.grid.cells:
+        x, y = cell.xy
+        # view from above with the robot at the top: x grows downwards, y to the left
+        ax.add_patch(Rectangle((-y - pitch / 2, -x - pitch / 2), pitch, pitch, fill=False, lw=0.6))
+        ax.text(-y + pitch / 2.3, -x + pitch / 2.3, cell.name, fontsize=6, ha="right", va="top")
+        stack = grid.get(cell.name, ())
+        for level, part in enumerate(stack):
+            s = 0.028 - 0.006 * level
+            ax.add_patch(
+                Rectangle(
+                    (y - s / 2, -x - s / 2),
+                    s,
+                    s,
+                    color=_colour(layout, part),
+                    ec="black" if part in moved else "none",
+                    lw=1.5,
+                )
+            )
+        if stack:
+            ax.text(y, -x - 0.022, ",".join(stack), fontsize=5.5, ha="center", va="top")
+    half = 1.5 * pitch
+    gx, gy = layout.grid.centre_xy
+    ax.set_xlim(gy - half - 0.01, gy + half + 0.01)
+    ax.set_ylim(-gx - half - 0.01, -gx + half + 0.01)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.set_title(title, fontsize=8)
+
+
+def step_figure(step: InferredStep, index: int, layout: Workcell) -> Figure:
+    fig = Figure(figsize=(4.6, 2.4))
+    moved = set(step.parts)
+    before, after = fig.subplots(1, 2)
+    _draw_scene(before, layout, step.before, moved, f"before step {index}")
+    _draw_scene(after, layout, step.after, moved, f"after: {step.label}")
+    return fig
+
+
+def review_html(recording: Recording, seg: Segmentation, layout: Workcell | None = None) -> str:
+    """The whole review page as one HTML string (images inline)."""
+    layout = layout if layout is not None else load_layout()
+    e = html.escape
+    rows = []
+    for i, step in enumerate(seg.steps, start=1):
+        a, b = step.span
+        cls = ' class="low"' if step.low_confidence else ""
+        doubts = "; ".join(step.doubts) or "-"
+        rows.append(
+            f"<tr{cls}><td>{i}</td><td>{e(step.label)}</td><td>{e(', '.join(step.parts))}</td>"
+            f"<td>{a:.2f} - {b:.2f}</td><td>{step.confidence:.2f}</td><td>{e(doubts)}</td></tr>"
+        )
+    notes = "".join(f"<li>{e(n)}</li>" for n in seg.notes) or "<li>none</li>"
+    steps_html = []
+    for i, step in enumerate(seg.steps, start=1):
+        flag = ' <span class="flag">LOW CONFIDENCE</span>' if step.low_confidence else ""
+        steps_html.append(
+            f'<div class="step"><img src="data:image/png;base64,'
+            f'{_png(step_figure(step, i, layout))}" alt="step {i}"><br>{i}. '
+            f"{e(step.label)}{flag}</div>"
+        )
+    goal = e(seg.goal.label)
+    low = sum(s.low_confidence for s in seg.steps)
+    return f"""<!DOCTYPE html>
+<html><head><meta charset="utf-8"><title>review: {e(seg.name)}</title>
+<style>
+body {{ font-family: sans-serif; margin: 1.5em; max-width: 1200px; }}
+table {{ border-collapse: collapse; font-size: 0.9em; }}
+td, th {{ border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; }}
+tr.low td {{ background: #fdd; }}
+.flag {{ color: #b00; font-weight: bold; }}
+.step {{ display: inline-block; margin: 0.4em; font-size: 0.85em; vertical-align: top; }}
+</style></head><body>
+<h1>Segmentation review: {e(seg.name)}</h1>
+<p>{e(seg.source)}: {e(recording_summary(recording))}.<br>
+Task <b>{e(seg.task)}</b>, {len(seg.steps)} steps inferred ({low} with low confidence),
+goal (the final grid): {goal}.</p>
+<p>Check every step against the video or your memory of the demonstration; fix the YAML that
+<code>foon-drake segment</code> wrote and learn from it.</p>
+<table><tr><th>#</th><th>step</th><th>parts</th><th>span (s)</th><th>confidence</th>
+<th>doubts</th></tr>
+{"".join(rows)}
+</table>
+<h2>Dropped</h2><ul>{notes}</ul>
+<h2>Part heights</h2>
+<img src="data:image/png;base64,{_png(heights_figure(recording, seg, layout))}" alt="heights">
+<h2>The grid before and after each step (seen from the human's side, robot at the top)</h2>
+{"".join(steps_html)}
+</body></html>
+"""
+
+
+def write_review(
+    directory: str | os.PathLike[str],
+    recording: Recording,
+    seg: Segmentation,
+    layout: Workcell | None = None,
+) -> Path:
+    """Write ``DIR/<recording name>.html``; returns its path."""
+    path = Path(directory) / f"{seg.name}.html"
+    write_text_atomic(path, review_html(recording, seg, layout))
+    return path
