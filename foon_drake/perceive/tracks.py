@@ -37,13 +37,16 @@ def part_type(name: str) -> str:
     return name.split("-", 1)[0]
 
 
-def check_part_name(name: str) -> str | None:
+def check_part_name(name: str, when: str = "") -> str | None:
     """``None`` if ``name`` is a valid part instance name, else what is wrong with it."""
     match = PART_NAME_RE.match(name)
     if match is None:
-        return f"unknown part {name!r} (expected <type>-<instance> like O3-2, or hand_left/right)"
+        return (
+            f"unknown part {name!r}{when} (expected <type>-<instance> like O3-2, "
+            "or hand_left/hand_right)"
+        )
     if match.group(1) not in PARTS:
-        return f"unknown part type {match.group(1)!r} in {name!r} (types are O1-O5)"
+        return f"unknown part type {match.group(1)!r} in {name!r}{when} (types are O1-O5)"
     return None
 
 
@@ -133,8 +136,8 @@ class TrackBuilder:
     ) -> None:
         """One sample; ``quat`` ``None`` means unknown (hands only); ``where`` is "line 7"."""
         label = track_label(name, is_hand)
-        if not is_hand and (problem := check_part_name(name)):
-            raise self.fail(f"{problem} at t={t:g}", where)
+        if not is_hand and (problem := check_part_name(name, f" at t={t:.3f}")):
+            raise self.fail(problem, where)
         if not math.isfinite(t):
             raise self.fail(f"{label}: time is not a finite number ({t})", where)
         if not all(math.isfinite(v) for v in xyz):
@@ -152,7 +155,8 @@ class TrackBuilder:
                     f"{label} at t={t:.3f}: orientation is not a unit quaternion (norm {norm:.3f})",
                     where,
                 )
-            quat = tuple(v / norm for v in quat)  # type: ignore[assignment]
+            if abs(norm - 1.0) > 1e-5:  # keep written values exact; normalise real drift
+                quat = tuple(v / norm for v in quat)  # type: ignore[assignment]
         key = (name, is_hand)
         samples = self._samples.setdefault(key, [])
         previous = self._last_t if self.ordered_globally else (samples[-1][0] if samples else None)
