@@ -61,8 +61,9 @@ class Thresholds:
     split_gap: float = 0.3  # s without samples also starts a new rest
     min_rest_duration: float = 0.2  # s
     min_rest_samples: int = 3
-    hold_distance: float = 0.05  # a hand this close to a still part holds it ...
+    hold_distance: float = 0.07  # a hand this close to a still part holds it ...
     hold_fraction: float = 0.8  # ... for this fraction of the rest: held, not resting
+    hold_margin: float = 0.3  # s: hand samples this long before and after count too
     place_tolerance: float = 0.034  # a rest must be this close to a slot or cell centre
     place_safe: float = 0.020  # closer than this: full confidence
     level_tolerance: float = 0.45  # height error allowed, as a fraction of the part height
@@ -312,18 +313,22 @@ def find_rests(
         if t[b - 1] - t[a] < th.min_rest_duration:
             continue
         xyz = np.median(p[a:b], axis=0)
-        if _held(t[a], t[b - 1], xyz, hands, th):
+        if _held(t[a], t[b - 1], t, s, hands, th):
             continue
         rests.append(Rest(name, float(t[a]), float(t[b - 1]), tuple(map(float, xyz)), int(b - a)))
     return rests
 
 
-def _held(t0, t1, xyz, hands, th: Thresholds) -> bool:
+def _held(t0, t1, t: np.ndarray, s: np.ndarray, hands, th: Thresholds) -> bool:
+    """A hand stayed with the part around the still run (the part's own smoothed track at
+    the hand's sample times; the window is widened because hand tracks drop out too)."""
     for ht, hp in hands:
-        a, b = np.searchsorted(ht, [t0, t1], side="left")
+        a, b = np.searchsorted(ht, [t0 - th.hold_margin, t1 + th.hold_margin], side="left")
         if b - a < 2:
             continue
-        near = np.linalg.norm(hp[a:b] - xyz, axis=1) < th.hold_distance
+        times = ht[a:b]
+        part = np.stack([np.interp(times, t, s[:, k]) for k in range(3)], axis=1)
+        near = np.linalg.norm(hp[a:b] - part, axis=1) < th.hold_distance
         if near.mean() >= th.hold_fraction:
             return True
     return False
