@@ -12,7 +12,7 @@ Timing: a 60 s recording at 30 Hz with 12 parts and two hands (a random demonstr
 enough to fill 60 s), segmented ``--repeat`` times on one core; the best time is reported,
 and the time to read it from CSV.
 
-    python benchmarks/segment.py [--recordings 500] [--seed 0] [--repeat 5]
+    python benchmarks/segment.py [--recordings 500] [--seed 0] [--repeat 5] [--noise SPEC]
 
 Prints a Markdown summary (used in docs/benchmarks.md).
 """
@@ -34,9 +34,8 @@ from foon_drake.perceive.segment import segment
 from foon_drake.workcell.layout import MAX_LEVEL, load_layout
 
 
-def accuracy(count: int, seed: int) -> dict:
+def accuracy(count: int, seed: int, noise: Noise) -> dict:
     layout = load_layout()
-    noise = Noise.preset("limit")
     exact_recordings = exact_steps = total_steps = 0
     actions: Counter[str] = Counter()
     failures: list[str] = []
@@ -108,15 +107,17 @@ def main() -> None:
     ap.add_argument("--recordings", type=int, default=500)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--noise", default="limit", help="recorder noise (docs/recordings.md)")
+    ap.add_argument("--no-timing", action="store_true", help="accuracy only")
     args = ap.parse_args()
     print(
         f"machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}"
     )
     t0 = time.perf_counter()
-    acc = accuracy(args.recordings, args.seed)
+    acc = accuracy(args.recordings, args.seed, Noise.parse(args.noise))
     wall = time.perf_counter() - t0
     n, s = acc["recordings"], acc["steps"]
-    print(f"\naccuracy at the noise limits ({n} recordings, {wall:.0f} s to record and segment)")
+    print(f"\naccuracy, noise {args.noise!r} ({n} recordings, {wall:.0f} s to record and segment)")
     print(
         f"stacks up to {MAX_LEVEL} levels (the layout's maximum), frame rates "
         f"{acc['rates'][0]:.0f}-{acc['rates'][1]:.0f} Hz; actions: {acc['actions']}\n"
@@ -133,6 +134,8 @@ def main() -> None:
     )
     for failure in acc["failures"]:
         print(f"  - {failure}")
+    if args.no_timing:
+        return
     long = long_recording(args.seed, args.repeat)
     print(
         f"\nlong recording: {long['duration']:.1f} s at 30 Hz, {long['parts']} parts + "

@@ -590,7 +590,7 @@ class _Replay:
         cell = group[0].source.place.cell
         stack = self.grid.get(cell, [])
         t0 = min(tr.t_leave for tr in group)
-        names = ", ".join(sorted(tr.part for tr in group))
+        names = ", ".join(sorted({tr.part for tr in group}))
         if len(group) == 1:
             tr = group[0]
             raise self.fail(
