@@ -17,7 +17,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "inputs",
         nargs="+",
         metavar="INPUT",
-        help="demonstration .yaml, FOON .json or public FOON text .txt",
+        help="demonstration .yaml, recording (.csv or ROS 2 bag directory), FOON .json or "
+        "public FOON text .txt",
     )
     p.add_argument("-o", "--output", help="write the universal FOON (.json, .txt, .graphml)")
     p.add_argument("--json", action="store_true", help="print one JSON object with counts")
@@ -41,7 +42,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("plan", help="retrieve the best assembly process for a goal")
     p.add_argument("goal", help="goal file (task: and goal:)")
     src = p.add_mutually_exclusive_group(required=True)
-    src.add_argument("--demos", nargs="+", metavar="DEMO", help="demonstrations to learn from")
+    src.add_argument(
+        "--demos",
+        nargs="+",
+        metavar="DEMO",
+        help="demonstrations (.yaml) or recordings (.csv, ROS 2 bag directories) to learn from",
+    )
     src.add_argument("--foon", help="a universal FOON (.json or .txt)")
     p.add_argument("--weights", help="weight table (default plans/weights/paper.yaml)")
     p.add_argument("--method", choices=("exact", "paper"), default="exact")
