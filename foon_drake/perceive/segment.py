@@ -73,6 +73,7 @@ class Thresholds:
     visit_height: float = 0.055  # ... and this low above the part holds it (a lift)
     noop_gap: float = 0.5  # s: a lift put back hides the part at least this long
     rest_safe_duration: float = 0.5  # rests observed this long: full confidence
+    ride_sync: float = 1.0  # s: a part on a moved stack leaving this close in time rode along
 
 
 @dataclass(frozen=True)
@@ -509,7 +510,10 @@ class _Replay:
                 f"bench (z={z:.3f} m, expected {want:.3f} m)"
             )
 
-    def apply(self, group: list[Transit]) -> InferredStep | None:
+    def apply(
+        self, group: list[Transit], pending: Sequence[list[Transit]] = ()
+    ) -> InferredStep | None:
+        """Replay one manipulation; ``pending`` are the later ones (see :meth:`_ride_along`)."""
         src, dst = group[0].source.place, group[0].target.place
         before = self.snapshot()
         heights: list[float] = []
@@ -545,8 +549,55 @@ class _Replay:
         elif src == dst:
             step, parts = self._switch(group, heights)
         else:
+            self._ride_along(group, pending)
             step, parts = self._move(group, heights)
         return self._inferred(step, parts, group, heights, before)
+
+    def _ride_along(self, group: list[Transit], pending: Sequence[list[Transit]]) -> None:
+        """Parts standing on a moved stack that left with it but were next seen elsewhere rode
+        along unseen (their rest at the target hidden by occlusion and dropouts): split their
+        transit at the target and carry the rest of it over to a later manipulation."""
+        src, dst = group[0].source.place, group[0].target.place
+        stack = self.grid.get(src.cell, [])
+        moving = {tr.part for tr in group}
+        lowest = min((stack.index(p) for p in moving if p in stack), default=len(stack))
+        leave = min(tr.t_leave for tr in group)
+        arrive = max(tr.t_arrive for tr in group)
+        bottom = min(group, key=lambda tr: stack.index(tr.part) if tr.part in stack else 0)
+        for part in stack[lowest + 1 :]:
+            if part in moving:
+                continue
+            later = next(
+                (
+                    g
+                    for g in pending
+                    if len(g) == 1
+                    and g[0].part == part
+                    and g[0].source.place == src
+                    and abs(g[0].t_leave - leave) <= self.th.ride_sync
+                ),
+                None,
+            )
+            if later is None:
+                return  # it stayed: _move reports it
+            tr = later[0]
+            rel = np.subtract(tr.source.xyz, bottom.source.xyz)
+            unseen = Rest(
+                part,
+                arrive,
+                arrive,
+                tuple(float(v) for v in np.add(bottom.target.xyz, rel)),  # type: ignore[arg-type]
+                0,
+                dst,
+                bottom.target.offset,
+            )
+            group.append(Transit(part, tr.source, unseen))
+            later[:] = [Transit(part, unseen, tr.target)]
+            moving.add(part)
+            self.notes.append(
+                f"{part} rode along on the stack moved {src.label} -> {dst.label} at "
+                f"t={leave:.2f} (not seen at {dst.label}; inferred)"
+            )
 
     def _stack_order(self, group: list[Transit], stack: list[str]) -> list[Transit]:
         index = {p: i for i, p in enumerate(stack)}
@@ -692,8 +743,8 @@ def segment(
     groups = _split_reversed(_group_transits(transits))
     groups.sort(key=lambda g: (max(tr.t_arrive for tr in g), min(tr.t_leave for tr in g)))
     steps = []
-    for g in groups:
-        inferred = replay.apply(g)
+    for i, g in enumerate(groups):
+        inferred = replay.apply(g, groups[i + 1 :])
         if inferred is not None:
             steps.append(inferred)
     if not steps:

@@ -132,3 +132,16 @@ def test_far_off_centre_is_low_confidence_and_flagged(demos, layout):
     assert len(flagged) == 2 and "to: G1" in flagged[0]  # O1 and O2 placed at G1
     learned = demonstration_from_yaml(text)
     assert [s.as_dict() for s in learned.steps] == [s.as_dict() for s in demo.steps]
+
+
+def test_a_part_riding_on_a_moved_stack_unseen_at_the_target(layout):
+    """Found by hypothesis at the limits: O1-2 stands on O4-1, the stack is moved G2 -> G6 and
+    O1-2 then moved on to G7 before the tracker saw it at G6. It must have ridden along: the
+    steps are right, the two involved are flagged low confidence and the inference is noted."""
+    seed = 519343
+    demo = random_recordable_demonstration(random.Random(seed), 11, layout)
+    recording, _ = record(demo, layout, LIMIT, seed)
+    seg = segment(recording, layout)
+    assert _steps(seg) == [s.as_dict() for s in demo.steps]
+    assert [s.low_confidence for s in seg.steps][2:4] == [True, True]
+    assert any("rode along on the stack moved G2 -> G6" in n for n in seg.notes)
