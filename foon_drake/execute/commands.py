@@ -150,8 +150,9 @@ def _check_run_inputs(args: argparse.Namespace, goal: str | None, demos: list[st
         load_goal(goal)
         if args.weights:
             load_weight_table(args.weights)
-        load_and_merge(demos)
-    load_layout(getattr(args, "layout", None) or DEFAULT_LAYOUT)
+    layout = load_layout(getattr(args, "layout", None) or DEFAULT_LAYOUT)
+    if goal is not None:
+        load_and_merge(demos, layout=layout, report=None)  # reported when run learns them
     load_config(args.config)
     from foon_drake.drakelog import route_drake_logging
 

@@ -374,11 +374,11 @@ def run_goal(
     out.mkdir(parents=True, exist_ok=True)
     goal = load_goal(goal_path)
     table = load_weight_table(weights) if weights else paper_weights()
-    foon = load_and_merge(demos)
+    cell = load_layout(layout) if layout else load_layout()
+    foon = load_and_merge(demos, layout=cell)  # recordings are segmented on this workcell
     first = retrieve(foon, goal.state, table, "exact")
     if first.plan is None:
         raise NoPlanError(first.reason or f"no plan for {goal.task}")
-    cell = load_layout(layout) if layout else load_layout()
     res = plan_executable(
         foon, goal.state, table, cell, task=goal.task, workers=_workers(), progress=progress
     )
