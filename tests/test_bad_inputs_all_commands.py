@@ -115,6 +115,28 @@ def o(name: str) -> str:
 CASES = [
     # 1. output paths: refused before any work, left as they were
     Case("learn -o FIFO", 1, ["learn", DEMO1, "-o", o("f.json")], {"f.json": FIFO}, "is a FIFO"),
+    Case("record -o FIFO", 1, ["record", DEMO1, "-o", o("f.csv")], {"f.csv": FIFO}, "is a FIFO"),
+    Case(
+        "record duplicate key",
+        3,
+        ["record", o("d.yaml"), "-o", o("r.csv")],
+        {"d.yaml": GOOD_DEMO.replace("task: stacking", "task: stacking\ntask: again")},
+        "task",
+    ),
+    Case(
+        "segment bad bytes",
+        2,
+        ["segment", o("r.csv"), "-o", o("d.yaml")],
+        {"r.csv": b"t,part,x,y,z,qw,qx,qy,qz\n\xff\n"},
+        "cannot read",
+    ),
+    Case(
+        "segment unknown part",
+        4,
+        ["segment", o("r.csv"), "-o", o("d.yaml")],
+        {"r.csv": "t,part,x,y,z,qw,qx,qy,qz\n0,O9-1,0,0,0,1,0,0,0\n"},
+        "unknown part type 'O9'",
+    ),
     Case(
         "learn -o symlink to FIFO",
         1,

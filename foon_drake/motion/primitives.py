@@ -186,7 +186,7 @@ def transfer_candidates(
         for src in _sources(step, state):
             name = f"{arm.word} arm, {src.where}"
             try:
-                cands += _transfers_from(step, state, layout, ik, taught, arm, src, name)
+                cands += _transfers_from(step, state, layout, ik, taught, arm, src, name, bad)
             except Unreachable as exc:
                 bad.append(Infeasible(name, (arm,), Failure(FailureKind.UNREACHABLE, str(exc))))
     cands.sort(key=lambda c: c.lower_bound)
@@ -202,8 +202,10 @@ def _transfers_from(
     arm: Arm,
     src: _Source,
     name0: str,
+    bad: list[Infeasible],
 ) -> list[Candidate]:
-    """Every candidate of one arm from one source: grasp yaws x placement yaws x vias."""
+    """Every candidate of one arm from one source: grasp yaws x placement yaws x vias
+    (a taught Cartesian path without IK for some pick is added to ``bad``)."""
     parts = list(step.parts)
     grasped, riders = parts[0], parts[1:]
     q0 = state.q
@@ -253,22 +255,50 @@ def _transfers_from(
     carry = len(parts) > 1
     lim = arm_motion_limits(arm)
     vias = [None] + [
-        t for t in taught if t.arm == arm and t.applies(step.action, grasped, step.target)
+        t
+        for t in taught
+        if (t.cartesian or t.arm == arm) and t.applies(step.action, grasped, step.target)
     ]
     out = []
     for gp, qa, qg in picks:
+        yaw_a = round(math.degrees(gp.relative_yaw))
+        via_qs = {}  # taught via -> the arm's configurations at its points, for this grasp
+        for via in vias[1:]:
+            if not via.cartesian:
+                qv = qa.copy()
+                qv[lim.indices] = via.q
+                via_qs[via.name] = [qv]
+                continue
+            path = _taught_path_configurations(
+                layout, ik, w_held, arm, gp, qa, grasped, riders, via
+            )
+            if path is None:
+                bad.append(
+                    Infeasible(
+                        f"{name0}, yaw {yaw_a}, via {via.name}",
+                        (arm,),
+                        Failure(
+                            FailureKind.UNREACHABLE,
+                            f"unreachable: no collision-free IK along the taught path {via.name}",
+                        ),
+                    )
+                )
+                continue
+            via_qs[via.name] = path
         for gd, qb, qp in places:
             for via in vias:
+                if via is not None and via.name not in via_qs:
+                    continue
                 ops = OpBuilder(layout, finger_limits())
                 ops.pick(arm, qa, qg, w0, w_held, parts, src.picked_from, pick_touch)
                 if via is not None:
-                    qv = qa.copy()
-                    qv[lim.indices] = via.q
-                    ops.free(arm, qv, w_held, f"via {via.name}", carry=carry)
+                    qs = via_qs[via.name]
+                    for k, qv in enumerate(qs):
+                        label = f"via {via.name}" + (f" {k + 1}/{len(qs)}" if len(qs) > 1 else "")
+                        ops.free(arm, qv, w_held, label, carry=carry)
                 ops.free(arm, qb, w_held, "transfer", carry=carry)
                 ops.place(arm, qb, qp, w_held, w_after, step.target, dst_level, place_touch)
                 ops.free(arm, q0.copy(), w_after, "return")
-                yaw_a = round(math.degrees(gp.relative_yaw))
                 yaw_b = round(math.degrees(gd.relative_yaw))
                 name = f"{name0}, yaw {yaw_a}/{yaw_b}" + (f", via {via.name}" if via else "")
                 out.append(
@@ -283,6 +313,32 @@ def _transfers_from(
                         slot=src.slot,
                     )
                 )
+    return out
+
+
+def _taught_path_configurations(
+    layout: Workcell,
+    ik: IkSolver,
+    world: WorldSpec,
+    arm: Arm,
+    grasp,
+    q_start: np.ndarray,
+    grasped: str,
+    riders: Sequence[str],
+    via: TaughtVia,
+) -> list[np.ndarray] | None:
+    """Joint configurations that carry the grasped part's centre through ``via.points``,
+    the gripper top-down at the grasp's yaw (None if a point has no collision-free IK)."""
+    h = layout.part_type(grasped).size[2]
+    below_centre = h / 2 - grasp_depth(layout, grasped, riders)  # TCP above the centre
+    rotation = tcp_rotation_top_down(grasp.yaw)
+    out, q = [], q_start
+    for point in via.points:
+        x = RigidTransform(rotation, np.add(point, (0.0, 0.0, below_centre)))
+        q = ik.solve(world, arm, x, q)
+        if q is None:
+            return None
+        out.append(q)
     return out
 
 

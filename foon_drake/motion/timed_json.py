@@ -240,6 +240,14 @@ def _segments_json(step: StepResult) -> list[dict[str, Any]]:
     return out
 
 
+def _taught_name(chosen) -> str | None:
+    """The taught via-points the chosen candidate passes through (None: a direct transfer)."""
+    if chosen is None:
+        return None
+    labels = [g.label for g in chosen.segments if g.label.startswith("via ")]
+    return labels[0].removeprefix("via ").split(" ")[0] if labels else None
+
+
 def _step_json(step: StepResult) -> dict[str, Any]:
     s = step.step
     ch = step.chosen
@@ -253,6 +261,7 @@ def _step_json(step: StepResult) -> dict[str, Any]:
             "failure": None if step.failure is None else step.failure.kind.value,
             "arm": step.arm_label,
             "candidate": ch.name if ch else None,
+            "taught": _taught_name(ch),
             "start_time": round(step.start_time, 4),
             "duration": round(step.duration, 4),
             "planning_seconds": round(step.planning_seconds, 3),

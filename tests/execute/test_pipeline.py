@@ -163,6 +163,7 @@ def test_report_markdown_lists_outcome_and_links(tmp_path):
         speed=0.85,
         grasps=[],
         tracking=[],
+        carried=[],
     )
     files = SimpleNamespace(
         html=tmp_path / "stacking.html",
