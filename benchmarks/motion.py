@@ -73,9 +73,10 @@ def run(workers_list: list[int]) -> str:
         for s in timed.steps:
             plan_times.append(s.planning_seconds)
             if not s.ok:
-                rows.append(f"| {task} | {s.label()} | failed: {s.reason} | | | | |")
+                rows.append(f"| {task} | {s.label()} | failed: {s.reason} | | | | | | |")
                 continue
             segs = s.chosen.segments
+            search = s.search()
             toppra_times += [g.toppra_seconds for g in segs if g.kind != "grip"]
             lb = sum(g.lower_bound for g in segs)
             trap = sum(g.trapezoid for g in segs)
@@ -86,7 +87,10 @@ def run(workers_list: list[int]) -> str:
                 f"| {task} | {s.step.index + 1}: {s.step.action} {','.join(s.step.parts)} "
                 f"{s.step.source}->{s.step.target} ({s.chosen.name}) | {s.duration:.3f} | "
                 f"{lb:.3f} ({s.duration / lb:.3f}x) | {ours_free:.3f} vs {opt_free:.3f} | "
-                f"{trap:.3f} ({s.duration / trap:.3f}x) | {s.planning_seconds:.2f} |"
+                f"{trap:.3f} ({s.duration / trap:.3f}x) | "
+                f"{s.chosen.checks.max_tcp_speed_m_s:.3f} / "
+                f"{s.chosen.checks.max_tcp_acceleration_m_s2:.2f} | "
+                f"{search['planned']} of {search['candidates']} | {s.planning_seconds:.2f} |"
             )
     pt = np.array(plan_times)
     tt = np.array(toppra_times) * 1000
@@ -104,8 +108,9 @@ def run(workers_list: list[int]) -> str:
         " trapezoid per segment (the same waypoints).",
         "",
         "| task | motion node (chosen candidate) | duration s | bang-bang bound s |"
-        " free segments: TOPPRA vs optimiser s | line + trapezoid s | planning s |",
-        "|---|---|---|---|---|---|---|",
+        " free segments: TOPPRA vs optimiser s | line + trapezoid s |"
+        " max TCP m/s / m/s^2 | candidates planned | planning s |",
+        "|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
         f"Planning time per motion node (table above, {workers} worker(s)): median "
