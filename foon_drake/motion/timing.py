@@ -230,6 +230,24 @@ class CartesianLimit:
             discretization_scheme=toppra.constraint.DiscretizationType.Collocation,
         )
 
+    def satisfied(self, geo, grid: np.ndarray, sd: np.ndarray, margin: float) -> bool:
+        """Whether a timing (s-dot at the grid points, constant s-ddot between them) keeps
+        every point within the limits at every grid point, on both sides of it - the polytope
+        too: |a| <= r a_max implies n_k . a <= r a_max."""
+        sd = np.maximum(sd, 0.0)
+        sdd = np.diff(sd**2) / (2.0 * np.diff(grid))
+        q, qs, qss = geo(grid), geo(grid, 1), geo(grid, 2)
+        v_cap = margin * self.max_speed
+        a_cap = margin * self.max_acceleration * BALL_SCALE
+        for i in range(len(grid)):
+            for acc in {sdd[max(i - 1, 0)], sdd[min(i, len(sdd) - 1)]}:
+                k = self.kinematics(q[i], qs[i] * sd[i], qs[i] * acc + qss[i] * sd[i] ** 2)
+                if np.max(np.linalg.norm(k[:, 0], axis=1)) > v_cap:
+                    return False
+                if np.max(np.linalg.norm(k[:, 1], axis=1)) > a_cap:
+                    return False
+        return True
+
     def ratios(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> tuple[float, float]:
         """The largest point speed and acceleration (m/s, m/s^2) at one sample."""
         k = self.kinematics(q, v, a)
@@ -289,9 +307,26 @@ def parameterize(
     geo = DrakePath(path)
     if tcp_limit is not None:
         constraints.append(tcp_limit.constraint(geo.dof))
-    if cartesian is not None:
-        constraints.append(cartesian.constraint(geo.dof, m))
-    grid = gridpoints if gridpoints is not None else gridpoints_for(path, config.gridpoints)
+    grid = np.asarray(
+        gridpoints if gridpoints is not None else gridpoints_for(path, config.gridpoints), float
+    )
+    sd = _solve(constraints, geo, grid)
+    # The Cartesian constraint is costly (Python Jacobians at every grid point): solve without
+    # it first; where that optimum already satisfies it at every grid point (TOPPRA imposes
+    # constraints only there), it is also the optimum with it.  Else solve with it.
+    if cartesian is not None and not (
+        isinstance(sd, np.ndarray) and cartesian.satisfied(geo, grid, sd, m)
+    ):
+        sd = _solve([*constraints, cartesian.constraint(geo.dof, m)], geo, grid)
+    if isinstance(sd, Failure):
+        return sd
+    scaling = _time_scaling(grid, sd)
+    traj = PathParameterizedTrajectory(path, scaling)
+    return Timing(traj, traj.end_time() - traj.start_time(), time.perf_counter() - start, len(grid))
+
+
+def _solve(constraints: list, geo: DrakePath, grid: np.ndarray) -> np.ndarray | Failure:
+    """TOPPRA's s-dot at the grid points, rest to rest (or a TIMING failure)."""
     try:
         algo = toppra.algorithm.TOPPRA(constraints, geo, gridpoints=grid)
         _sdd, sd, _v = algo.compute_parameterization(0.0, 0.0)
@@ -300,9 +335,7 @@ def parameterize(
     if sd is None or not np.all(np.isfinite(sd)):
         code = algo.problem_data.return_code
         return Failure(FailureKind.TIMING, f"TOPPRA failed ({getattr(code, 'name', code)})")
-    scaling = _time_scaling(np.asarray(grid, float), np.asarray(sd, float))
-    traj = PathParameterizedTrajectory(path, scaling)
-    return Timing(traj, traj.end_time() - traj.start_time(), time.perf_counter() - start, len(grid))
+    return np.asarray(sd, float)
 
 
 def drake_toppra_duration(
