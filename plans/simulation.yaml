@@ -1,5 +1,5 @@
 # Physics simulation of a timed plan (foon_drake/execute/).  Settings measured to grasp and
-# stack blocks by friction (design/drake-notes.md, "Grasping and stacking blocks by friction").
+# stack blocks by friction (docs/execution.md).
 # SI units.
 plant:
   time_step: 0.002                    # s; 1-2 ms work for hydroelastic grasps

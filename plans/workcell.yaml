@@ -32,7 +32,7 @@ grid:
   line_colour: [0.15, 0.15, 0.15, 1.0]
   numbering: "row 1 (G1-G3) nearest the robot; G1 on the robot's right"
 
-# Blocks: 25 mm cubes, 50 g each (as in the contact experiments of design/drake-notes.md).  The
+# Blocks: 25 mm cubes, 50 g each (the contact settings of docs/execution.md).  The
 # jaw opens 39 mm at home (7 mm each side).  25 mm lets the 40 mm fingers reach under a part
 # standing on the grasped one, so a component (e.g. O2 on O1) can be moved as the paper's robot
 # did; with 36 mm cubes it cannot (plans/workcell_36mm.yaml).  ``pips`` dots on the top face

@@ -178,6 +178,11 @@ def cmd_run(args: argparse.Namespace) -> int:
             progress=not args.no_progress,
         )
         names = sorted(p.name for p in stage.iterdir())
+    return _outcome(out, names, report)
+
+
+def _outcome(out: Path, names: list[str], report) -> int:
+    """Say what was written; exit 0 only when every task's goal was reached."""
     _written(out, names)
     if not report.goal_reached:
         sys.stderr.write(f"foon-drake: goal not reached: {report.reason}\n")
@@ -199,8 +204,4 @@ def cmd_demo(args: argparse.Namespace) -> int:
             progress=not args.no_progress,
         )
         names = sorted(p.name for p in stage.iterdir())
-    _written(out, names)
-    if not report.goal_reached:
-        sys.stderr.write(f"foon-drake: goal not reached: {report.reason}\n")
-        return EXIT_FAILED
-    return EXIT_OK
+    return _outcome(out, names, report)

@@ -9,8 +9,8 @@ that subset with ``not an assembly FOON: object 'mixing bowl' has no grid locati
 ``... holds 'flour', not a part O1-O5``, ``... is at [bowl], not at a grid location``,
 ``... unknown motion 'attach'``), naming the file and line.
 
-This lets FOONs travel between this project and the FOON authors' tools (see
-../shared/design/foon-text-format.md). What this writer produces for one unit::
+This lets FOONs travel between this project and the FOON authors' tools (README,
+"Commands", says which subset is read). What this writer produces for one unit::
 
     # observed	stacking_2	4	G5:O1,O2	G5:O1,O2,O3
     O5	O2O1	0

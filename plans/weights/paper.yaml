@@ -1,5 +1,5 @@
 # The weight table that reproduces the paper's Tables I-III (section II.B; values from
-# ../shared/design/foon-semantics.md, checked against every table).
+# the README's tables, checked against every table by tests/foon/test_paper_experiment.py).
 # W_SR: success rate, W_e: efficiency; W_FU = W_SR x W_e (eq. 1).
 description: paper (Chen et al.), section II.B, fitted to Tables I-III
 defaults:
