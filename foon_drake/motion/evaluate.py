@@ -341,6 +341,16 @@ def run_in_worker(cand: Candidate, bound: float) -> CandidateResult:
     return _PLANNER.run(cand, bound)
 
 
+def candidates_in_worker(step, state, taught, arms) -> tuple[list, list]:
+    """One arm's transfer candidates (IK) built in a worker while the main process builds
+    the other arm's: the same candidates as building both in one process."""
+    from foon_drake.motion.primitives import IkSolver, transfer_candidates
+
+    assert _PLANNER is not None
+    ik = IkSolver(_PLANNER.layout, _PLANNER.cache, _PLANNER.config)
+    return transfer_candidates(step, state, _PLANNER.layout, ik, _PLANNER.config, taught, arms=arms)
+
+
 def _pruned_by_bound(c: Candidate, best: float) -> CandidateResult:
     return CandidateResult(
         c.name,

@@ -18,23 +18,30 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from foon_drake.errors import InputError
-from foon_drake.foon.model import AssemblyState
+from foon_drake.foon.model import Action, AssemblyState
 from foon_drake.motion.config import MotionConfig, load_config
 from foon_drake.motion.evaluate import (
     CandidatePlanner,
     CandidateResult,
+    candidates_in_worker,
     evaluate_candidates,
     init_worker,
     warm_up,
 )
 from foon_drake.motion.failure import Failure, FailureKind, explain
-from foon_drake.motion.primitives import Candidate, IkSolver, arms_label, step_candidates
+from foon_drake.motion.primitives import (
+    Candidate,
+    IkSolver,
+    arms_label,
+    step_candidates,
+    transfer_candidates,
+)
 from foon_drake.motion.situation import SceneCache, WorldState
 from foon_drake.motion.steps import MotionStep, advance, why_not_startable
 from foon_drake.motion.taught import TaughtVia, load_taught
 from foon_drake.motion.timed_json import GraspEvent
 from foon_drake.workcell.layout import Workcell
-from foon_drake.workcell.model import ARMS, arm_joint_names
+from foon_drake.workcell.model import ARMS, Arm, arm_joint_names
 
 
 @dataclass
@@ -177,7 +184,7 @@ def plan_motions(
         outer = _progress(len(steps), "motion steps", progress)
         for step in steps:
             t0 = time.perf_counter()
-            cands, bad = step_candidates(step, state, layout, ik, config, taught)
+            cands, bad = _candidates(step, state, layout, ik, config, taught, pool)
             bar = _progress(len(cands), f"step {step.index + 1} candidates", progress)
             evaluated = evaluate_candidates(cands, planner, pool, workers, bar)
             bar.close()
@@ -217,6 +224,20 @@ def plan_motions(
         initial_stock=initial_stock,
         goal=goal,
     )
+
+
+def _candidates(step, state, layout, ik, config, taught, pool):
+    """A step's candidates; with a worker pool the left arm's IK runs in a worker while the
+    main process solves the right arm's (the same list, in the same order: each arm's
+    candidates sorted by lower bound, the right arm's first among equal bounds)."""
+    if pool is None or step.action is Action.SWITCH:
+        return step_candidates(step, state, layout, ik, config, taught)
+    left = pool.submit(candidates_in_worker, step, state, taught, (Arm.LEFT,))
+    right, bad_right = transfer_candidates(
+        step, state, layout, ik, config, taught, arms=(Arm.RIGHT,)
+    )
+    left_cands, bad_left = left.result()
+    return sorted(right + left_cands, key=lambda c: c.lower_bound), bad_right + bad_left
 
 
 def grasp_events(
