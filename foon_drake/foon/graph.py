@@ -10,25 +10,45 @@ The networkx view (:attr:`Foon.graph`) is bipartite between motion nodes and sta
 in the paper: object-state and assembly-state nodes point into motion nodes (inputs) and
 motion nodes point to them (outputs). There is one motion node per functional unit, because
 the paper lets motion nodes with equal attributes appear in several places.
+
+A FOON read from a file may hold a unit's observations undecoded (a zero-argument callable
+that returns them, see :mod:`foon_drake.foon.jsonformat`): they are decoded on first use, so
+loading a large FOON to retrieve a plan does not build every observation of every unit.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from functools import cached_property
 
 import networkx as nx
 
+from foon_drake.foon.gcpause import paused_gc
 from foon_drake.foon.model import AssemblyState, FunctionalUnit, ObjectState, Observation
+
+Observations = frozenset[Observation]
+# What a FOON stores per unit: its observations, or a decoder returning them (lazy loading).
+Stored = Observations | Callable[[], Observations]
+
+
+def _decoded(stored: Stored) -> Observations:
+    return stored if isinstance(stored, frozenset) else stored()
 
 
 class Foon:
     """An immutable FOON value. Build one with :func:`merge` or :meth:`from_units`."""
 
     def __init__(self, units: Mapping[FunctionalUnit, Iterable[Observation]] | None = None):
-        self._units: dict[FunctionalUnit, frozenset[Observation]] = {
+        self._units: dict[FunctionalUnit, Stored] = {
             unit: frozenset(obs) for unit, obs in (units or {}).items()
         }
+
+    @classmethod
+    def _stored(cls, units: dict[FunctionalUnit, Stored]) -> Foon:
+        """A FOON over ``units`` as given (taken over, not copied): observations or decoders."""
+        foon = cls.__new__(cls)
+        foon._units = units
+        return foon
 
     @classmethod
     def from_units(
@@ -43,15 +63,28 @@ class Foon:
         """Units in insertion order (first demonstration first)."""
         return tuple(self._units)
 
-    def observations(self, unit: FunctionalUnit) -> frozenset[Observation]:
-        return self._units[unit]
+    def observations(self, unit: FunctionalUnit) -> Observations:
+        stored = self._units[unit]
+        if not isinstance(stored, frozenset):
+            stored = self._units[unit] = stored()
+        return stored
 
     def sources(self, unit: FunctionalUnit) -> list[str]:
         """``demo#step`` strings, sorted: the unit's provenance in one line."""
-        return sorted({f"{o.demo}#{o.step}" for o in self._units[unit]})
+        return sorted({f"{o.demo}#{o.step}" for o in self.observations(unit)})
 
-    def items(self):
-        return self._units.items()
+    def items(self) -> Iterator[tuple[FunctionalUnit, Observations]]:
+        """``(unit, observations)`` in unit order."""
+        self._decode_all()
+        return iter(self._units.items())  # type: ignore[arg-type]
+
+    def _decode_all(self) -> None:
+        units = self._units
+        if not all(isinstance(stored, frozenset) for stored in units.values()):
+            with paused_gc():
+                for unit, stored in units.items():
+                    if not isinstance(stored, frozenset):
+                        units[unit] = stored()
 
     def __len__(self) -> int:
         return len(self._units)
@@ -63,10 +96,12 @@ class Foon:
         return unit in self._units
 
     def __eq__(self, other: object) -> bool:
-        return isinstance(other, Foon) and self._units == other._units
+        if not isinstance(other, Foon) or self._units.keys() != other._units.keys():
+            return False
+        return all(self.observations(u) == other.observations(u) for u in self._units)
 
     def __hash__(self) -> int:
-        return hash(frozenset(self._units.items()))
+        return hash(frozenset(self.items()))
 
     def __repr__(self) -> str:
         c = self.counts()
@@ -82,9 +117,7 @@ class Foon:
 
     @cached_property
     def assembly_states(self) -> frozenset[AssemblyState]:
-        return frozenset(
-            s for obs in self._units.values() for o in obs for s in (o.before, o.after)
-        )
+        return frozenset(s for _, obs in self.items() for o in obs for s in (o.before, o.after))
 
     @cached_property
     def producers(self) -> dict[ObjectState, tuple[FunctionalUnit, ...]]:
@@ -118,7 +151,7 @@ class Foon:
         """The bipartite networkx graph (node ids: ``("O", state)``, ``("A", state)``,
         ``("M", index)``); node attribute ``kind`` is ``object``/``assembly``/``motion``."""
         g = nx.DiGraph()
-        for index, (unit, obs) in enumerate(self._units.items()):
+        for index, (unit, obs) in enumerate(self.items()):
             m = ("M", index)
             g.add_node(m, kind="motion", unit=unit, label=unit.motion.label)
             for node in unit.inputs:
@@ -142,10 +175,21 @@ def merge(*foons: Foon) -> Foon:
     """Algorithm 1: the union of the units; observations of equal units are pooled.
 
     O(total units) with hashing; the result does not depend on the order of the arguments
-    (as a value: ``==``), and ``merge(f, f) == f``.
+    (as a value: ``==``), and ``merge(f, f) == f``. A unit found in one input only keeps its
+    stored observations as they are (still undecoded, if they were).
     """
-    pooled: dict[FunctionalUnit, set[Observation]] = {}
-    for foon in foons:
-        for unit, obs in foon.items():
-            pooled.setdefault(unit, set()).update(obs)
-    return Foon(pooled)
+    with paused_gc():
+        pooled: dict[FunctionalUnit, Stored] = {}
+        more: dict[FunctionalUnit, list[Stored]] = {}
+        for foon in foons:
+            for unit, stored in foon._units.items():
+                if unit in pooled:
+                    more.setdefault(unit, []).append(stored)
+                else:
+                    pooled[unit] = stored
+        for unit, others in more.items():
+            union = set(_decoded(pooled[unit]))
+            for stored in others:
+                union.update(_decoded(stored))
+            pooled[unit] = frozenset(union)
+    return Foon._stored(pooled)

@@ -1,25 +1,41 @@
 """This project's own FOON file format: JSON, lossless and versioned.
 
-::
+Version 2 (written): one unit per line, each observation ``[demo, step, before, after]`` with
+the grids as labels::
 
-    {"format": "foon-drake", "version": 1,
-     "units": [{"motion": {"action": "pick_place", "parts": ["O1"], "from": "stock",
-                           "to": "G1", "onto": []},
-                "inputs": ["O1@stock"], "outputs": ["O1@G1"],
-                "observations": [{"demo": "stacking_1", "step": 1,
-                                  "before": {}, "after": {"G1": ["O1"]}}]}, ...]}
+    {"format": "foon-drake", "version": 2,
+     "counts": {"object_state_nodes": 2, ...},
+     "units": [
+    {"motion": {"action": "pick_place", "parts": ["O1"], "from": "stock", "to": "G1",
+     "onto": [], "kind": "single-arm-single-part"}, "inputs": ["O1@stock"], "outputs": ["O1@G1"],
+     "observations": [["stacking_1", 1, "", "G1:O1"]]}
+    ]}
 
-Object states are written as their labels (``O1,O2@G5``: component bottom to top, location).
+Object states are written as their labels (``O1,O2@G5``: component bottom to top, location);
+a grid as its occupied cells in cell order, ``G1:O1 G5:O1,O2`` (``""``: the empty grid).
 Units keep their order; observations are sorted, so equal FOONs give equal files.
+
+Version 1 (observations as objects, grids as mappings ``{"G1": ["O1"]}``, indented) is still
+read. The version changes whenever a file could not be read by the previous reader.
+
+Reading checks what a corrupt or hand-edited file can get wrong and reports the first problem
+as an :class:`~foon_drake.errors.InputError` naming the unit: every unit must be well-formed
+and a consistent manipulation (checked on loading), every observation well-formed (version 2:
+checked when the unit's observations are first used, e.g. by ``learn`` or ``convert`` -
+retrieval does not need them, and checking a large FOON's hundreds of thousands of grids
+would take longer than loading its units; see :mod:`foon_drake.foon.graph`).
 """
 
 from __future__ import annotations
 
 import json
+import re
+from functools import partial
 from typing import Any
 
 from foon_drake.errors import InputError
-from foon_drake.foon.graph import Foon
+from foon_drake.foon.gcpause import paused_gc
+from foon_drake.foon.graph import Foon, Observations, Stored, merge
 from foon_drake.foon.model import (
     CELLS,
     LOCATIONS,
@@ -31,14 +47,34 @@ from foon_drake.foon.model import (
     ObjectState,
     Observation,
 )
-from foon_drake.foon.world import rebuild_unit
+from foon_drake.foon.world import is_consistent
 
 FORMAT_NAME = "foon-drake"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+READ_VERSIONS = (1, 2)
+
+_ACTIONS = {a.value: a for a in Action}
+_PARTS = frozenset(PARTS)
+_LOCATIONS = frozenset(LOCATIONS)
+_PART = "(?:" + "|".join(re.escape(p) for p in PARTS) + ")"
+# Occupied cells in cell order, each once, separated by one space; "" is the empty grid.
+_GRID_LABEL = re.compile(
+    "".join(rf"(?:{re.escape(c)}:{_PART}(?:,{_PART})*(?: (?=\S)|\Z))?" for c in CELLS) + r"\Z"
+)
 
 
-def _grid_json(state: AssemblyState) -> dict[str, list[str]]:
-    return {cell: list(comp) for cell, comp in state.cells}
+def grid_label(state: AssemblyState) -> str:
+    """A grid as written in version 2: ``G1:O1 G5:O1,O2``."""
+    return " ".join(f"{cell}:{','.join(comp)}" for cell, comp in state.cells)
+
+
+def _grid_from_label(label: str) -> AssemblyState:
+    """Inverse of :func:`grid_label` for a label that matched ``_GRID_LABEL``."""
+    cells = []
+    for item in label.split():
+        cell, _, comp = item.partition(":")
+        cells.append((cell, tuple(comp.split(","))))
+    return AssemblyState(tuple(cells))
 
 
 def unit_to_json(unit: FunctionalUnit) -> dict[str, Any]:
@@ -57,112 +93,179 @@ def unit_to_json(unit: FunctionalUnit) -> dict[str, Any]:
     }
 
 
+def _unit_entry(unit: FunctionalUnit, observations: Observations) -> dict[str, Any]:
+    entry = unit_to_json(unit)
+    entry["observations"] = [
+        [o.demo, o.step, grid_label(o.before), grid_label(o.after)] for o in sorted(observations)
+    ]
+    return entry
+
+
 def foon_to_json(foon: Foon) -> dict[str, Any]:
-    units = []
-    for unit, observations in foon.items():
-        entry = unit_to_json(unit)
-        entry["observations"] = [
-            {
-                "demo": o.demo,
-                "step": o.step,
-                "before": _grid_json(o.before),
-                "after": _grid_json(o.after),
-            }
-            for o in sorted(observations)
-        ]
-        units.append(entry)
+    """The file's content as one JSON value (version 2)."""
     return {
         "format": FORMAT_NAME,
         "version": FORMAT_VERSION,
         "counts": foon.counts(),
-        "units": units,
+        "units": [_unit_entry(unit, obs) for unit, obs in foon.items()],
     }
 
 
 def dumps(foon: Foon) -> str:
-    return json.dumps(foon_to_json(foon), indent=1) + "\n"
+    """Version 2 text: a short header, then one compact line per unit."""
+    head = json.dumps(
+        {"format": FORMAT_NAME, "version": FORMAT_VERSION, "counts": foon.counts()}, indent=1
+    )
+    lines = [json.dumps(_unit_entry(unit, obs)) for unit, obs in foon.items()]
+    body = ",\n".join(lines)
+    return (
+        f'{head[:-2]},\n "units": [\n{body}\n]}}\n' if lines else f'{head[:-2]},\n "units": []}}\n'
+    )
 
 
 class _Reader:
+    """One file's reader; object states, motions' parts and grids are interned while reading."""
+
     def __init__(self, source: str):
         self.source = source
+        self.nodes: dict[str, ObjectState] = {}
+        self.grids: dict[str, AssemblyState] = {}
+        self.grid_labels: set[str] = set()
 
     def fail(self, message: str, where: str | None = None) -> InputError:
         return InputError(message, self.source, where)
 
     def parts(self, value: Any, where: str) -> tuple[str, ...]:
-        if not isinstance(value, list) or not all(p in PARTS for p in value):
+        if type(value) is not list or not _PARTS.issuperset(value):
             raise self.fail(f"expected a list of parts O1-O5, got {value!r}", where)
         return tuple(value)
 
     def node(self, text: Any, where: str) -> ObjectState:
-        try:
-            return ObjectState.parse(text)
-        except (ValueError, AttributeError, TypeError):
-            raise self.fail(f"bad object state {text!r}", where) from None
+        node = self.nodes.get(text) if type(text) is str else None
+        if node is None:
+            try:
+                node = self.nodes[text] = ObjectState.parse(text)
+            except (ValueError, AttributeError, TypeError):
+                raise self.fail(f"bad object state {text!r}", where) from None
+        return node
 
-    def grid(self, value: Any, where: str) -> AssemblyState:
-        if not isinstance(value, dict) or any(c not in CELLS for c in value):
+    def motion(self, m: Any, where: str) -> Motion:
+        if type(m) is not dict:
+            raise self.fail(f"a motion must be an object, got {m!r}", where)
+        action = _ACTIONS.get(m["action"]) if type(m["action"]) is str else None
+        if action is None:
+            raise self.fail(f"bad value ({m['action']!r} is not a valid Action)", where)
+        source, target = m["from"], m["to"]
+        if source not in _LOCATIONS or target not in _LOCATIONS:
+            raise self.fail(f"unknown location in motion {m!r}", where)
+        return Motion(
+            action,
+            self.parts(m["parts"], where),
+            source,
+            target,
+            self.parts(m.get("onto", []), where),
+        )
+
+    def unit(self, entry: Any, where: str) -> FunctionalUnit:
+        if type(entry) is not dict:
+            raise self.fail("a unit must be an object", where)
+        motion = self.motion(entry["motion"], where)
+        inputs, outputs = entry["inputs"], entry["outputs"]
+        if type(inputs) is not list or type(outputs) is not list:
+            raise self.fail("inputs and outputs must be lists of object states", where)
+        unit = FunctionalUnit(
+            frozenset([self.node(t, where) for t in inputs]),
+            motion,
+            frozenset([self.node(t, where) for t in outputs]),
+        )
+        if not is_consistent(unit):
+            raise self.fail(f"unit {unit.label!r} is not a consistent manipulation", where)
+        return unit
+
+    # version 1: observations as objects with grids as mappings ---------------------------
+    def grid_v1(self, value: Any, where: str) -> AssemblyState:
+        if type(value) is not dict or any(c not in CELLS for c in value):
             raise self.fail(f"bad assembly state {value!r}", where)
         return AssemblyState.from_mapping({c: self.parts(p, where) for c, p in value.items()})
 
-    def unit(self, entry: Any, where: str) -> tuple[FunctionalUnit, list[Observation]]:
-        if not isinstance(entry, dict):
-            raise self.fail("a unit must be an object", where)
-        try:
-            m = entry["motion"]
-            motion = Motion(
-                Action(m["action"]),
-                self.parts(m["parts"], where),
-                m["from"],
-                m["to"],
-                self.parts(m.get("onto", []), where),
+    def observations_v1(self, raw: Any, where: str) -> Observations:
+        if type(raw) is not list:
+            raise self.fail("observations must be a list", where)
+        return frozenset(
+            Observation(
+                str(o["demo"]),
+                int(o["step"]),
+                self.grid_v1(o["before"], where),
+                self.grid_v1(o["after"], where),
             )
-            if motion.source not in LOCATIONS or motion.target not in LOCATIONS:
-                raise self.fail(f"unknown location in motion {m!r}", where)
-            inputs = frozenset(self.node(t, where) for t in entry["inputs"])
-            outputs = frozenset(self.node(t, where) for t in entry["outputs"])
-            observations = [
-                Observation(
-                    str(o["demo"]),
-                    int(o["step"]),
-                    self.grid(o["before"], where),
-                    self.grid(o["after"], where),
-                )
-                for o in entry.get("observations", [])
-            ]
-        except KeyError as exc:
-            raise self.fail(f"missing key {exc.args[0]!r}", where) from None
-        except (ValueError, TypeError) as exc:
-            raise self.fail(f"bad value ({exc})", where) from None
-        unit = FunctionalUnit(inputs, motion, outputs)
-        _check_unit_consistent(unit, self.fail, where)
-        return unit, observations
+            for o in raw
+        )
 
-
-def _check_unit_consistent(unit: FunctionalUnit, fail, where: str) -> None:
-    """A unit read from a file must be a real manipulation: observing its motion on its own
-    inputs must give exactly this unit back."""
-    if rebuild_unit(unit) != unit:
-        raise fail(f"unit {unit.label!r} is not a consistent manipulation", where)
+    # version 2: [demo, step, before label, after label], checked and built on first use --
+    def observations_v2(self, raw: Any, where: str) -> Observations:
+        if type(raw) is not list:
+            raise self.fail("observations must be a list", where)
+        grids = self.grids
+        built = []
+        for o in raw:
+            if type(o) is not list or len(o) != 4:
+                raise self.fail(f"an observation is [demo, step, before, after], got {o!r}", where)
+            demo, step, before, after = o
+            if type(demo) is not str or type(step) is not int or step < 1:
+                raise self.fail(f"bad demonstration or step in observation {o!r}", where)
+            pair = []
+            for label in (before, after):
+                state = grids.get(label) if type(label) is str else None
+                if state is None:
+                    if type(label) is not str or not _GRID_LABEL.match(label):
+                        raise self.fail(f"bad assembly state {label!r}", where)
+                    state = grids[label] = _grid_from_label(label)
+                pair.append(state)
+            built.append(Observation(demo, step, *pair))
+        return frozenset(built)
 
 
 def loads(text: str, source: str = "<string>") -> Foon:
+    """Read a FOON file's text (version 1 or 2); ``source`` names it in errors."""
     reader = _Reader(source)
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise reader.fail(f"malformed JSON: {exc.msg}", f"line {exc.lineno}") from None
-    if not isinstance(data, dict) or data.get("format") != FORMAT_NAME:
-        raise reader.fail(f'not a {FORMAT_NAME} FOON file (missing "format": "{FORMAT_NAME}")')
-    version = data.get("version")
-    if version != FORMAT_VERSION:
-        raise reader.fail(f"unsupported format version {version!r} (this reads {FORMAT_VERSION})")
-    units = data.get("units")
-    if not isinstance(units, list):
-        raise reader.fail("missing key 'units'")
-    pooled: dict[FunctionalUnit, set[Observation]] = {}
-    for index, entry in enumerate(units, start=1):
-        unit, observations = reader.unit(entry, f"unit {index}")
-        pooled.setdefault(unit, set()).update(observations)
-    return Foon(pooled)
+    with paused_gc():
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise reader.fail(f"malformed JSON: {exc.msg}", f"line {exc.lineno}") from None
+        if not isinstance(data, dict) or data.get("format") != FORMAT_NAME:
+            raise reader.fail(f'not a {FORMAT_NAME} FOON file (missing "format": "{FORMAT_NAME}")')
+        version = data.get("version")
+        if version not in READ_VERSIONS or type(version) is not int:
+            raise reader.fail(
+                f"unsupported format version {version!r} "
+                f"(this reads {', '.join(map(str, READ_VERSIONS))})"
+            )
+        units = data.get("units")
+        if not isinstance(units, list):
+            raise reader.fail("missing key 'units'")
+        stored: dict[FunctionalUnit, Stored] = {}
+        repeated: dict[FunctionalUnit, list[Stored]] = {}
+        for index, entry in enumerate(units, start=1):
+            where = f"unit {index}"
+            try:
+                unit = reader.unit(entry, where)
+                raw = entry.get("observations", [])
+                if version == 1:
+                    observations: Stored = reader.observations_v1(raw, where)
+                else:
+                    observations = partial(reader.observations_v2, raw, where)
+            except KeyError as exc:
+                raise reader.fail(f"missing key {exc.args[0]!r}", where) from None
+            except (ValueError, TypeError) as exc:
+                raise reader.fail(f"bad value ({exc})", where) from None
+            if unit in stored:
+                repeated.setdefault(unit, []).append(observations)
+            else:
+                stored[unit] = observations
+        for unit, more in repeated.items():  # a unit listed twice (a hand-made file)
+            alone = (Foon._stored({unit: s}) for s in (stored[unit], *more))
+            stored[unit] = merge(*alone).observations(unit)
+        # Free the parse tree while the collector still sleeps: it need not look at it.
+        del data, units, entry
+    return Foon._stored(stored)

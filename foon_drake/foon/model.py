@@ -179,24 +179,44 @@ class FunctionalUnit:
     """Input nodes, one motion node, output nodes: the FOON's minimum learning unit.
 
     Two units are equal iff their input set, output set and motion are equal (Algorithm 1).
+    The hash is computed once (merging and indexing hash each unit many times); the sort key
+    is built on first use.
     """
 
     inputs: frozenset[ObjectState]
     motion: Motion
     outputs: frozenset[ObjectState]
-    _key: tuple = field(init=False, repr=False, compare=False, hash=False)
+    _hash: int = field(init=False, repr=False, compare=False)
+    _key: tuple | None = field(init=False, repr=False, compare=False, default=None)
 
     def __post_init__(self) -> None:
-        key = (self.motion, tuple(sorted(self.inputs)), tuple(sorted(self.outputs)))
-        object.__setattr__(self, "_key", key)
+        object.__setattr__(self, "_hash", hash((self.inputs, self.motion, self.outputs)))
+
+    def __hash__(self) -> int:
+        return self._hash
+
+    def __reduce__(self):
+        # Rebuild on unpickling: a hash of strings is only valid in the process that made it.
+        return (FunctionalUnit, (self.inputs, self.motion, self.outputs))
 
     @property
     def key(self) -> tuple:
-        """A total order on units (used for deterministic output and tie-breaking)."""
-        return self._key
+        """A total order on units (used for deterministic output and tie-breaking): motion,
+        then sorted inputs, then sorted outputs - the order of the fields, as plain tuples
+        of strings so that comparing two keys runs no Python code."""
+        key = self._key
+        if key is None:
+            m = self.motion
+            key = (
+                (m.action.value, m.parts, m.source, m.target, m.onto),
+                tuple(sorted((n.component, n.location) for n in self.inputs)),
+                tuple(sorted((n.component, n.location) for n in self.outputs)),
+            )
+            object.__setattr__(self, "_key", key)
+        return key
 
     def __lt__(self, other: FunctionalUnit) -> bool:
-        return self._key < other._key
+        return self.key < other.key
 
     @property
     def label(self) -> str:

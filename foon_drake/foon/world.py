@@ -143,3 +143,52 @@ def rebuild_unit(unit: FunctionalUnit) -> FunctionalUnit | None:
     except (StepImpossible, AssertionError):
         return None
     return rebuilt
+
+
+def is_consistent(unit: FunctionalUnit) -> bool:
+    """``rebuild_unit(unit) == unit``, without building a unit (loading checks every unit).
+
+    The same rules as :func:`observe_step`, on plain tuples; a property test checks that both
+    agree on consistent and on corrupted units.
+    """
+    m = unit.motion
+    grid: dict[str, Component] = {}
+    stock: list[Component] = []
+    for node in unit.inputs:
+        if node.location == STOCK:
+            stock.append(node.component)
+        elif node.location in grid or not node.component:
+            return False  # two inputs in one cell, or an empty one: no grid holds that
+        else:
+            grid[node.location] = node.component
+    source, target = m.source, m.target
+    if m.action is Action.PICK_PLACE:
+        if len(m.parts) != 1 or source != STOCK or stock != [m.parts] or set(grid) - {target}:
+            return False
+        under = grid.get(target, ())
+        expected = (m.parts, STOCK, target, under)
+        outputs = {(under + m.parts, target)}
+    elif m.action in (Action.MOVE, Action.MOVE_TOP):
+        stack = grid.get(source, ())
+        if source == target or not stack or stock or set(grid) - {source, target}:
+            return False
+        if m.action is Action.MOVE_TOP and len(stack) == 1:
+            return False  # observed as a move of the whole component
+        moved = stack if m.action is Action.MOVE else stack[-1:]
+        rest = stack[: len(stack) - len(moved)]
+        under = grid.get(target, ())
+        expected = (moved, source, target, under)
+        outputs = {(under + moved, target)}
+        if rest:
+            outputs.add((rest, source))
+    elif m.action is Action.SWITCH:
+        stack = grid.get(source, ())
+        if len(stack) < 2 or stock or len(grid) != 1:
+            return False
+        expected = (stack[-2:], source, source, stack[:-2])
+        outputs = {((*stack[:-2], stack[-1], stack[-2]), source)}
+    else:  # pragma: no cover - Action is a closed enum
+        return False
+    return (m.parts, m.source, m.target, m.onto) == expected and outputs == {
+        (n.component, n.location) for n in unit.outputs
+    }
