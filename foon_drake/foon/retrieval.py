@@ -72,28 +72,37 @@ class RetrievalResult:
 # -- relevance -------------------------------------------------------------------------------
 
 
-def _fits(component: Component, budget: Counter) -> bool:
-    return all(budget[p] >= n for p, n in Counter(component).items())
-
-
 def relevant_units(foon: Foon, goal: AssemblyState) -> list[FunctionalUnit]:
     """Units that can appear in a process ending in exactly ``goal`` (backward closure of
     the goal nodes, without units whose outputs hold more parts than the goal)."""
-    budget = Counter(goal.part_counts())
+    budget = goal.part_counts()
+    fits: dict[ObjectState, bool] = {}  # node -> its component fits the budget
+
+    def fits_budget(node: ObjectState) -> bool:
+        ok = fits.get(node)
+        if ok is None:
+            comp = node.component
+            ok = fits[node] = all(comp.count(p) <= budget.get(p, 0) for p in set(comp))
+        return ok
+
     seen_nodes = set(goal_nodes(goal))
     queue = list(seen_nodes)
-    units: dict[FunctionalUnit, None] = {}
+    units: set[FunctionalUnit] = set()
+    producers = foon.producers
     while queue:
         node = queue.pop()
-        for unit in foon.producers.get(node, ()):
-            if unit in units or not all(_fits(o.component, budget) for o in unit.outputs):
+        for unit in producers.get(node, ()):
+            if unit in units or not all(map(fits_budget, unit.outputs)):
                 continue
-            units[unit] = None
-            for needed in unit.grid_inputs:
-                if needed not in seen_nodes:
+            units.add(unit)
+            for needed in unit.inputs:
+                if needed not in seen_nodes and not needed.in_stock:
                     seen_nodes.add(needed)
                     queue.append(needed)
-    return sorted(units)
+    return sorted(units, key=_unit_key)
+
+
+_unit_key = FunctionalUnit.key.fget  # sort by the key itself: no Python-level comparisons
 
 
 # -- the compiled problem --------------------------------------------------------------------
@@ -157,6 +166,23 @@ class _Problem:
         for op in self.ops:
             for i in set(op.in_ids):
                 self.consumers[i].append(op)
+        # the consumers as plain tuples for _relax: (cost, input, second input, outputs, k);
+        # units have one or two grid inputs, a missing second one is the always-0 last entry
+        none = len(nodes)
+        self.edges = [
+            tuple(
+                (
+                    op.cost,
+                    op.in_ids[0],
+                    op.in_ids[1] if len(op.in_ids) > 1 else none,
+                    op.out_ids,
+                    len(op.out_ids),
+                )
+                for op in ops
+            )
+            for ops in self.consumers
+        ]
+        assert all(len(op.in_ids) <= 2 for op in self.ops)
         # successors: ops keyed by their first needed (cell, component), or by target cell
         self.by_need: dict[tuple[int, Component], list[_Op]] = {}
         self.by_empty_cell: dict[int, list[_Op]] = {}
@@ -167,21 +193,28 @@ class _Problem:
                 self.by_empty_cell.setdefault(op.empties[0], []).append(op)
         self.base = self._relax(())
         self.h_cache: dict[tuple, float] = {}
+        self.cheapest_share = [math.inf] * len(nodes)
+        for op in self.ops:
+            share = op.cost / len(op.out_ids)
+            for o in op.out_ids:
+                self.cheapest_share[o] = min(self.cheapest_share[o], share)
 
     # relaxed costs ------------------------------------------------------------------------
     def _relax(self, present: Iterable[int], base: list[float] | None = None) -> list[float]:
         """Knuth-style label correction; ``present`` nodes cost 0. Starts from ``base`` (the
-        nothing-present table) or from scratch, and returns the full value table."""
+        nothing-present table) or from scratch, and returns the full value table (one extra
+        last entry, always 0, stands for "no second input")."""
         inf = math.inf
-        consumers = self.consumers
+        edges = self.edges
+        push, pop = heapq.heappush, heapq.heappop
         if base is None:
-            val = [inf] * len(self.nodes)
+            val = [inf] * len(self.nodes) + [0.0]
             heap: list[tuple[float, int]] = []
             seeds = [op for op in self.ops if not op.in_ids]
         else:
-            val = list(base)
+            val = base.copy()
             heap = []
-            seeds = ()
+            seeds = []
         for i in present:
             if val[i] > 0.0:
                 val[i] = 0.0
@@ -194,22 +227,38 @@ class _Problem:
                     heap.append((candidate, o))
         heapq.heapify(heap)
         while heap:
-            v, i = heapq.heappop(heap)
+            v, i = pop(heap)
             if v > val[i]:
                 continue
-            for op in consumers[i]:
-                total = op.cost
-                for j in op.in_ids:
-                    total += val[j]
+            for cost, a, b, outs, k in edges[i]:
+                total = cost + val[a] + val[b]
                 if total == inf:
                     continue
-                candidate = total / len(op.out_ids)
-                for o in op.out_ids:
+                candidate = total / k
+                for o in outs:
                     # a decrease below 1e-3 cost units is noise; heuristic() keeps a margin
                     if candidate < val[o] - 1e-3:
                         val[o] = candidate
-                        heapq.heappush(heap, (candidate, o))
+                        push(heap, (candidate, o))
         return val
+
+    def quick_bound(self, state: tuple[Component, ...]) -> float:
+        """A cheap admissible bound (math.inf for a dead state): every missing goal node
+        needs at least its cheapest producer's share of cost, whatever the grid holds."""
+        present = set()
+        for cell, comp in enumerate(state):
+            if comp:
+                node = self.node_id.get(ObjectState(comp, CELLS[cell]))
+                if node is None:
+                    return math.inf  # nothing relevant can ever consume it
+                if node not in self.goal_ids and not self.consumers[node]:
+                    return math.inf  # a leftover that can never be removed
+                present.add(node)
+        total = 0.0
+        for g in self.goal_ids:
+            if g not in present:
+                total += self.cheapest_share[g]
+        return total if total == math.inf else max(0.0, math.floor(total - 1.0))
 
     def heuristic(self, state: tuple[Component, ...]) -> float:
         """Admissible lower bound on the remaining cost (math.inf for a dead state)."""
@@ -290,12 +339,21 @@ def retrieve_exact(
             stats={"relevant_units": len(problem.ops)},
         )
     best: dict[tuple, tuple[int, int, tuple[int, ...]]] = {start: (0, 0, ())}
-    heap = [(int(h0), 0, (), 0, start)]
+    # Entries: (f, executions, ranks, g, state, bounded): ``bounded`` entries carry the
+    # relaxed heuristic; the others only the quick bound, replaced when they are popped.
+    heap = [(int(h0), 0, (), 0, start, True)]
     found: tuple[int, ...] | None = None
     while heap:
-        _f, count, ranks, g, state = heapq.heappop(heap)
+        f, count, ranks, g, state, bounded = heapq.heappop(heap)
         if best.get(state) != (g, count, ranks):
             continue  # stale entry
+        if not bounded:
+            h = problem.heuristic(state)
+            if h == math.inf:
+                continue
+            if g + int(h) > f:
+                heapq.heappush(heap, (g + int(h), count, ranks, g, state, True))
+                continue
         if state == problem.goal_state:
             found = ranks
             break
@@ -309,13 +367,17 @@ def retrieve_exact(
             old = best.get(new)
             if old is not None and old <= key:
                 continue
-            h = problem.heuristic(new)
+            h = problem.quick_bound(new)
             if h == math.inf:
                 continue
             best[new] = key
-            heapq.heappush(heap, (key[0] + int(h), key[1], key[2], key[0], new))
+            heapq.heappush(heap, (key[0] + int(h), key[1], key[2], key[0], new, False))
     seconds = time.perf_counter() - started
-    stats = {"relevant_units": len(problem.ops), "states_seen": len(best)}
+    stats = {
+        "relevant_units": len(problem.ops),
+        "states_seen": len(best),
+        "relaxations": len(problem.h_cache) + 1,
+    }
     if found is None:
         return RetrievalResult(
             "exact", None, seconds, expansions=expansions, reason=diagnose(foon, goal), stats=stats

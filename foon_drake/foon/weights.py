@@ -106,6 +106,10 @@ class WeightTable:
     unit_weights: Mapping[FunctionalUnit, UnitWeight] = field(default_factory=dict)
     unit_labels: Mapping[str, UnitWeight] = field(default_factory=dict)
     name: str = "weights"
+    # defaults + overrides depend only on the motion: computed once per motion
+    _by_motion: dict[Motion, UnitWeight] = field(
+        default_factory=dict, init=False, repr=False, compare=False
+    )
 
     def __post_init__(self) -> None:
         missing = [k for k in STEP_KINDS if k not in self.defaults]
@@ -114,14 +118,22 @@ class WeightTable:
 
     def of(self, unit: FunctionalUnit) -> UnitWeight:
         """The weights of ``unit``: per-unit entry, else defaults with overrides applied."""
-        exact = self.unit_weights.get(unit) or self.unit_labels.get(unit.label)
+        exact = self.unit_weights.get(unit)
+        if exact is None and self.unit_labels:
+            exact = self.unit_labels.get(unit.label)
         if exact is not None:
             return exact
-        kind = step_kind(unit.motion)
+        weight = self._by_motion.get(unit.motion)
+        if weight is None:
+            weight = self._by_motion[unit.motion] = self._of_motion(unit.motion)
+        return weight
+
+    def _of_motion(self, motion: Motion) -> UnitWeight:
+        kind = step_kind(motion)
         sr, eff = self.defaults[kind]
         origins = [f"{self.name}:{kind}"]
         for override in self.overrides:
-            if override.matches(unit.motion):
+            if override.matches(motion):
                 sr = override.success_rate if override.success_rate is not None else sr
                 eff = override.efficiency if override.efficiency is not None else eff
                 origins.append(override.origin)
