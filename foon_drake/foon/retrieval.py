@@ -5,7 +5,7 @@ Two methods, same answer on the paper's experiment:
 ``exact`` (default)
     A* over world states (the grid), exact and fast. Costs are ``-log W_FU``, so the most
     weighted process (eq. 2-3) is the cheapest path from the empty grid to exactly the goal
-    grid. Exactness rests on three facts, each checked by property tests:
+    grid. Exactness rests on these facts, each checked by property tests:
 
     1. *Relevance.* Every execution of a process that ends in exactly the goal grid outputs a
        goal node or a node a later execution consumes (a unit never re-emits its input, and
@@ -23,6 +23,16 @@ Two methods, same answer on the paper's experiment:
     3. *A\\* with re-opening* on lexicographic keys (cost, executions, unit ranks): the
        first goal popped is optimal, ties go to fewer executions, then to the smallest
        sequence of canonical unit ranks (a documented, merge-order-independent order).
+       Both arguments only need *some* admissible bound in each queue entry (consistency
+       is not used: a state reached again more cheaply is re-opened).
+    4. *Lazy evaluation.* The relaxation costs milliseconds on FOONs of 100,000 units, and
+       most generated states are never popped. A generated state is queued with a quick
+       bound - the sum over missing goal nodes of their cheapest producer's cost share
+       ``c(u) / k(u)``, a relaxation of the relaxation (inputs free), so admissible too.
+       When it is popped, the relaxed heuristic replaces it; if that raises the key it goes
+       back into the queue. Any entry that is expanded therefore carries the relaxed bound,
+       and no entry left in the queue has a smaller one: states are expanded in the same
+       order as with the relaxed heuristic everywhere, and the result is the same.
 
     Costs are integers (nano-units of ``-log W``) so equal products tie exactly.
 

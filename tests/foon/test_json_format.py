@@ -1,0 +1,178 @@
+"""The JSON FOON format at scale: version 1 still read, lazily built observations, fast unit
+consistency check equal to the reference, corrupt large files rejected in one line."""
+
+from __future__ import annotations
+
+import json
+import random
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from foon_drake.cli import main
+from foon_drake.errors import InputError
+from foon_drake.foon import jsonformat
+from foon_drake.foon.demo import subgraph
+from foon_drake.foon.graph import merge
+from foon_drake.foon.io import load_and_merge, load_foon
+from foon_drake.foon.model import CELLS, PARTS, STOCK, Action, FunctionalUnit, ObjectState
+from foon_drake.foon.synthetic import random_walk_demonstration
+from foon_drake.foon.world import is_consistent, rebuild_unit
+
+from .conftest import PLANS
+from .strategies import foons
+
+DATA = Path(__file__).parent / "data"
+
+
+def test_version_1_file_still_loads():
+    """A file written before version 2 (the six demonstrations, format version 1)."""
+    old = load_foon(DATA / "universal_v1.json")
+    assert old == load_and_merge(sorted((PLANS / "demos").glob("*.yaml")))
+    again = jsonformat.loads(jsonformat.dumps(old))
+    assert again == old and again.units == old.units
+
+
+def test_written_files_are_version_2_one_unit_per_line(stage_foons):
+    text = jsonformat.dumps(stage_foons[3])
+    data = json.loads(text)
+    assert data["version"] == jsonformat.FORMAT_VERSION == 2
+    unit_lines = [line for line in text.splitlines() if line.startswith('{"motion"')]
+    assert len(unit_lines) == len(stage_foons[3])
+    assert data["units"][0]["observations"][0] == ["stacking_1", 1, "", "G1:O1"]
+
+
+@settings(max_examples=80, deadline=None)
+@given(foons(max_demos=5))
+def test_loaded_observations_are_built_on_use_and_merge_passes_them_on(foon):
+    loaded = jsonformat.loads(jsonformat.dumps(foon))
+    assert not any(isinstance(s, frozenset) for s in loaded._units.values())
+    merged = merge(loaded, foon)
+    assert merged == foon == loaded
+    assert [loaded.observations(u) for u in loaded.units] == [
+        foon.observations(u) for u in foon.units
+    ]
+
+
+# -- the fast consistency check --------------------------------------------------------------
+
+_nodes = st.builds(
+    ObjectState,
+    st.lists(st.sampled_from(PARTS[:3]), min_size=1, max_size=3).map(tuple),
+    st.sampled_from((STOCK, *CELLS[:3])),
+)
+
+
+@st.composite
+def corrupted_units(draw) -> FunctionalUnit:
+    """Units of random demonstrations, some with a field replaced at random."""
+    foon = draw(foons(max_demos=2))
+    unit = draw(st.sampled_from(foon.units))
+    m = unit.motion
+    edit = draw(st.sampled_from(("none", "inputs", "outputs", "action", "parts", "to", "onto")))
+    if edit == "inputs":
+        return replace(unit, inputs=frozenset(draw(st.lists(_nodes, max_size=3))))
+    if edit == "outputs":
+        return replace(unit, outputs=frozenset(draw(st.lists(_nodes, max_size=3))))
+    parts = st.lists(st.sampled_from(PARTS[:3]), max_size=3).map(tuple)
+    if edit == "action":
+        m = replace(m, action=draw(st.sampled_from(list(Action))))
+    elif edit == "parts":
+        m = replace(m, parts=draw(parts))
+    elif edit == "to":
+        m = replace(m, target=draw(st.sampled_from((STOCK, *CELLS[:3]))))
+    elif edit == "onto":
+        m = replace(m, onto=draw(parts))
+    return replace(unit, motion=m)
+
+
+@settings(max_examples=400, deadline=None)
+@given(corrupted_units())
+def test_fast_consistency_check_equals_rebuilding_the_unit(unit):
+    assert is_consistent(unit) == (rebuild_unit(unit) == unit)
+
+
+# -- corrupt large files ---------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def large_text() -> str:
+    rng = random.Random(5)
+    walks = [subgraph(random_walk_demonstration(rng, 24, f"w{i}")) for i in range(200)]
+    return jsonformat.dumps(merge(*walks))
+
+
+def _edit_unit(text: str, index: int, edit) -> str:
+    lines = text.split("\n")
+    at = [i for i, line in enumerate(lines) if line.startswith('{"motion"')][index - 1]
+    line = lines[at]
+    comma = line.endswith(",")
+    entry = json.loads(line.rstrip(","))
+    edit(entry)
+    lines[at] = json.dumps(entry) + ("," if comma else "")
+    return "\n".join(lines)
+
+
+def _wrong_output(entry):
+    entry["outputs"] = ["O5@G9"]
+
+
+def _bad_grid(entry):
+    entry["observations"][0][3] = "G1:O1 G1:O2"
+
+
+def test_inconsistent_unit_in_a_large_file_is_one_line(tmp_path, capsys, large_text):
+    assert len(json.loads(large_text)["units"]) > 1500
+    path = tmp_path / "big.json"
+    path.write_text(_edit_unit(large_text, 1234, _wrong_output))
+    with pytest.raises(InputError, match="not a consistent manipulation") as exc:
+        load_foon(path)
+    assert exc.value.location == "unit 1234"
+    assert main(["convert", str(path), str(tmp_path / "out.txt")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "unit 1234" in err and str(path) in err
+    assert not (tmp_path / "out.txt").exists()
+
+
+def test_bad_observation_is_reported_when_used(tmp_path, capsys, large_text):
+    path = tmp_path / "big.json"
+    path.write_text(_edit_unit(large_text, 777, _bad_grid))
+    foon = load_foon(path)  # units are fine: loading (and retrieval) need no observations
+    with pytest.raises(InputError, match="bad assembly state 'G1:O1 G1:O2'") as exc:
+        foon.counts()
+    assert exc.value.location == "unit 777"
+    assert main(["convert", str(path), str(tmp_path / "out.txt")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "unit 777" in err
+    assert not (tmp_path / "out.txt").exists()
+
+
+@pytest.mark.parametrize(
+    ("observation", "message"),
+    [
+        (["d", 1, "", "G1:O1"], None),
+        (["d", 0, "", "G1:O1"], "bad demonstration or step"),
+        (["d", 1, ""], "an observation is"),
+        (["d", 1, "", "G1:O1,"], "bad assembly state"),
+        (["d", 1, "", "G2:O1 G1:O2"], "bad assembly state"),
+        (["d", 1, "", "G1:O9"], "bad assembly state"),
+        (["d", 1, "", "G1:O1 "], "bad assembly state"),
+    ],
+)
+def test_observation_checks(observation, message):
+    entry = {
+        "motion": {"action": "pick_place", "parts": ["O1"], "from": "stock", "to": "G1"},
+        "inputs": ["O1@stock"],
+        "outputs": ["O1@G1"],
+        "observations": [observation],
+    }
+    text = json.dumps({"format": "foon-drake", "version": 2, "units": [entry]})
+    foon = jsonformat.loads(text)
+    if message is None:
+        assert len(foon.observations(foon.units[0])) == 1
+    else:
+        with pytest.raises(InputError, match=message):
+            foon.observations(foon.units[0])
