@@ -130,7 +130,6 @@ class _Reader:
         self.source = source
         self.nodes: dict[str, ObjectState] = {}
         self.grids: dict[str, AssemblyState] = {}
-        self.grid_labels: set[str] = set()
 
     def fail(self, message: str, where: str | None = None) -> InputError:
         return InputError(message, self.source, where)
@@ -267,5 +266,5 @@ def loads(text: str, source: str = "<string>") -> Foon:
             alone = (Foon._stored({unit: s}) for s in (stored[unit], *more))
             stored[unit] = merge(*alone).observations(unit)
         # Free the parse tree while the collector still sleeps: it need not look at it.
-        del data, units, entry
+        del data, units
     return Foon._stored(stored)

@@ -176,3 +176,9 @@ def test_observation_checks(observation, message):
     else:
         with pytest.raises(InputError, match=message):
             foon.observations(foon.units[0])
+
+
+def test_empty_foon_round_trip():
+    from foon_drake.foon.graph import Foon
+
+    assert jsonformat.loads(jsonformat.dumps(Foon())) == Foon()
