@@ -260,15 +260,19 @@ def _check_depth(data: Any, source: str) -> None:
             stack.extend((v, depth + 1) for v in value if isinstance(v, dict | list))
 
 
-def parse_json(text: str, source: str = "<string>") -> Any:
+def parse_json(text: str, source: str = "<string>", *, bulk: bool = False) -> Any:
     """Parse JSON strictly: no duplicate keys, NaN/Infinity, overflowing numbers or deep
-    nesting."""
+    nesting.  ``bulk=True`` is for large files whose reader checks every value's type anyway
+    (FOON JSON, 100k units): integers are left to Python (which refuses more than 4300
+    digits) and nesting to the parser's own recursion limit (a RecursionError, still one
+    line) instead of a hook per integer and a walk over the whole tree, which would make the
+    load 4x slower."""
     try:
         data = json.loads(
             text,
             object_pairs_hook=_pairs,
             parse_float=_float,
-            parse_int=_int,
+            parse_int=None if bulk else _int,
             parse_constant=_constant,
         )
     except json.JSONDecodeError as exc:
@@ -279,7 +283,8 @@ def parse_json(text: str, source: str = "<string>") -> Any:
         raise InputError(f"nested deeper than {MAX_DEPTH} levels", source) from None
     except (ValueError, OverflowError) as exc:
         raise InputError(f"malformed JSON: {_short(exc, 80)}", source) from None
-    _check_depth(data, source)
+    if not bulk:
+        _check_depth(data, source)
     return data
 
 
