@@ -313,7 +313,7 @@ def run_task(
     motion_wall = time.perf_counter() - t0
     doc = timed_document(timed_plan)
     timed_path = out / f"{task}_timed.json"
-    write_text_atomic(timed_path, json.dumps(doc) + "\n")
+    write_text_atomic(timed_path, json.dumps(doc, allow_nan=False) + "\n")
     timed = parse_timed(doc, str(timed_path))
     sim, meshcat = run_timed(
         layout, timed, cfg, kinematic=kinematic, meshcat=live, progress=progress

@@ -57,7 +57,9 @@ class Checks:
     def to_json(self) -> dict:
         out = {
             "collision_free": self.collision_free,
-            "min_clearance_m": round(float(self.min_clearance_m), 6),
+            "min_clearance_m": round(float(self.min_clearance_m), 6)
+            if math.isfinite(self.min_clearance_m)
+            else None,
             "max_velocity_ratio": round(self.max_velocity_ratio, 5),
             "max_acceleration_ratio": round(self.max_acceleration_ratio, 5),
             "max_tcp_speed_m_s": round(self.max_tcp_speed_m_s, 4),

@@ -133,7 +133,7 @@ def cmd_motion(args: argparse.Namespace) -> int:
         layout_path=layout_path,
         source=args.plan,
     )
-    write_output(args.output, json.dumps(timed_document(timed)) + "\n", keep=True)
+    write_output(args.output, json.dumps(timed_document(timed), allow_nan=False) + "\n", keep=True)
     for s in timed.steps:
         status = f"{s.duration:6.3f} s" if s.ok else "FAILED"
         sys.stderr.write(

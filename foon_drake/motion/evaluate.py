@@ -79,7 +79,8 @@ class CandidateResult:
             "arm": arms_label(self.arms),
             "valid": self.valid,
             "duration": None if self.duration is None else round(self.duration, 4),
-            "lower_bound": round(self.lower_bound, 4),
+            # no bound without IK: JSON has no infinity
+            "lower_bound": round(self.lower_bound, 4) if math.isfinite(self.lower_bound) else None,
             "reason": self.reason,
             "failure": None if self.failure is None else self.failure.kind.value,
             "solve_seconds": round(self.solve_seconds, 3),

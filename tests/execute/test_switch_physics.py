@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from .conftest import run_cli, write_json
+from .conftest import run_cli
 
 pytestmark = pytest.mark.drake
 
@@ -26,7 +26,8 @@ def test_switch_is_built_in_physics(layout, tmp_path):
     goal = AssemblyState.from_mapping({"G5": ("O1", "O2")})
     timed = plan_motions("switch", steps, layout, goal=goal, workers=2, progress=False)
     assert timed.ok, timed.failure_line()
-    path = write_json(tmp_path / "switch_timed.json", timed_document(timed))
+    path = tmp_path / "switch_timed.json"
+    path.write_text(json.dumps(timed_document(timed), allow_nan=False), encoding="utf-8")
     proc = run_cli("simulate", str(path), "-o", str(tmp_path / "out"), "--no-progress")
     assert proc.returncode == 0, proc.stderr[-2000:]
     result = json.loads((tmp_path / "out" / "switch_result.json").read_text("utf-8"))
