@@ -10,6 +10,7 @@ from __future__ import annotations
 
 # Bytes and nesting (foon_drake.readers): every input file.
 MAX_INPUT_BYTES = 64 * 1024 * 1024  # the largest shipped input is under 1 MiB
+MAX_FOON_BYTES = 1024 * 1024 * 1024  # FOON files (.json, .txt): 100,000 units are ~90 MB
 MAX_YAML_CHARS = 4 * 1024 * 1024  # YAML (demos, goals, tables, settings) parses slowly
 MAX_DEPTH = 64  # nesting of mappings / lists; every format of ours needs fewer than 8
 MAX_INT_DIGITS = 30  # no count, index or level of ours comes near 10^30
@@ -20,7 +21,7 @@ MAX_STACK_HEIGHT = 3
 
 # Task level.
 MAX_DEMO_STEPS = 1000  # steps of one demonstration (the paper's have 4-6)
-MAX_FOON_UNITS = 100_000  # functional units of one FOON file (benchmarks go to 20,000)
+MAX_FOON_UNITS = 1_000_000  # functional units of one FOON file (benchmarks go to 100,000)
 MAX_WEIGHT_ENTRIES = 10_000  # overrides, and per-unit entries, of one weight table
 
 # Motion and execution.

@@ -29,8 +29,11 @@ def _megabytes(n: int) -> str:
     return f"{n / 2**20:.1f} MB"
 
 
-def read_bytes(path: str | os.PathLike[str], what: str = "file") -> bytes:
-    """The bytes of ``path`` (at most :data:`MAX_INPUT_BYTES`); ``what`` names it in errors.
+def read_bytes(
+    path: str | os.PathLike[str], what: str = "file", limit: int = MAX_INPUT_BYTES
+) -> bytes:
+    """The bytes of ``path`` (at most ``limit``, default :data:`MAX_INPUT_BYTES`); ``what``
+    names it in errors.
 
     Regular files, pipes and process substitutions (``<(...)``) are read; a folder is not.
     """
@@ -39,20 +42,19 @@ def read_bytes(path: str | os.PathLike[str], what: str = "file") -> bytes:
         info = os.stat(path)
         if stat.S_ISDIR(info.st_mode):
             raise InputError(f"is a folder, not a {what}", source)
-        if stat.S_ISREG(info.st_mode) and info.st_size > MAX_INPUT_BYTES:
+        if stat.S_ISREG(info.st_mode) and info.st_size > limit:
             raise InputError(
-                f"{what} too large ({_megabytes(info.st_size)}; the limit is "
-                f"{_megabytes(MAX_INPUT_BYTES)})",
+                f"{what} too large ({_megabytes(info.st_size)}; the limit is {_megabytes(limit)})",
                 source,
             )
         with open(path, "rb") as handle:
-            data = handle.read(MAX_INPUT_BYTES + 1)
+            data = handle.read(limit + 1)
     except FileNotFoundError:
         raise InputError(f"cannot read: {what} not found", source) from None
     except OSError as exc:
         raise InputError(f"cannot read: {exc.strerror or exc.__class__.__name__}", source) from None
-    if len(data) > MAX_INPUT_BYTES:
-        raise InputError(f"{what} too large (the limit is {_megabytes(MAX_INPUT_BYTES)})", source)
+    if len(data) > limit:
+        raise InputError(f"{what} too large (the limit is {_megabytes(limit)})", source)
     return data
 
 
@@ -71,8 +73,10 @@ def decode_text(data: bytes, source: str) -> str:
         ) from None
 
 
-def read_text(path: str | os.PathLike[str], what: str = "file") -> str:
-    return decode_text(read_bytes(path, what), str(path))
+def read_text(
+    path: str | os.PathLike[str], what: str = "file", limit: int = MAX_INPUT_BYTES
+) -> str:
+    return decode_text(read_bytes(path, what, limit), str(path))
 
 
 # -- YAML ------------------------------------------------------------------------------------

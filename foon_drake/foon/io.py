@@ -18,6 +18,7 @@ from foon_drake.errors import InputError
 from foon_drake.foon import jsonformat
 from foon_drake.foon.demo import load_demonstration, subgraph
 from foon_drake.foon.graph import Foon, merge
+from foon_drake.limits import MAX_FOON_BYTES
 from foon_drake.outputs import write_output
 from foon_drake.readers import read_text
 
@@ -38,7 +39,7 @@ WRITE_SUFFIXES = (".json", ".txt", ".graphml")
 
 
 def _read_text(path: Path) -> str:
-    return read_text(path, "FOON file")
+    return read_text(path, "FOON file", MAX_FOON_BYTES)
 
 
 def is_recording(path: str | os.PathLike[str]) -> bool:
