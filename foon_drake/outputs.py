@@ -57,7 +57,17 @@ def _existing_ancestor(path: Path) -> Path:
 
 def _probe(folder: Path, shown: str) -> None:
     """Create and remove a file in ``folder``: the only test that is right for root, for
-    read-only file systems and for ``/proc`` alike."""
+    read-only file systems and for ``/proc`` alike.  A folder whose mode has no write bit at
+    all is refused before that, for root too (root may write there, but whoever made it
+    read-only did not want it written)."""
+    try:
+        mode = os.stat(folder).st_mode
+    except OSError as exc:
+        raise OutputError(f"cannot write in {folder}: {_reason(exc)}", shown) from None
+    if not mode & 0o222:
+        raise OutputError(
+            f"cannot write in {folder}: a read-only folder ({stat.filemode(mode)})", shown
+        )
     try:
         fd, name = tempfile.mkstemp(prefix=".foon-drake-probe-", dir=folder)
         os.close(fd)

@@ -669,12 +669,8 @@ def test_output_folder_symlink_is_written_through(tmp_path, capfd):
     assert not [p for p in real.iterdir() if p.name.startswith(".")]
 
 
-@pytest.mark.skipif(
-    os.geteuid() == 0,
-    reason="root may write into a read-only folder: the "
-    "probe cannot refuse what the kernel allows (see the /proc test)",
-)
 def test_o_into_a_read_only_folder_is_refused_and_leaves_it(tmp_path, capfd):
+    """Refused for a user (the kernel says no) and for root (the folder's mode says no)."""
     folder = tmp_path / "ro"
     folder.mkdir()
     (folder / "old.json").write_text("old", encoding="utf-8")
@@ -682,7 +678,8 @@ def test_o_into_a_read_only_folder_is_refused_and_leaves_it(tmp_path, capfd):
     try:
         assert _plan(str(folder / "plan.json")) == 2
         err = capfd.readouterr().err
-        assert "cannot write in" in err and "Permission denied" in err
+        assert "cannot write in" in err
+        assert "Permission denied" in err or "a read-only folder (dr-xr-xr-x)" in err
         assert [p.name for p in folder.iterdir()] == ["old.json"]
         assert (folder / "old.json").read_text(encoding="utf-8") == "old"
         assert main(["reproduce", "-o", str(folder / "sub")]) == 2
