@@ -44,10 +44,11 @@ def test_a_taught_path_is_a_candidate_and_timed_json_names_a_winner() -> None:
     timed = plan_motions("taught", [step], load_layout(), taught=[via], progress=False)
     assert timed.ok, timed.failure_line()
     doc = timed_document(timed)["steps"][0]
-    with_via = [c for c in doc["candidates"] if c["name"].endswith("via over_g4")]
+    built = [c for c in doc["candidates"] if c["lower_bound"] is not None]  # had IK
+    with_via = [c for c in built if c["name"].endswith("via over_g4")]
     assert with_via, [c["name"] for c in doc["candidates"]]
     # a via rests at each point: its lower bound is above the direct transfer's
-    direct = min(c["lower_bound"] for c in doc["candidates"] if "via" not in c["name"])
+    direct = min(c["lower_bound"] for c in built if "via" not in c["name"])
     assert min(c["lower_bound"] for c in with_via) > direct
     assert doc["taught"] == ("over_g4" if doc["candidate"].endswith("via over_g4") else None)
 
