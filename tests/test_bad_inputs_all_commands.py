@@ -743,3 +743,18 @@ def test_staged_folder_leaves_nothing_on_failure_and_everything_on_success(tmp_p
         for name in ("report.json", "a.png", "report.md"):
             (stage / name).write_text(name, encoding="utf-8")
     assert sorted(p.name for p in out.iterdir()) == ["a.png", "report.json", "report.md"]
+
+
+def test_foon_files_have_their_own_size_limit(tmp_path):
+    """Every input is capped; FOON files by MAX_FOON_BYTES (a 100,000-unit FOON is ~90 MB,
+    over the 64 MiB of the other inputs)."""
+    from foon_drake.errors import InputError
+    from foon_drake.limits import MAX_FOON_BYTES, MAX_INPUT_BYTES
+    from foon_drake.readers import read_text
+
+    path = tmp_path / "big.json"
+    path.write_text("x" * 100, encoding="utf-8")
+    with pytest.raises(InputError, match="too large"):
+        read_text(path, "FOON file", limit=50)
+    assert read_text(path, "FOON file", limit=100) == "x" * 100
+    assert MAX_FOON_BYTES > 90 * 2**20 > MAX_INPUT_BYTES

@@ -310,11 +310,12 @@ def run_timed(
     ctx = run.ctx
     if sd.visualizer is not None and record:
         sd.visualizer.PublishRecording()
+    places = places_after(layout, timed)
     final = check_poses(
         layout,
         timed,
         run.block_poses(ctx),
-        places_after(layout, timed),
+        places,
         position_tolerance=cfg.position_tolerance,
         angle_tolerance=cfg.angle_tolerance,
         stock_tolerance=cfg.stock_tolerance,
@@ -325,9 +326,8 @@ def run_timed(
     if not reached:
         reason = failure or _final_reason(final)
     elif timed.goal is not None:  # the plan went as planned: but does it build the goal?
-        blocks = places_after(layout, timed)
         grid = observed_grid(
-            layout, run.block_poses(ctx), {name: place.part for name, place in blocks.items()}
+            layout, run.block_poses(ctx), {name: place.part for name, place in places.items()}
         )
         reason = goal_mismatch(timed.goal.as_dict(), grid)
         reached = not reason

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 from foon_drake.foon.graph import Foon
@@ -12,6 +13,16 @@ from foon_drake.foon.retrieval import RetrievalResult
 
 def grid_json(state: AssemblyState) -> dict[str, list[str]]:
     return {cell: list(comp) for cell, comp in state.cells}
+
+
+def grid_from_json(value: Any) -> AssemblyState:
+    """Inverse of :func:`grid_json`; ValueError when ``value`` is not {cell: [parts]}."""
+    if not isinstance(value, Mapping) or not all(
+        isinstance(c, str) and isinstance(p, list) and all(isinstance(x, str) for x in p)
+        for c, p in value.items()
+    ):
+        raise ValueError("expected an object {cell: [parts, bottom first]}")
+    return AssemblyState.from_mapping(value)
 
 
 def motion_json(m: Motion) -> dict[str, Any]:

@@ -262,18 +262,24 @@ class _Problem:
                         push(heap, (candidate, o))
         return val
 
-    def quick_bound(self, state: tuple[Component, ...]) -> float:
-        """A cheap admissible bound (math.inf for a dead state): every missing goal node
-        needs at least its cheapest producer's share of cost, whatever the grid holds."""
-        present = set()
+    def _present(self, state: tuple[Component, ...]) -> list[int] | None:
+        """The relevant nodes standing in ``state``; None for a dead state (a component
+        nothing relevant consumes, or a leftover that can never be removed)."""
+        present = []
         for cell, comp in enumerate(state):
             if comp:
                 node = self.node_id.get(ObjectState(comp, CELLS[cell]))
-                if node is None:
-                    return math.inf  # nothing relevant can ever consume it
-                if node not in self.goal_ids and not self.consumers[node]:
-                    return math.inf  # a leftover that can never be removed
-                present.add(node)
+                if node is None or (node not in self.goal_ids and not self.consumers[node]):
+                    return None
+                present.append(node)
+        return present
+
+    def quick_bound(self, state: tuple[Component, ...]) -> float:
+        """A cheap admissible bound (math.inf for a dead state): every missing goal node
+        needs at least its cheapest producer's share of cost, whatever the grid holds."""
+        present = self._present(state)
+        if present is None:
+            return math.inf
         total = 0.0
         for g in self.goal_ids:
             if g not in present:
@@ -285,15 +291,9 @@ class _Problem:
         cached = self.h_cache.get(state)
         if cached is not None:
             return cached
-        present = []
-        for cell, comp in enumerate(state):
-            if comp:
-                node = self.node_id.get(ObjectState(comp, CELLS[cell]))
-                if node is None:
-                    return math.inf  # nothing relevant can ever consume it
-                if node not in self.goal_ids and not self.consumers[node]:
-                    return math.inf  # a leftover that can never be removed
-                present.append(node)
+        present = self._present(state)
+        if present is None:
+            return math.inf
         val = self._relax(present, self.base)
         total = 0.0
         for g in self.goal_ids:

@@ -63,14 +63,14 @@ def _workers(n: int) -> int:
 
 
 def _grid(value: Any, where: str, source: str) -> AssemblyState:
+    from foon_drake.foon.report import grid_from_json
+
     if value is None:
         return AssemblyState()
-    if not isinstance(value, Mapping) or not all(
-        isinstance(parts, list) and all(isinstance(p, str) for p in parts)
-        for parts in value.values()
-    ):
-        raise InputError(f"{where}: expected an object {{cell: [parts]}}", source)
-    return AssemblyState.from_mapping({str(c): parts for c, parts in value.items()})
+    try:
+        return grid_from_json(value)
+    except ValueError as exc:
+        raise InputError(f"{where}: {exc}", source) from None
 
 
 def read_plan(plan: Any, source: str):

@@ -27,7 +27,13 @@ from foon_drake.motion.config import MotionConfig
 from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.limits import ArmMotionLimits, arm_motion_limits
 from foon_drake.motion.ops import Op, OpKind
-from foon_drake.motion.primitives import Candidate, Infeasible, arms_label
+from foon_drake.motion.primitives import (
+    Candidate,
+    IkSolver,
+    Infeasible,
+    arms_label,
+    transfer_candidates,
+)
 from foon_drake.motion.segments import PathKind, Segment, grip_segment, segment_from_timing
 from foon_drake.motion.situation import SceneCache
 from foon_drake.motion.timing import (
@@ -56,6 +62,7 @@ class CandidateResult:
     segments: list[Segment] = field(default_factory=list)
     checks: Checks | None = None  # the worst over the segments, when valid
     planned: bool = False  # its planning started (False: pruned by its bound, or no IK)
+    taught: str | None = None  # the taught via-points it passes through
 
     @property
     def valid(self) -> bool:
@@ -113,6 +120,7 @@ class CandidatePlanner:
                 time.perf_counter() - start,
                 segments=segs,
                 planned=True,
+                taught=cand.taught,
                 **kw,
             )
 
@@ -345,8 +353,6 @@ def run_in_worker(cand: Candidate, bound: float) -> CandidateResult:
 def candidates_in_worker(step, state, taught, arms) -> tuple[list, list]:
     """One arm's transfer candidates (IK) built in a worker while the main process builds
     the other arm's: the same candidates as building both in one process."""
-    from foon_drake.motion.primitives import IkSolver, transfer_candidates
-
     assert _PLANNER is not None
     ik = IkSolver(_PLANNER.layout, _PLANNER.cache, _PLANNER.config)
     return transfer_candidates(step, state, _PLANNER.layout, ik, _PLANNER.config, taught, arms=arms)

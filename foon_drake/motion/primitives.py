@@ -58,6 +58,7 @@ class Candidate:
     lower_bound: float
     after: WorldState  # the world when it is done
     slot: int | None = None  # the stock slot it takes from
+    taught: str | None = None  # the taught via-points it passes through
 
 
 @dataclass(frozen=True)
@@ -311,6 +312,7 @@ def _transfers_from(
                         lower_bound=ops.lower_bound(q0),
                         after=after,
                         slot=src.slot,
+                        taught=via.name if via is not None else None,
                     )
                 )
     return out

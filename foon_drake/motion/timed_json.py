@@ -27,7 +27,7 @@ import numpy as np
 
 from foon_drake.errors import InputError
 from foon_drake.foon.model import Action, AssemblyState, Motion
-from foon_drake.foon.report import grid_json, motion_from_json, motion_json
+from foon_drake.foon.report import grid_from_json, grid_json, motion_from_json, motion_json
 from foon_drake.limits import MAX_STACK_HEIGHT, MAX_TIMED_DURATION, MAX_TIMED_SAMPLES
 from foon_drake.readers import read_json
 from foon_drake.workcell.model import (
@@ -240,14 +240,6 @@ def _segments_json(step: StepResult) -> list[dict[str, Any]]:
     return out
 
 
-def _taught_name(chosen) -> str | None:
-    """The taught via-points the chosen candidate passes through (None: a direct transfer)."""
-    if chosen is None:
-        return None
-    labels = [g.label for g in chosen.segments if g.label.startswith("via ")]
-    return labels[0].removeprefix("via ").split(" ")[0] if labels else None
-
-
 def _step_json(step: StepResult) -> dict[str, Any]:
     s = step.step
     ch = step.chosen
@@ -261,7 +253,7 @@ def _step_json(step: StepResult) -> dict[str, Any]:
             "failure": None if step.failure is None else step.failure.kind.value,
             "arm": step.arm_label,
             "candidate": ch.name if ch else None,
-            "taught": _taught_name(ch),
+            "taught": ch.taught if ch else None,
             "start_time": round(step.start_time, 4),
             "duration": round(step.duration, 4),
             "planning_seconds": round(step.planning_seconds, 3),
@@ -331,12 +323,10 @@ def _goal(data: Mapping, source: str) -> AssemblyState | None:
     goal = data.get("goal")
     if goal is None:
         return None
-    if not isinstance(goal, dict) or not all(
-        isinstance(c, str) and isinstance(p, list) and all(isinstance(x, str) for x in p)
-        for c, p in goal.items()
-    ):
-        raise _fail(source, "goal", "expected an object {cell: [parts, bottom first]}")
-    return AssemblyState.from_mapping(goal)
+    try:
+        return grid_from_json(goal)
+    except ValueError as exc:
+        raise _fail(source, "goal", str(exc)) from None
 
 
 def parse_timed(data: Any, source: str = "<timed>") -> TimedPlanFile:

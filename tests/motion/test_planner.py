@@ -368,3 +368,21 @@ def test_independent_recheck_of_the_paper_plans(reference_plans, name) -> None:
     for step in timed["steps"]:
         assert step["checks"]["max_tcp_speed_m_s"] <= 1.5 * 1.01
         assert step["checks"]["max_tcp_acceleration_m_s2"] <= 11.0 * 1.01
+
+
+def test_two_workers_build_the_same_candidates_and_choice(two_step_plan) -> None:
+    """With a pool the left arm's IK runs in a worker: the same candidates (names and lower
+    bounds) and the same chosen trajectory as one process."""
+    from foon_drake.motion.commands import read_plan
+    from foon_drake.motion.planner import plan_motions
+    from foon_drake.workcell.layout import load_layout
+
+    task, _goal, steps = read_plan(two_step_plan, "p")
+    layout = load_layout()
+    one, two = (plan_motions(task, steps[:1], layout, workers=w, progress=False) for w in (1, 2))
+    (a,), (b,) = one.steps, two.steps
+    assert sorted((c.name, c.lower_bound) for c in a.candidates) == sorted(
+        (c.name, c.lower_bound) for c in b.candidates
+    )
+    assert a.chosen.name == b.chosen.name
+    assert a.duration == pytest.approx(b.duration, abs=1e-9)
