@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import IO
 
 from foon_drake.errors import OutputError
+from foon_drake.interrupts import raise_if_interrupted
 
 _KINDS = (
     (stat.S_ISDIR, "a folder"),
@@ -70,6 +71,7 @@ def atomic_write(path: str | os.PathLike[str], mode: str = "w") -> Iterator[IO]:
             yield handle
             handle.flush()
             os.fsync(handle.fileno())
+        raise_if_interrupted()  # a swallowed Ctrl-C still writes nothing
         # mkstemp makes 0600; use the replaced file's mode, or the usual one
         os.chmod(tmp_name, keep_mode if keep_mode is not None else 0o666 & ~_umask())
         os.replace(tmp_name, target)

@@ -18,6 +18,7 @@ from collections.abc import Sequence
 
 from foon_drake import __version__
 from foon_drake.errors import FoonError, InputError, one_line
+from foon_drake.interrupts import interrupted, remembering_interrupts
 
 # Modules that contribute sub-commands, in the order they appear in ``--help``.
 COMMAND_MODULES = (
@@ -65,6 +66,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     configure_logging()
     parser = build_parser()
     args = parser.parse_args(argv)
+    try:
+        with remembering_interrupts():
+            code = _run(args)
+    except KeyboardInterrupt:  # pressed after the command's own handler
+        code = EXIT_INTERRUPTED
+        sys.stderr.write("foon-drake: interrupted\n")
+    if interrupted() and code != EXIT_INTERRUPTED:  # its KeyboardInterrupt was swallowed
+        sys.stderr.write("foon-drake: interrupted\n")
+        return EXIT_INTERRUPTED
+    return code
+
+
+def _run(args: argparse.Namespace) -> int:
     try:
         return int(args.func(args) or 0)
     except InputError as exc:

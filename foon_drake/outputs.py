@@ -37,6 +37,7 @@ from pathlib import Path
 
 from foon_drake.atomic import file_kind, resolve_target, write_bytes_atomic
 from foon_drake.errors import OutputError
+from foon_drake.interrupts import raise_if_interrupted
 
 STAGE_PREFIX = ".foon-drake-incomplete-"
 # Written last, in this order, when a staged folder is committed: a report exists only when
@@ -166,6 +167,8 @@ def _sigint_deferred() -> Iterator[None]:
     finally:
         signal.signal(signal.SIGINT, previous)
     if caught:
+        if callable(previous):
+            previous(signal.SIGINT, None)  # remembered by foon_drake.interrupts
         raise KeyboardInterrupt
 
 
@@ -220,6 +223,7 @@ def staged_dir(path: str | os.PathLike[str]) -> Iterator[Path]:
         raise OutputError(f"cannot create the output folder: {_reason(exc)}", shown) from None
     try:
         yield stage
+        raise_if_interrupted()  # a Ctrl-C whose exception was swallowed moves nothing
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         _remove_empty(created)

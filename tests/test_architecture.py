@@ -110,6 +110,11 @@ def _private(name: str) -> bool:
     return name.startswith("_") and not (name.startswith("__") and name.endswith("__"))
 
 
+# Python's own hooks, documented to be assigned (foon_drake.interrupts sets one for the
+# length of a command and restores it).
+INTERPRETER_HOOKS = {"sys.unraisablehook"}
+
+
 def test_no_module_mutates_another_modules_state() -> None:
     """No assignment to another module's attribute, no ``global`` of an imported name, and no
     function that rebinds globals is called while a module is imported."""
@@ -135,6 +140,7 @@ def test_no_module_mutates_another_modules_state() -> None:
                         isinstance(t, ast.Attribute)
                         and isinstance(t.value, ast.Name)
                         and t.value.id in imported
+                        and f"{t.value.id}.{t.attr}" not in INTERPRETER_HOOKS
                     ):
                         bad.append(f"{name}: assigns {t.value.id}.{t.attr}")
         for stmt in tree.body:

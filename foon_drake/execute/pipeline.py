@@ -25,6 +25,7 @@ from tqdm import tqdm
 from foon_drake.atomic import write_text_atomic
 from foon_drake.errors import NoPlanError
 from foon_drake.foon.model import AssemblyState
+from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.motion.steps import MotionStep
 
 TASKS = ("stacking", "shape")
@@ -445,6 +446,7 @@ def run_demo(
     meshcat = _live(live)
     runs = []
     for task in TASKS:
+        raise_if_interrupted()
         result = rep.results[(3, task)]
         plan_doc = retrieval_json(task, rep.goals[task], rep.foons[3], result)
         write_text_atomic(out / f"{task}_plan.json", json.dumps(plan_doc, indent=1) + "\n")

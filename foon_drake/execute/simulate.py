@@ -38,6 +38,7 @@ from foon_drake.execute.outcome import (
     observed_grid,
     places_after,
 )
+from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.motion.timed_json import GraspEvent, TimedPlanFile
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import ARMS, arm_joint_names, finger_joint_names
@@ -508,6 +509,7 @@ def _physics(run: _Run, checks, t_end: float, progress: bool):
     run.log(0.0, ctx, True)
     riders = _RiderMonitor(run)
     while t < t_end - 1e-9:
+        raise_if_interrupted()
         t_next = min(t + MONITOR_PERIOD, t_end)
         while pending and pending[0][0] <= t_next + 1e-9:
             tc, kind, obj = pending.pop(0)

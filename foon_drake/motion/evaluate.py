@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.motion.bounds import segment_lower_bound, synchronised_trapezoid_time
 from foon_drake.motion.checks import CheckResult, Checks, check_segment
 from foon_drake.motion.config import MotionConfig
@@ -393,6 +394,7 @@ def evaluate_candidates(
     if pool is None or workers <= 1:
         assert planner is not None
         for c in order:
+            raise_if_interrupted()
             if prune and c.lower_bound >= best:
                 record(_pruned_by_bound(c, best))
             else:
@@ -410,6 +412,7 @@ def evaluate_candidates(
         if not running:
             break
         done, _ = wait(list(running), return_when=FIRST_COMPLETED)
+        raise_if_interrupted()
         for f in done:
             running.pop(f)
             record(f.result())

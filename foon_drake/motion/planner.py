@@ -19,6 +19,7 @@ import numpy as np
 
 from foon_drake.errors import InputError
 from foon_drake.foon.model import Action, AssemblyState
+from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.motion.config import MotionConfig, load_config
 from foon_drake.motion.evaluate import (
     CandidatePlanner,
@@ -183,6 +184,7 @@ def plan_motions(
     try:
         outer = _progress(len(steps), "motion steps", progress)
         for step in steps:
+            raise_if_interrupted()
             t0 = time.perf_counter()
             cands, bad = _candidates(step, state, layout, ik, config, taught, pool)
             bar = _progress(len(cands), f"step {step.index + 1} candidates", progress)
