@@ -14,7 +14,7 @@ the blocks it carries (ABB's 1.5 m/s and 11 m/s^2), within the same tolerance.
 from __future__ import annotations
 
 import math
-from collections.abc import Collection, Iterable
+from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -144,14 +144,21 @@ def check_segment(
     allowed: Collection[frozenset[str]] = (),
     tcp_limit=None,
     cartesian=None,
+    clearance_of: Callable[[np.ndarray, np.ndarray], tuple] | None = None,
 ) -> CheckResult:
-    """Check one timed segment densely (see the module docstring)."""
+    """Check one timed segment densely (see the module docstring).  ``clearance_of(ts, qs)``
+    replaces the collision check of the samples (times, rows of positions) in ``world``
+    with ``allowed``: it returns what :func:`check_clearance` does (a fused segment checks
+    each sample in the world of the op it belongs to, foon_drake.motion.continuous)."""
     t0, t1 = traj.start_time(), traj.end_time()
     ts = collision_times(world, traj, arm, config.max_tcp_step)
     qs = np.array([traj.value(t).reshape(-1) for t in ts])
-    clearance, bad, pair = check_clearance(
-        world, qs, allowed, config.contact_tolerance, min_clearance
-    )
+    if clearance_of is None:
+        clearance, bad, pair = check_clearance(
+            world, qs, allowed, config.contact_tolerance, min_clearance
+        )
+    else:
+        clearance, bad, pair = clearance_of(ts, qs)
     n = max(int(np.ceil((t1 - t0) / config.time_step)), 2)
     tt = list(np.linspace(t0, t1, n + 1))
     q = np.asarray(traj.vector_values(tt)).T

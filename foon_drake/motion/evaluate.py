@@ -64,6 +64,7 @@ class CandidateResult:
     checks: Checks | None = None  # the worst over the segments, when valid
     planned: bool = False  # its planning started (False: pruned by its bound, or no IK)
     taught: str | None = None  # the taught via-points it passes through
+    rest_to_rest: float | None = None  # fused (continuous.py): its rest-to-rest duration
 
     @property
     def valid(self) -> bool:
@@ -266,7 +267,7 @@ class CandidatePlanner:
                     cartesian=cartesian,
                 )
 
-            timed = _time_and_check(path, v, a, cfg, tcp_limit, cartesian, check)
+            timed = time_and_check(path, v, a, cfg, tcp_limit, cartesian, check)
             if isinstance(timed, Failure):
                 failure = timed
                 break
@@ -304,15 +305,18 @@ class CandidatePlanner:
         return failure
 
 
-def _time_and_check(path, v, a, cfg: MotionConfig, tcp_limit, cartesian, check: Callable):
+def time_and_check(
+    path, v, a, cfg: MotionConfig, tcp_limit, cartesian, check: Callable, grid_for=gridpoints_for
+):
     """TOPPRA then the dense check; a curvy path can overshoot between grid points, so on a
     TOPPRA or limit failure re-time on a 4x finer grid, and last, with 10 % lower limits (a
     cusp in the path defeats collocation).  Returns (timing, grid, check result), or the
-    TIMING failure when the last TOPPRA attempt failed."""
+    TIMING failure when the last TOPPRA attempt failed.  ``grid_for(path, n)``: the grid
+    points (default uniform)."""
     n0, m0 = cfg.timing.gridpoints, cfg.timing.limit_margin
     checked = None
     for n_grid, margin in ((n0, m0), (4 * n0, m0), (4 * n0, 0.9 * m0)):
-        grid = gridpoints_for(path, n_grid)
+        grid = grid_for(path, n_grid)
         tcfg = replace(cfg.timing, limit_margin=margin)
         timing = parameterize(
             path, v, a, tcfg, tcp_limit=tcp_limit, cartesian=cartesian, gridpoints=grid
@@ -337,6 +341,12 @@ def init_worker(layout: Workcell, config: MotionConfig) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     global _PLANNER
     _PLANNER = CandidatePlanner(layout, config)
+
+
+def worker_planner() -> CandidatePlanner:
+    """This worker process's planner (after :func:`init_worker`)."""
+    assert _PLANNER is not None
+    return _PLANNER
 
 
 def warm_up() -> bool:

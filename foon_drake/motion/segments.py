@@ -24,6 +24,7 @@ class PathKind(enum.StrEnum):
 
     OPTIMISED = "optimised"  # KinematicTrajectoryOptimization's B-spline
     LINE = "line"  # the joint-space straight line between the same configurations
+    FUSED = "fused"  # several ops' paths blended into one (foon_drake.motion.continuous)
 
 
 @dataclass
@@ -57,6 +58,7 @@ class Segment:
     toppra_seconds: float = 0.0
     trajopt_seconds: float = 0.0
     checks: Checks | None = None  # arm segments: what the dense check measured
+    ops: int = 1  # how many of the candidate's ops it covers (> 1: fused, continuous.py)
     _cache: object = field(default=None, repr=False, compare=False)
 
     def __getstate__(self) -> dict:
