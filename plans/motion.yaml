@@ -28,3 +28,9 @@ candidates:
   hold_offset: 0.10             # m sideways (towards the holding arm) for that waiting pose
 output:
   rate_hz: 100
+continuous:                     # the arm stops only where the gripper opens or closes (motion/continuous.py)
+  enabled: true                 # fuse each run of arm segments between gripper events into one timed path
+  corridor_height: 0.04         # m above a grasp / place pose: below it the TCP keeps to the pose's vertical line
+  corridor_tolerance: 0.002     # m, the largest horizontal distance from that line there
+  blend_radius: 0.3             # rad (joint space), the largest corner blend on a free segment
+  control_spacing: 0.02         # rad (joint space) between the fused B-spline's control points

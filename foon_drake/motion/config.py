@@ -61,12 +61,24 @@ class OutputConfig:
 
 
 @dataclass(frozen=True)
+class ContinuousConfig:
+    """Continuous motion between gripper events (foon_drake.motion.continuous)."""
+
+    enabled: bool = False  # plans/motion.yaml turns it on
+    corridor_height: float = 0.04  # m above a grasp / place pose where the TCP stays on its
+    corridor_tolerance: float = 0.002  # vertical line within this horizontal distance (m)
+    blend_radius: float = 0.3  # rad (joint space), the largest corner blend on a free piece
+    control_spacing: float = 0.02  # rad (joint space) between the fused B-spline's control points
+
+
+@dataclass(frozen=True)
 class MotionConfig:
     trajopt: TrajoptConfig = TrajoptConfig()
     timing: TimingConfig = TimingConfig()
     checks: ChecksConfig = ChecksConfig()
     candidates: CandidatesConfig = CandidatesConfig()
     output: OutputConfig = OutputConfig()
+    continuous: ContinuousConfig = ContinuousConfig()
 
 
 # Upper bounds (positive and finite hold for every value); docs/inputs.md.
@@ -84,6 +96,10 @@ _AT_MOST = {
     "clearance_margin": 0.1,
     "ik_random_seeds": 100,
     "rate_hz": 1000.0,
+    "corridor_height": 0.5,
+    "corridor_tolerance": 0.05,
+    "blend_radius": 3.0,
+    "control_spacing": 0.5,
 }
 
 
@@ -136,5 +152,6 @@ def load_config(path: str | Path = DEFAULT_CONFIG) -> MotionConfig:
         "checks": ChecksConfig,
         "candidates": CandidatesConfig,
         "output": OutputConfig,
+        "continuous": ContinuousConfig,
     }
     return MotionConfig(**{k: _section(c, data.get(k), source, k) for k, c in classes.items()})

@@ -21,6 +21,7 @@ from foon_drake.errors import InputError
 from foon_drake.foon.model import Action, AssemblyState
 from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.motion.config import MotionConfig, load_config
+from foon_drake.motion.continuous import fuse_chosen
 from foon_drake.motion.evaluate import (
     CandidatePlanner,
     CandidateResult,
@@ -199,6 +200,8 @@ def plan_motions(
                 failure = explain(r.failure for r in everything if r.failure is not None)
             else:
                 cand = next(c for c in cands if c.name == chosen.name)
+                if config.continuous.enabled:  # stop only at gripper events
+                    chosen = fuse_chosen(cand, chosen, planner, pool)
                 grasps = grasp_events(step.index, cand, chosen, t_now)
                 state = WorldState(cand.after.stock, cand.after.cells, q_home.copy())
             results.append(
@@ -246,8 +249,15 @@ def grasp_events(
     step_index: int, cand: Candidate, res: CandidateResult, t0: float
 ) -> list[GraspEvent]:
     """The candidate's carries with plan times: each op's start is the sum of the segments
-    before it (the fingers start closing at ``t_close``, hold from ``t_closed``, ...)."""
-    starts = np.concatenate([[0.0], np.cumsum([s.duration for s in res.segments])])
+    before it (the fingers start closing at ``t_close``, hold from ``t_closed``, ...).  A
+    fused segment covers several ops (``Segment.ops``); grips are never fused, so every
+    grip and the op after it start a segment."""
+    starts: dict[int, float] = {}
+    op, t = 0, 0.0
+    for s in res.segments:
+        starts[op] = t
+        op, t = op + s.ops, t + s.duration
+    starts[op] = t
 
     def at(op: int) -> float:
         return round(float(t0 + starts[op]), 4)

@@ -225,6 +225,7 @@ def _segments_json(step: StepResult) -> list[dict[str, Any]]:
                 "kind": g.kind.value,
                 "path": g.path_kind.value if g.path_kind else None,
                 "label": g.label,
+                "ops": g.ops,
                 "start_time": round(t, 4),
                 "duration": round(g.duration, 4),
                 "lower_bound": round(g.lower_bound, 4),
@@ -256,6 +257,9 @@ def _step_json(step: StepResult) -> dict[str, Any]:
             "taught": ch.taught if ch else None,
             "start_time": round(step.start_time, 4),
             "duration": round(step.duration, 4),
+            "rest_to_rest_duration": None
+            if ch is None or ch.rest_to_rest is None
+            else round(ch.rest_to_rest, 4),
             "planning_seconds": round(step.planning_seconds, 3),
             "lower_bound": round(sum(g.lower_bound for g in ch.segments), 4) if ch else None,
             "search": step.search(),
