@@ -66,3 +66,25 @@ def test_config_rejects_unknown_keys(tmp_path) -> None:
     p.write_text("timing: {gridpoint: 3}\n")
     with pytest.raises(InputError, match=r"timing\.gridpoint: unknown key"):
         load_config(p)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("continuous: {enabled: 1}", r"continuous\.enabled: expected true or false"),
+        ("continuous: {corridor_height: -0.04}", r"continuous\.corridor_height: must be positive"),
+        (
+            "continuous: {corridor_tolerance: 0.5}",
+            r"continuous\.corridor_tolerance: must be finite",
+        ),
+        ("continuous: {corridor: 0.04}", r"continuous\.corridor: unknown key"),
+    ],
+)
+def test_continuous_settings_are_validated(tmp_path, text: str, message: str) -> None:
+    p = tmp_path / "m.yaml"
+    p.write_text(text + "\n")
+    with pytest.raises(InputError, match=message):
+        load_config(p)
+    shipped = load_config().continuous
+    assert shipped.enabled and shipped.corridor_height == 0.04
+    assert shipped.corridor_tolerance == 0.002

@@ -28,7 +28,15 @@ def test_stage1_component_move_is_planned_with_the_friction_limit() -> None:
     task = load_goal(REPO / "plans" / "tasks" / "stacking.yaml")
     result = retrieve(foon, task.state, paper_weights())
     steps = steps_from_plan(result.plan)[:3]  # O1, O2 to G1, then the move
-    timed = plan_motions("stacking", steps, layout, workers=2, progress=False)
+    # rest to rest: the transfer is its own segment (fused, continuous.py, it is checked
+    # against the same friction limit)
+    from dataclasses import replace
+
+    from foon_drake.motion.config import load_config
+
+    cfg = load_config()
+    cfg = replace(cfg, continuous=replace(cfg.continuous, enabled=False))
+    timed = plan_motions("stacking", steps, layout, workers=2, progress=False, config=cfg)
     assert timed.ok, timed.failure_line()
     move = timed_document(timed)["steps"][2]
     assert move["action"] == "move" and move["parts"] == ["O1", "O2"]
