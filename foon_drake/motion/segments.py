@@ -1,7 +1,8 @@
 """Picklable timed segments (they cross process boundaries) and their Drake trajectories.
 
 A segment is one rest-to-rest motion of one arm (a B-spline path q(s) and a time scaling
-s(t) from TOPPRA), or a gripper move (a trapezoid of the finger opening at the gripper's own
+s(t) from TOPPRA; a fused one covers several ops, ``ops``, foon_drake.motion.continuous), or
+a gripper move (a trapezoid of the finger opening at the gripper's own
 speed).  Paths are stored by their B-spline data and s(t) by its grid (t, s, s-dot), from
 which :meth:`Segment.trajectory` rebuilds the exact Drake trajectory.
 """

@@ -61,7 +61,11 @@ def test_chosen_is_the_minimum_valid_candidate(timed_two_steps) -> None:
     _plan, timed, _ = timed_two_steps
     for s in timed["steps"]:
         valid = [c for c in s["candidates"] if c["valid"]]
-        assert valid and s["duration"] == pytest.approx(min(c["duration"] for c in valid), abs=1e-3)
+        # branch and bound chooses by rest-to-rest duration; the chosen one is then fused
+        # (continuous.py), never slower
+        rest = s["rest_to_rest_duration"] or s["duration"]
+        assert valid and rest == pytest.approx(min(c["duration"] for c in valid), abs=1e-3)
+        assert s["duration"] <= rest + 1e-9
         for c in valid:  # the bound really is a lower bound
             assert c["lower_bound"] <= c["duration"] + 1e-6
         for c in s["candidates"]:
