@@ -29,6 +29,13 @@ def register(subparsers) -> None:
     p.add_argument("--layout", default=None, help="workcell YAML (default plans/workcell.yaml)")
     p.add_argument("--config", default=None, help="motion settings (default plans/motion.yaml)")
     p.add_argument("--taught", default=None, help="folder of taught via-points (plans/taught)")
+    p.add_argument(
+        "--schedule",
+        choices=("dual", "sequential"),
+        default="dual",
+        help="dual: both arms at once, least makespan (default); sequential: one step at a "
+        "time in plan order",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
     p.set_defaults(func=cmd_motion)
 
@@ -115,7 +122,7 @@ def cmd_motion(args: argparse.Namespace) -> int:
     task, goal, steps = read_plan(plan, args.plan)
     route_drake_logging()
     from foon_drake.motion.config import DEFAULT_CONFIG, load_config
-    from foon_drake.motion.planner import plan_motions
+    from foon_drake.motion.planner import ScheduleKind, plan_motions
     from foon_drake.motion.taught import load_taught
     from foon_drake.motion.timed_json import timed_document
 
@@ -132,10 +139,11 @@ def cmd_motion(args: argparse.Namespace) -> int:
         taught=load_taught(args.taught),
         layout_path=layout_path,
         source=args.plan,
+        schedule=ScheduleKind(args.schedule),
     )
     write_output(args.output, json.dumps(timed_document(timed), allow_nan=False) + "\n", keep=True)
     for s in timed.steps:
-        status = f"{s.duration:6.3f} s" if s.ok else "FAILED"
+        status = f"{s.start_time:6.3f} +{s.duration:6.3f} s" if s.ok else "FAILED"
         sys.stderr.write(
             f"  {s.label():<44} {status}  ({s.chosen.name if s.chosen else s.reason}; "
             f"planned in {s.planning_seconds:.2f} s)\n"
@@ -144,10 +152,22 @@ def cmd_motion(args: argparse.Namespace) -> int:
         sys.stderr.write(f"foon-drake: {timed.failure_line()}\n")
         return 1
     sys.stderr.write(
-        f"motion: {len(timed.steps)} steps, {timed.total_duration:.3f} s of motion, "
-        f"planned in {timed.planning_seconds:.1f} s -> {args.output}\n"
+        f"motion: {len(timed.steps)} steps, {schedule_line(timed)}, planned in "
+        f"{timed.planning_seconds:.1f} s -> {args.output}\n"
     )
     return 0
+
+
+def schedule_line(timed) -> str:
+    """``makespan 6.12 s (dual; sequential 9.62 s, lower bound 5.01 s)``."""
+    info = timed.schedule
+    if info is None:
+        return f"{timed.total_duration:.3f} s of motion (sequential)"
+    bound = f", lower bound {info.lower_bound:.3f} s" if info.lower_bound is not None else ""
+    return (
+        f"makespan {timed.total_duration:.3f} s ({info.kind.value}; the same steps one "
+        f"after another {info.sequential_duration:.3f} s{bound})"
+    )
 
 
 def cmd_measure(args: argparse.Namespace) -> int:

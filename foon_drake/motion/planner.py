@@ -9,6 +9,7 @@ own scenes.  The data flow and its types are drawn in docs/motion.md.
 
 from __future__ import annotations
 
+import enum
 import sys
 import time
 from collections.abc import Mapping, Sequence
@@ -20,7 +21,14 @@ import numpy as np
 from foon_drake.errors import InputError
 from foon_drake.foon.model import Action, AssemblyState
 from foon_drake.interrupts import raise_if_interrupted
+from foon_drake.motion.arm_arm import OFFSET_STEP, ArmArmChecker
 from foon_drake.motion.config import MotionConfig, load_config
+from foon_drake.motion.dual import (
+    PlannedOption,
+    conservative_states,
+    option_from,
+    plan_order_constraints,
+)
 from foon_drake.motion.evaluate import (
     CandidatePlanner,
     CandidateResult,
@@ -37,6 +45,15 @@ from foon_drake.motion.primitives import (
     step_candidates,
     transfer_candidates,
 )
+from foon_drake.motion.schedule import (
+    Forbidden,
+    Schedule,
+    forbid,
+    makespan_lower_bound,
+    option_id,
+    sequential_schedule,
+)
+from foon_drake.motion.schedule import schedule as schedule_steps
 from foon_drake.motion.situation import SceneCache, WorldState
 from foon_drake.motion.steps import MotionStep, advance, why_not_startable
 from foon_drake.motion.taught import TaughtVia, load_taught
@@ -93,6 +110,41 @@ class StepResult:
         return self.step.label()
 
 
+class ScheduleKind(enum.StrEnum):
+    """How the steps are put on the arms (docs/motion.md, "Two-arm schedule")."""
+
+    DUAL = "dual"  # both arms at once, the makespan minimised (motion/schedule.py)
+    SEQUENTIAL = "sequential"  # one step at a time in plan order, the best arm per step
+
+
+@dataclass
+class ScheduleInfo:
+    """How a two-arm schedule was found, and how good it is."""
+
+    kind: ScheduleKind
+    sequential_duration: float  # the chosen options one after the other
+    lower_bound: float | None = None  # on the makespan of any schedule (motion/bounds.py)
+    optimal: bool = True  # the search finished (not stopped by its node limit)
+    nodes: int = 0
+    rounds: int = 1  # searches, each after adding the delays of arm-arm conflicts found
+    delays: list[dict] = field(default_factory=list)  # the arm-arm delays added
+    options: int = 0  # options planned (steps x arms x stock slots)
+    arm_arm_queries: int = 0
+
+    def to_json(self) -> dict:
+        return {
+            "kind": self.kind.value,
+            "sequential_duration": round(self.sequential_duration, 4),
+            "lower_bound": None if self.lower_bound is None else round(self.lower_bound, 4),
+            "optimal": self.optimal,
+            "nodes": self.nodes,
+            "rounds": self.rounds,
+            "delays": self.delays,
+            "options": self.options,
+            "arm_arm_queries": self.arm_arm_queries,
+        }
+
+
 @dataclass
 class TimedPlan:
     """Timed trajectories of a whole task plan (foon_drake.motion.timed_json writes it)."""
@@ -107,6 +159,7 @@ class TimedPlan:
     rate_hz: float = 100.0
     initial_stock: dict[int, str] = field(default_factory=dict)
     goal: AssemblyState | None = None
+    schedule: ScheduleInfo | None = None  # None: sequential
 
     @property
     def ok(self) -> bool:
@@ -118,7 +171,12 @@ class TimedPlan:
 
     @property
     def total_duration(self) -> float:
-        return sum(s.duration for s in self.steps)
+        """The makespan: when the last step ends (steps may overlap in a two-arm schedule)."""
+        return max((s.start_time + s.duration for s in self.steps if s.ok), default=0.0)
+
+    @property
+    def schedule_kind(self) -> ScheduleKind:
+        return self.schedule.kind if self.schedule else ScheduleKind.SEQUENTIAL
 
     def failure_line(self) -> str | None:
         if self.ok:
@@ -147,8 +205,13 @@ def plan_motions(
     initial_cells: Mapping[str, Sequence[str]] | None = None,
     stop_at_failure: bool = True,
     source: str = "<plan>",
+    schedule: ScheduleKind = ScheduleKind.SEQUENTIAL,
 ) -> TimedPlan:
     """Timed, collision-checked trajectories for every step of a task plan.
+
+    ``schedule`` DUAL puts the steps on both arms at once (each step planned in a world safe
+    for any order, the makespan minimised, arm-arm conflicts resolved by delays:
+    docs/motion.md, "Two-arm schedule"); SEQUENTIAL does one step at a time in plan order.
 
     ``initial_cells`` puts stacks in the grid at the start (default: empty grid, full stock);
     ``taught`` via-points default to plans/taught.  A step that cannot start in the world
@@ -178,39 +241,14 @@ def plan_motions(
     if pool is not None:  # start the workers now: they load Drake while IK runs here
         for _ in range(workers):
             pool.submit(warm_up)
-    results: list[StepResult] = []
-    t_now = 0.0
     initial_stock = dict(state.stock)
+    ctx = _Planning(layout, config, taught, ik, planner, pool, workers, progress)
+    info = None
     try:
-        outer = _progress(len(steps), "motion steps", progress)
-        for step in steps:
-            raise_if_interrupted()
-            t0 = time.perf_counter()
-            cands, bad = _candidates(step, state, layout, ik, config, taught, pool)
-            bar = _progress(len(cands), f"step {step.index + 1} candidates", progress)
-            evaluated = evaluate_candidates(cands, planner, pool, workers, bar)
-            bar.close()
-            everything = evaluated + [CandidateResult.infeasible(b) for b in bad]
-            valid = [r for r in evaluated if r.valid]
-            chosen = min(valid, key=lambda r: r.duration) if valid else None
-            grasps: list[GraspEvent] = []
-            failure = None
-            if chosen is None:
-                failure = explain(r.failure for r in everything if r.failure is not None)
-            else:
-                cand = next(c for c in cands if c.name == chosen.name)
-                grasps = grasp_events(step.index, cand, chosen, t_now)
-                state = WorldState(cand.after.stock, cand.after.cells, q_home.copy())
-            results.append(
-                StepResult(
-                    step, t_now, chosen, everything, grasps, time.perf_counter() - t0, failure
-                )
-            )
-            outer.update(1)
-            if chosen is None and stop_at_failure:
-                break
-            t_now += chosen.duration if chosen else 0.0
-        outer.close()
+        if schedule is ScheduleKind.DUAL:
+            results, info = _plan_dual(ctx, steps, q_home, initial_cells, base, cache)
+        else:
+            results = _plan_sequential(ctx, steps, state, q_home, stop_at_failure)
     finally:
         if pool is not None:
             pool.shutdown(cancel_futures=True)
@@ -225,7 +263,207 @@ def plan_motions(
         rate_hz=config.output.rate_hz,
         initial_stock=initial_stock,
         goal=goal,
+        schedule=info,
     )
+
+
+@dataclass
+class _Planning:
+    """What planning a step needs, passed around by the two schedules."""
+
+    layout: Workcell
+    config: MotionConfig
+    taught: Sequence[TaughtVia]
+    ik: IkSolver
+    planner: CandidatePlanner | None
+    pool: ProcessPoolExecutor | None
+    workers: int
+    progress: bool
+
+    def evaluate(self, cands, desc: str) -> list[CandidateResult]:
+        bar = _progress(len(cands), desc, self.progress)
+        try:
+            return evaluate_candidates(cands, self.planner, self.pool, self.workers, bar)
+        finally:
+            bar.close()
+
+
+def _plan_sequential(ctx: _Planning, steps, state, q_home, stop_at_failure) -> list[StepResult]:
+    """One step at a time in plan order, each with its fastest candidate."""
+    results: list[StepResult] = []
+    t_now = 0.0
+    outer = _progress(len(steps), "motion steps", ctx.progress)
+    for step in steps:
+        raise_if_interrupted()
+        t0 = time.perf_counter()
+        cands, bad = _candidates(step, state, ctx.layout, ctx.ik, ctx.config, ctx.taught, ctx.pool)
+        evaluated = ctx.evaluate(cands, f"step {step.index + 1} candidates")
+        everything = evaluated + [CandidateResult.infeasible(b) for b in bad]
+        valid = [r for r in evaluated if r.valid]
+        chosen = min(valid, key=lambda r: r.duration) if valid else None
+        grasps: list[GraspEvent] = []
+        failure = None
+        if chosen is None:
+            failure = explain(r.failure for r in everything if r.failure is not None)
+        else:
+            cand = next(c for c in cands if c.name == chosen.name)
+            grasps = grasp_events(step.index, cand, chosen, t_now)
+            state = WorldState(cand.after.stock, cand.after.cells, q_home.copy())
+        results.append(
+            StepResult(step, t_now, chosen, everything, grasps, time.perf_counter() - t0, failure)
+        )
+        outer.update(1)
+        if chosen is None and stop_at_failure:
+            break
+        t_now += chosen.duration if chosen else 0.0
+    outer.close()
+    return results
+
+
+MAX_SCHEDULE_ROUNDS = 40  # searches with arm-arm delays before one step at a time is used
+
+
+def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
+    """Every step's options (the best candidate per arm and stock slot, planned in a world
+    safe for any order), then the schedule of least makespan; arm-arm conflicts of
+    overlapping options become delays and the schedule is searched again."""
+    states = conservative_states(steps, ctx.layout, q_home, initial_cells)
+    scene = base.scene
+    tcp = base.tcp_position
+    indices = {arm: scene.arm_position_indices(arm) for arm in ARMS}
+    takes_from_stock: dict[str, int] = {}  # part type -> steps taking it from the stock
+    for step in steps:
+        if step.source == "stock":
+            takes_from_stock[step.parts[0]] = takes_from_stock.get(step.parts[0], 0) + 1
+    options: list[list[PlannedOption]] = []
+    everything: list[list[CandidateResult]] = []
+    seconds: list[float] = []
+    outer = _progress(len(steps), "motion steps (options)", ctx.progress)
+    for step, state in zip(steps, states, strict=True):
+        raise_if_interrupted()
+        t0 = time.perf_counter()
+        cands, bad = _candidates(step, state, ctx.layout, ctx.ik, ctx.config, ctx.taught, ctx.pool)
+        planned, results = [], [CandidateResult.infeasible(b) for b in bad]
+        for arms, groups in _option_groups(cands).items():
+            kept: list[float] = []  # durations of this arm's valid options so far
+            need = takes_from_stock.get(step.parts[0], 1) if step.source == "stock" else 1
+            for slot, group in groups:
+                if len(kept) >= need and group[0].lower_bound >= sorted(kept)[need - 1]:
+                    results += [_pruned_option(c, sorted(kept)[need - 1]) for c in group]
+                    continue
+                where = arms_label(arms) + (f", slot {slot}" if slot is not None else "")
+                evaluated = ctx.evaluate(group, f"step {step.index + 1} {where}")
+                results += evaluated
+                valid = [r for r in evaluated if r.valid]
+                if not valid:
+                    continue
+                best = min(valid, key=lambda r: r.duration)
+                kept.append(best.duration)
+                cand = next(c for c in group if c.name == best.name)
+                holds = [
+                    (g.arm, g.t_close, g.t_opened if g.t_opened is not None else g.t_open, g.parts)
+                    for g in grasp_events(step.index, cand, best, 0.0)
+                ]
+                planned.append(option_from(step, cand, best, ctx.layout, tcp, indices, holds))
+        options.append(planned)
+        everything.append(results)
+        seconds.append(time.perf_counter() - t0)
+        outer.update(1)
+        if not planned:
+            outer.close()
+            failure = explain(r.failure for r in results if r.failure is not None)
+            # the steps before it have options but no schedule yet: only the failure counts
+            return [StepResult(step, 0.0, None, results, [], seconds[-1], failure)], None
+    outer.close()
+    checker = ArmArmChecker(cache, q_home, ctx.layout.clearance.check)
+    before = plan_order_constraints(steps)
+    by_id = {option_id(p.option): p for opts in options for p in opts}
+    forbidden: dict[tuple[str, str], list[Forbidden]] = {}
+    delays: list[dict] = []
+    rounds = 0
+    plain = [[p.option for p in opts] for opts in options]
+    while True:
+        raise_if_interrupted()
+        rounds += 1
+        if rounds > MAX_SCHEDULE_ROUNDS:  # give up overlapping: one step at a time
+            found = sequential_schedule(plain)
+            break
+        found = schedule_steps(plain, before, forbidden=forbidden)
+        conflict = _first_arm_arm_conflict(found, by_id, checker)
+        if conflict is None:
+            break
+        first, second, offset, hit = conflict
+        least = checker.least_offset(by_id[first], by_id[second], offset + OFFSET_STEP)
+        forbid(forbidden, by_id[first].option, by_id[second].option, offset, least)
+        delays.append(
+            {
+                "first": first,
+                "second": second,
+                "conflict_at": round(hit.time, 3),
+                "bodies": list(hit.bodies),
+                "offset_from": round(offset, 3),
+                "offset_to": round(least, 3),
+            }
+        )
+    results_out = []
+    for s, opts_results, secs in zip(found.steps, everything, seconds, strict=True):
+        p = by_id[option_id(s.option)]
+        step = steps[s.option.step]
+        grasps = grasp_events(step.index, p.candidate, p.result, s.start)
+        results_out.append(StepResult(step, s.start, p.result, opts_results, grasps, secs, None))
+    info = ScheduleInfo(
+        ScheduleKind.DUAL,
+        sequential_duration=sum(s.option.duration for s in found.steps),
+        lower_bound=makespan_lower_bound(plain),
+        optimal=found.optimal,
+        nodes=found.nodes,
+        rounds=rounds,
+        delays=delays,
+        options=sum(len(o) for o in options),
+        arm_arm_queries=checker.queries,
+    )
+    return results_out, info
+
+
+def _option_groups(cands: Sequence[Candidate]) -> dict[tuple, list[tuple]]:
+    """A step's candidates by arms, then by stock slot (the slots in order of their best
+    lower bound, each slot's candidates in lower-bound order)."""
+    by_arms: dict[tuple, dict] = {}
+    for c in sorted(cands, key=lambda c: c.lower_bound):
+        by_arms.setdefault(c.arms, {}).setdefault(c.slot, []).append(c)
+    return {
+        arms: sorted(slots.items(), key=lambda item: item[1][0].lower_bound)
+        for arms, slots in by_arms.items()
+    }
+
+
+def _pruned_option(c: Candidate, best: float) -> CandidateResult:
+    return CandidateResult(
+        c.name,
+        c.arms,
+        c.lower_bound,
+        failure=Failure(
+            FailureKind.PRUNED,
+            f"pruned: lower bound {c.lower_bound:.3f} s >= the arm's options from other "
+            f"slots ({best:.3f} s)",
+        ),
+        taught=c.taught,
+    )
+
+
+def _first_arm_arm_conflict(found: Schedule, by_id, checker: ArmArmChecker):
+    """The first pair of overlapping options on different arms that collide, as (id of the
+    earlier, id of the later, offset, conflict), or None."""
+    order = sorted(found.steps, key=lambda s: s.start)
+    for i, a in enumerate(order):
+        for b in order[i + 1 :]:
+            if b.start >= a.end or set(a.option.arms) & set(b.option.arms):
+                continue
+            ida, idb = option_id(a.option), option_id(b.option)
+            hit = checker.conflict(by_id[ida], by_id[idb], b.start - a.start)
+            if hit is not None:
+                return ida, idb, b.start - a.start, hit
+    return None
 
 
 def _candidates(step, state, layout, ik, config, taught, pool):

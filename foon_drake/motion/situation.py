@@ -34,6 +34,9 @@ class WorldState:
     stock: dict[int, str]
     cells: dict[str, list[str]]
     q: np.ndarray
+    # blocks that may stand elsewhere while a step runs in a two-arm schedule (obstacles
+    # only; foon_drake.motion.dual)
+    extra: tuple[PlacedBlock, ...] = ()
 
     @classmethod
     def initial(cls, layout: Workcell, q_home: np.ndarray, cells=None) -> WorldState:
@@ -45,7 +48,7 @@ class WorldState:
 
     def copy(self) -> WorldState:
         return WorldState(
-            dict(self.stock), {c: list(p) for c, p in self.cells.items()}, self.q.copy()
+            dict(self.stock), {c: list(p) for c, p in self.cells.items()}, self.q.copy(), self.extra
         )
 
     def blocks(
@@ -71,7 +74,7 @@ class WorldState:
                     continue
                 pose = block_pose_in_cell(layout, cell, level, part, below=list(parts[:i]))
                 out.append(PlacedBlock(cell_block_name(cell, level, part), part, pose))
-        return out
+        return out + list(self.extra)
 
 
 def _pose_key(pose) -> tuple:

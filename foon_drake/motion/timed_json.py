@@ -184,11 +184,15 @@ def _timeline(plan: TimedPlan) -> list[tuple[float, Segment]]:
 
 
 def sample_plan(plan: TimedPlan, rate_hz: float) -> tuple[list[str], np.ndarray, np.ndarray]:
-    """Sample every arm joint and finger (both arms) at ``rate_hz`` over the executable steps."""
+    """Sample every arm joint and finger (both arms) at ``rate_hz`` over the executable steps.
+
+    Each arm's columns come from its own segments only, so steps of the two arms may
+    overlap in time (a two-arm schedule); an arm keeps its last position between them.
+    """
     from foon_drake.motion.ops import OpKind
 
     timeline = _timeline(plan)
-    total = timeline[-1][0] + timeline[-1][1].duration if timeline else 0.0
+    total = max((t0 + seg.duration for t0, seg in timeline), default=0.0)
     n = int(np.floor(total * rate_hz + 1e-9)) + 1
     t = np.arange(n) / rate_hz
     if t[-1] < total - 1e-9:
@@ -196,18 +200,20 @@ def sample_plan(plan: TimedPlan, rate_hz: float) -> tuple[list[str], np.ndarray,
     q = np.tile(plan.q_home, (len(t), 1))
     open0 = plan.layout.robot.home_finger_opening
     fingers = np.full((len(t), len(ARMS)), open0)
-    last_q = plan.q_home.copy()
-    for t0, seg in timeline:
-        sel = (t >= t0 - 1e-12) & (t <= t0 + seg.duration + 1e-12)
-        col = ARMS.index(seg.arm)
-        if seg.kind is OpKind.GRIP:
-            q[sel] = last_q
-            fingers[sel, col] = seg.finger(t[sel] - t0)
-            fingers[t > t0 + seg.duration, col] = seg.finger_to
-        else:
-            q[sel] = seg.positions(t[sel] - t0)
-            last_q = seg.q_end.copy()
-            q[t > t0 + seg.duration] = last_q
+    for col, arm in enumerate(ARMS):
+        idx = np.array([plan.position_names.index(n) for n in arm_joint_names(arm)])
+        last_q = plan.q_home[idx].copy()
+        for t0, seg in sorted((x for x in timeline if x[1].arm is arm), key=lambda x: x[0]):
+            sel = (t >= t0 - 1e-12) & (t <= t0 + seg.duration + 1e-12)
+            later = t > t0 + seg.duration + 1e-12
+            if seg.kind is OpKind.GRIP:
+                q[np.ix_(sel, idx)] = last_q
+                fingers[sel, col] = seg.finger(t[sel] - t0)
+                fingers[later, col] = seg.finger_to
+            else:
+                q[np.ix_(sel, idx)] = seg.positions(t[sel] - t0)[:, idx]
+                last_q = seg.q_end[idx].copy()
+            q[np.ix_(later, idx)] = last_q
     names = list(plan.position_names) + all_finger_joint_names()
     f = np.repeat(fingers, 2, axis=1)  # master and mimic finger of each arm
     return names, t, np.hstack([q, f])
@@ -268,6 +274,15 @@ def _step_json(step: StepResult) -> dict[str, Any]:
     return entry
 
 
+def _schedule_json(plan: TimedPlan) -> dict[str, Any]:
+    """How the steps were put on the arms: the kind, and for a two-arm schedule the
+    sequential figure of the same options, the makespan's lower bound and the search."""
+    if plan.schedule is not None:
+        return plan.schedule.to_json()
+    work = sum(s.duration for s in plan.steps if s.ok)
+    return {"kind": "sequential", "sequential_duration": round(work, 4)}
+
+
 def timed_document(plan: TimedPlan) -> dict[str, Any]:
     """TIMED.json's content for a planned task."""
     names, t, q = sample_plan(plan, plan.rate_hz)
@@ -281,6 +296,8 @@ def timed_document(plan: TimedPlan) -> dict[str, Any]:
         "layout": plan.layout_path,
         "initial_stock": {str(k): v for k, v in sorted(plan.initial_stock.items())},
         "total_duration": round(plan.total_duration, 4),
+        "makespan": round(plan.total_duration, 4),
+        "schedule": _schedule_json(plan),
         "planning_seconds": round(plan.planning_seconds, 3),
         "rate_hz": plan.rate_hz,
         "steps": [_step_json(s) for s in plan.steps],

@@ -1,0 +1,283 @@
+"""What the two-arm schedule needs from planning: worlds safe in any order, the options of a
+step, and the cell windows and arm tracks of each option (docs/motion.md, "Two-arm
+schedule").
+
+When steps run at the same time, the blocks standing while a step runs depend on the
+schedule.  Each step is therefore planned in a *conservative world*, one that contains
+every block that may stand while it runs, whatever the schedule (so every arm-environment
+check of the step holds in any schedule that keeps the plan's partial order):
+
+* every stock block stays, except the one the step itself takes (a part taken already is an
+  obstacle that is not there: safe);
+* a cell the step touches holds exactly what the plan puts there before the step (steps
+  sharing a cell keep their order and serve it one at a time);
+* every other cell holds the union of every stack the plan ever builds there.
+
+The arms are checked against each other over time by :mod:`foon_drake.motion.arm_arm`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from foon_drake.foon.order import cells_touched
+from foon_drake.motion.bounds import grip_duration, rest_to_rest_time, segment_lower_bound
+from foon_drake.motion.evaluate import CandidateResult
+from foon_drake.motion.limits import arm_motion_limits
+from foon_drake.motion.ops import OpKind
+from foon_drake.motion.primitives import Candidate
+from foon_drake.motion.schedule import CellBound, Option, OptionBound
+from foon_drake.motion.situation import WorldState
+from foon_drake.motion.steps import MotionStep
+from foon_drake.workcell.layout import MAX_LEVEL, Workcell
+from foon_drake.workcell.model import Arm, finger_limits, tcp_limits
+from foon_drake.workcell.scene import PlacedBlock, block_pose_in_cell, cell_block_name
+
+# Rate at which option trajectories are sampled for windows and arm tracks.
+TRACK_RATE_HZ = 100.0
+
+
+def conservative_states(
+    steps: Sequence[MotionStep],
+    layout: Workcell,
+    q_home: np.ndarray,
+    initial_cells: Mapping[str, Sequence[str]] | None = None,
+) -> list[WorldState]:
+    """The world each step is planned in for a two-arm schedule (the module docstring)."""
+    initial = {c: list(p) for c, p in (initial_cells or {}).items() if p}
+    stacks: dict[str, list[list[str]]] = {}  # cell -> every stack the plan builds there
+    for cell, parts in initial.items():
+        stacks.setdefault(cell, []).append(list(parts))
+    for step in steps:
+        for cell, parts in step.after.as_dict().items():
+            if parts and list(parts) not in stacks.setdefault(cell, []):
+                stacks[cell].append(list(parts))
+    stock = {s.index: s.part for s in layout.stock}
+    out = []
+    for step in steps:
+        own = cells_touched(step.motion)
+        cells = {c: list(p) for c, p in step.before.as_dict().items() if c in own and p}
+        extra: dict[str, PlacedBlock] = {}
+        for cell, variants in sorted(stacks.items()):
+            if cell in own:
+                continue
+            for parts in variants:
+                for i, part in enumerate(parts):
+                    name = cell_block_name(cell, i + 1, part)
+                    pose = block_pose_in_cell(layout, cell, i + 1, part, below=parts[:i])
+                    extra.setdefault(name, PlacedBlock(name, part, pose))
+        out.append(WorldState(dict(stock), cells, q_home.copy(), tuple(extra.values())))
+    return out
+
+
+def plan_order_constraints(steps: Sequence[MotionStep]) -> dict[int, frozenset[int]]:
+    """For each step, the earlier steps sharing a grid cell with it (foon.order's rule; all
+    of them, not only the direct predecessors: each pair has its own cell windows)."""
+    out = {}
+    for j, step in enumerate(steps):
+        mine = cells_touched(step.motion)
+        out[j] = frozenset(i for i in range(j) if cells_touched(steps[i].motion) & mine)
+    return out
+
+
+@dataclass
+class ArmTrack:
+    """Where one arm of an option is over the option's time: joint positions sampled at
+    ``rate_hz`` and the parts its gripper holds."""
+
+    arm: Arm
+    q: np.ndarray  # (n, 7)
+    held: list[tuple[float, float, tuple[str, ...]]]  # (from, to, parts), option time
+    rate_hz: float
+
+    def at(self, tau: float) -> np.ndarray:
+        """Positions at option time ``tau`` (linear between samples, clipped)."""
+        x = np.clip(tau * self.rate_hz, 0.0, len(self.q) - 1)
+        k = int(np.floor(x))
+        if k >= len(self.q) - 1:
+            return self.q[-1]
+        f = x - k
+        return (1 - f) * self.q[k] + f * self.q[k + 1]
+
+    def parts_at(self, tau: float) -> tuple[str, ...]:
+        for t0, t1, parts in self.held:
+            if t0 <= tau < t1:
+                return parts
+        return ()
+
+
+@dataclass
+class PlannedOption:
+    """An option of a step (for the schedule) with the candidate and result behind it."""
+
+    option: Option
+    candidate: Candidate
+    result: CandidateResult
+    tracks: dict[Arm, ArmTrack]
+
+
+def option_from(
+    step: MotionStep,
+    cand: Candidate,
+    res: CandidateResult,
+    layout: Workcell,
+    tcp_position,
+    arm_indices: Mapping[Arm, np.ndarray],
+    hold_times: Sequence[tuple[Arm, float, float, tuple[str, ...]]],
+) -> PlannedOption:
+    """The schedule's view of a planned candidate: duration, arms, slot, cell windows.
+
+    ``tcp_position(arm, q)`` is forward kinematics; ``hold_times`` are the candidate's
+    grasps (arm, closed from, open at, parts) in option time.
+    """
+    assert res.duration is not None
+    t, q = sample_result(res, TRACK_RATE_HZ)
+    tracks = {}
+    for arm in cand.arms:
+        held = [(t0, t1, parts) for a, t0, t1, parts in hold_times if a is arm]
+        tracks[arm] = ArmTrack(arm, q[:, arm_indices[arm]], held, TRACK_RATE_HZ)
+    windows = {}
+    for cell in sorted(cells_touched(step.motion)):
+        inside = [
+            tau
+            for tau, row in zip(t, q, strict=True)
+            if any(_in_column(layout, cell, tcp_position(arm, row)) for arm in cand.arms)
+        ]
+        pad = 1.0 / TRACK_RATE_HZ
+        windows[cell] = (
+            (max(0.0, min(inside) - pad), min(res.duration, max(inside) + pad))
+            if inside
+            else (0.0, res.duration)
+        )
+    key = cand.arms[0].word + " arm" if len(cand.arms) == 1 else "both arms"
+    if cand.slot is not None:
+        key += f", slot {cand.slot}"
+    bound = option_bound(cand, layout, tcp_position, set(windows))
+    option = Option(step.index, key, cand.arms, res.duration, windows, cand.slot, bound)
+    return PlannedOption(option, cand, res, tracks)
+
+
+def _from_rest(d: float, v: float, a: float) -> float:
+    """Least time to cover ``d`` starting (or ending) at rest, with |v| <= v, |a| <= a."""
+    d = max(d, 0.0)
+    return math.sqrt(2 * d / a) if d <= v * v / (2 * a) else d / v + v / (2 * a)
+
+
+def _column_distance(layout: Workcell, cell: str, p: np.ndarray) -> float:
+    """How far a TCP position is from the column above ``cell`` (0 inside)."""
+    c = layout.cell(cell)
+    half = layout.grid.pitch / 2
+    dx = max(abs(p[0] - c.xy[0]) - half, 0.0)
+    dy = max(abs(p[1] - c.xy[1]) - half, 0.0)
+    dz = max(p[2] - _column_top(layout), 0.0)
+    return float(math.sqrt(dx * dx + dy * dy + dz * dz))
+
+
+def _column_top(layout: Workcell) -> float:
+    tallest = max(t.size[2] for t in layout.part_types.values())
+    return layout.bench_top + MAX_LEVEL * tallest + layout.grasp.approach_height + 0.01
+
+
+def option_bound(cand: Candidate, layout: Workcell, tcp_position, cells) -> OptionBound:
+    """Physical lower bounds of a candidate, valid for any path through the configurations
+    where its arms rest (the gripper events, the start and the end) - so for continuous
+    motions too: between two rest configurations each joint needs at least its
+    rest-to-rest bang-bang time; gripper moves take their exact time; near a cell the TCP
+    keeps ABB's Cartesian limits (docs/motion.md, "Lower bound")."""
+    fingers = finger_limits()
+    tcp = tcp_limits()
+    rests: list[tuple[int, float, float]] = []  # (op index, bound until the op, its time)
+    total = 0.0
+    run_arm, run_q0, q = None, cand.q_start, cand.q_start
+
+    def run_bound(arm: Arm, q0: np.ndarray, q1: np.ndarray) -> float:
+        """Rest to rest: each joint's bang-bang time, and the TCP's over the straight line."""
+        lim = arm_motion_limits(arm)
+        joints = segment_lower_bound(
+            q0[lim.indices], q1[lim.indices], lim.velocity, lim.acceleration
+        )
+        d = float(np.linalg.norm(tcp_position(arm, q1) - tcp_position(arm, q0)))
+        line = rest_to_rest_time(
+            np.array([d]), np.array([tcp.max_speed]), np.array([tcp.max_acceleration])
+        )
+        return max(joints, float(line[0]))
+
+    for i, op in enumerate(cand.ops):
+        if op.kind is OpKind.GRIP or op.arm is not run_arm:
+            if run_arm is not None:  # a run of one arm's moves ends at rest
+                total += run_bound(run_arm, run_q0, q)
+            run_arm, run_q0 = (None, q) if op.kind is OpKind.GRIP else (op.arm, q)
+        if op.kind is OpKind.GRIP:
+            d = grip_duration(
+                abs(op.finger_to - op.finger_from), fingers.velocity, fingers.acceleration
+            )
+            rests.append((i, total, d))
+            total += d
+        else:
+            q = op.q_end
+    if run_arm is not None:
+        total += run_bound(run_arm, run_q0, q)
+    v, a = tcp.max_speed, tcp.max_acceleration
+    top = _column_top(layout)
+    out = {}
+    for cell in cells:
+        visits = [(c.close_op, c.arm) for c in cand.carries if c.from_cell == cell]
+        visits += [(c.open_op, c.arm) for c in cand.carries if c.to_cell == cell]
+        if not visits:
+            continue
+        inside = 0.0
+        for op_index, arm in visits:
+            q_grip = cand.ops[op_index].q_end
+            depth = top - float(tcp_position(arm, q_grip)[2])
+            grip = next(d for i, _, d in rests if i == op_index)
+            inside += grip + 2 * _from_rest(depth, v, a)
+        first_op, first_arm = min(visits)
+        _, last_arm = max(visits)
+        start = tcp_position(first_arm, cand.q_start)
+        end = tcp_position(last_arm, cand.ops[-1].q_end)
+        head = _from_rest(_column_distance(layout, cell, start), v, a)
+        earlier = [(i, t, d) for i, t, d in rests if i < first_op]
+        if earlier and cand.carries[0].from_cell != cell:  # it picks elsewhere first
+            i, t, d = earlier[0]
+            grasp = tcp_position(first_arm, cand.ops[i].q_end)
+            head = max(head, t + d + _from_rest(_column_distance(layout, cell, grasp), v, a))
+        tail = _from_rest(_column_distance(layout, cell, end), v, a)
+        out[cell] = CellBound(head, inside, tail)
+    return OptionBound(total, out)
+
+
+def _in_column(layout: Workcell, cell: str, p: np.ndarray) -> bool:
+    """Whether a TCP position is in the column above ``cell`` that one arm serves at a time:
+    within half a grid pitch of its centre and below the highest stack top plus the
+    approach height (plus 1 cm)."""
+    c = layout.cell(cell)
+    half = layout.grid.pitch / 2
+    return abs(p[0] - c.xy[0]) < half and abs(p[1] - c.xy[1]) < half and p[2] < _column_top(layout)
+
+
+def sample_result(res: CandidateResult, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """A planned candidate's 14 arm positions at ``rate_hz`` over its duration (both arms;
+    the one a segment does not move keeps its position)."""
+    total = sum(s.duration for s in res.segments)
+    n = int(np.floor(total * rate_hz + 1e-9)) + 1
+    t = np.arange(n) / rate_hz
+    if t[-1] < total - 1e-9:
+        t = np.append(t, total)
+    first = next(s for s in res.segments if s.q_start is not None)
+    q = np.tile(first.q_start, (len(t), 1))
+    t0 = 0.0
+    last = first.q_start.copy()
+    for seg in res.segments:
+        sel = (t >= t0 - 1e-12) & (t <= t0 + seg.duration + 1e-12)
+        if seg.kind is OpKind.GRIP:
+            q[sel] = last
+        else:
+            q[sel] = seg.positions(t[sel] - t0)
+            last = seg.q_end.copy()
+        q[t > t0 + seg.duration + 1e-12] = last
+        t0 += seg.duration
+    return t, q
