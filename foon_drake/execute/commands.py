@@ -49,6 +49,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--kinematic", action="store_true", help="playback instead of physics")
     p.add_argument("--meshcat", action="store_true", help="live Meshcat view on localhost")
     p.add_argument("--config", help="simulation YAML (default plans/simulation.yaml)")
+    _schedule_option(p)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_run)
 
@@ -60,6 +61,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--kinematic", action="store_true", help="playback instead of physics")
     p.add_argument("--meshcat", action="store_true", help="live Meshcat view on localhost")
     p.add_argument("--config", help="simulation YAML (default plans/simulation.yaml)")
+    _schedule_option(p)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_demo)
 
@@ -160,6 +162,15 @@ def _check_run_inputs(args: argparse.Namespace, goal: str | None, demos: list[st
     return out
 
 
+def _schedule_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--schedule",
+        choices=("dual", "sequential"),
+        default="dual",
+        help="dual: both arms at once, least makespan (default); sequential: one step at a time",
+    )
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     out = _check_run_inputs(args, args.goal, args.demos)
     from foon_drake.execute.pipeline import run_goal
@@ -176,6 +187,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             live=args.meshcat,
             config=args.config,
             progress=not args.no_progress,
+            schedule=args.schedule,
         )
         names = sorted(p.name for p in stage.iterdir())
     return _outcome(out, names, report)
@@ -202,6 +214,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
             live=args.meshcat,
             config=args.config,
             progress=not args.no_progress,
+            schedule=args.schedule,
         )
         names = sorted(p.name for p in stage.iterdir())
     return _outcome(out, names, report)

@@ -70,6 +70,14 @@ class TaskRun:
             "mode": sim.mode,
             "integrated_weight": self.integrated_weight,
             "total_duration": self.timed.total_duration,
+            "makespan": self.timed.total_duration,
+            "schedule": None
+            if self.timed.schedule is None
+            else {
+                "kind": self.timed.schedule.kind,
+                "sequential_duration": self.timed.schedule.sequential_duration,
+                "lower_bound": self.timed.schedule.lower_bound,
+            },
             "planning_seconds": self.planning_seconds,
             "motion_wall_seconds": round(self.motion_wall_seconds, 2),
             "simulated_seconds": round(sim.simulated_seconds, 3),
@@ -193,6 +201,19 @@ def carried_line(c) -> str:
     return f"carried {c.part} on {c.on} ({c.step}): {touch}, {fate}"
 
 
+def schedule_sentence(timed) -> str:
+    """``6.41 s with both arms at once (the same steps one after another: 9.63 s; lower
+    bound 4.83 s)``, or the sequential duration."""
+    info = timed.schedule
+    if info is None or info.kind != "dual":
+        return f"{timed.total_duration:.2f} s, one step at a time"
+    bound = f"; lower bound {info.lower_bound:.2f} s" if info.lower_bound is not None else ""
+    return (
+        f"{timed.total_duration:.2f} s with both arms at once (the same steps one after "
+        f"another: {info.sequential_duration:.2f} s{bound})"
+    )
+
+
 def summary_lines(result, files=None) -> list[str]:
     """A few lines describing a simulation result (a SimResult and its RunFiles)."""
     lines = [
@@ -228,7 +249,7 @@ def report_markdown(report: Report) -> str:
             "",
             f"- outcome ({run.sim.mode}): {verdict}",
             f"- integrated weight of the plan: {weight}",
-            f"- trajectory duration: {run.timed.total_duration:.2f} s "
+            f"- makespan: {schedule_sentence(run.timed)} "
             f"(motion planning {run.motion_wall_seconds:.1f} s wall)",
             f"- simulation: {run.sim.simulated_seconds:.2f} s simulated in "
             f"{run.sim.wall_seconds:.1f} s wall ({run.sim.speed:.2f}x)",
@@ -292,13 +313,14 @@ def run_task(
     integrated_weight: float | None = None,
     timed_plan=None,
     layout_path: str | None = None,
+    schedule: str = "dual",
 ) -> TaskRun:
     """Trajectories (unless ``timed_plan``, a planned TimedPlan, is given), TIMED.json,
     simulation, recording and plots for one retrieved plan."""
     from foon_drake.execute.config import load_config
     from foon_drake.execute.recording import write_run
     from foon_drake.execute.simulate import run_timed
-    from foon_drake.motion.planner import plan_motions
+    from foon_drake.motion.planner import ScheduleKind, plan_motions
     from foon_drake.motion.timed_json import parse_timed, timed_document
     from foon_drake.workcell.layout import load_layout
 
@@ -307,7 +329,13 @@ def run_task(
     t0 = time.perf_counter()
     if timed_plan is None:
         timed_plan = plan_motions(
-            task, steps, layout, goal=goal, workers=_workers(), progress=progress
+            task,
+            steps,
+            layout,
+            goal=goal,
+            workers=_workers(),
+            progress=progress,
+            schedule=ScheduleKind(schedule),
         )
     if not timed_plan.ok:
         raise NoPlanError(f"motion planning failed for task {task}: {timed_plan.failure_line()}")
@@ -355,6 +383,7 @@ def run_goal(
     live: bool = False,
     config: str | None = None,
     progress: bool = True,
+    schedule: str = "dual",
 ) -> Report:
     """learn -> retrieve (and order) -> trajectories -> simulate -> check -> report.
 
@@ -368,6 +397,7 @@ def run_goal(
     from foon_drake.foon.report import retrieval_json
     from foon_drake.foon.retrieval import retrieve
     from foon_drake.foon.weights import load_weight_table, paper_weights
+    from foon_drake.motion.planner import ScheduleKind
     from foon_drake.motion.steps import steps_from_plan
     from foon_drake.workcell.layout import load_layout
 
@@ -381,7 +411,14 @@ def run_goal(
     if first.plan is None:
         raise NoPlanError(first.reason or f"no plan for {goal.task}")
     res = plan_executable(
-        foon, goal.state, table, cell, task=goal.task, workers=_workers(), progress=progress
+        foon,
+        goal.state,
+        table,
+        cell,
+        task=goal.task,
+        workers=_workers(),
+        progress=progress,
+        schedule=ScheduleKind(schedule),
     )
     for label, why in res.penalised.items():
         sys.stdout.write(f"not executable by the robot, W_SR set to 0.01: {label} ({why})\n")
@@ -403,6 +440,7 @@ def run_goal(
         integrated_weight=plan.integrated_weight,
         timed_plan=res.timed,
         layout_path=layout,
+        schedule=schedule,
     )
     report = Report(
         tasks=[run],
@@ -424,6 +462,7 @@ def run_demo(
     live: bool = False,
     config: str | None = None,
     progress: bool = True,
+    schedule: str = "dual",
 ) -> Report:
     """The paper's experiment end to end, written to ``out/report.md`` and ``report.json``."""
     from foon_drake.foon.experiment import format_tables, run_reproduction
@@ -463,6 +502,7 @@ def run_demo(
                 config=config,
                 progress=progress,
                 integrated_weight=result.plan.integrated_weight,
+                schedule=schedule,
             )
         )
         stages.update(1)

@@ -133,6 +133,15 @@ class TimedStep:
         return f"step {self.index + 1} ({self.motion.label})"
 
 
+@dataclass(frozen=True)
+class ScheduleSummary:
+    """TIMED.json's ``schedule``: how the steps were put on the arms."""
+
+    kind: str  # "dual" | "sequential"
+    sequential_duration: float  # the same steps one after another
+    lower_bound: float | None = None  # on the makespan (two-arm schedules)
+
+
 @dataclass
 class TimedPlanFile:
     """A validated TIMED.json: steps, grasp events and the sampled joint trajectory."""
@@ -150,6 +159,7 @@ class TimedPlanFile:
     t: np.ndarray  # (N,)
     q: np.ndarray  # (N, len(joint_names))
     raw: dict[str, Any] = field(default_factory=dict, repr=False)
+    schedule: ScheduleSummary | None = None  # None: a file from before two-arm schedules
 
     @property
     def grasps(self) -> list[GraspEvent]:
@@ -404,7 +414,27 @@ def parse_timed(data: Any, source: str = "<timed>") -> TimedPlanFile:
         t=t,
         q=q,
         raw=data,
+        schedule=_schedule(data, source),
     )
+
+
+def _schedule(data: Mapping, source: str) -> ScheduleSummary | None:
+    node = data.get("schedule")
+    if node is None:
+        return None
+    if not isinstance(node, dict):
+        raise _fail(source, "schedule", "expected an object")
+    kind = node.get("kind")
+    if kind not in ("dual", "sequential"):
+        raise _fail(source, "schedule.kind", f"expected 'dual' or 'sequential', got {kind!r}")
+    seq = _num(node, "sequential_duration", source, "schedule")
+    bound = node.get("lower_bound")
+    if bound is not None:
+        bound = _num(node, "lower_bound", source, "schedule")
+    for name, value in (("sequential_duration", seq), ("lower_bound", bound)):
+        if value is not None and not 0 <= value <= MAX_TIMED_DURATION:
+            raise _fail(source, f"schedule.{name}", f"must be in [0, {MAX_TIMED_DURATION:g}] s")
+    return ScheduleSummary(kind, seq, bound)
 
 
 def _known_joints() -> dict[str, tuple[float, float, float]]:
