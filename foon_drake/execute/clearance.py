@@ -1,0 +1,512 @@
+"""An independent, time-resolved clearance check of a TIMED.json (docs/execution.md).
+
+The motion level checks every segment densely in its own planning scene, with the other arm
+standing still.  This module recomputes, from the output file alone, that no sample of the
+executed plan brings two bodies closer than the workcell's one clearance
+(``layout.clearance.check``), with both arms moving as the file says.
+
+The replay is kinematic and built only from the file and the workcell model: one continuous
+plant from :func:`foon_drake.workcell.scene.add_workcell` (the YuMi with free fingers, the
+bench, the 12 stock blocks as free bodies).  At every sample both arms and all four finger
+joints take the file's positions (linear between samples when ``rate_hz`` asks for more);
+every block stands at its place (``execute/outcome.py``: its stock slot until a grasp takes
+it, its place in a stack after the grasp that put it there opens) except while a grasp
+holds it (``t_closed`` .. ``t_open``), when it is fixed to the gripper's TCP at the relative
+pose it had when the fingers closed; the blocks riding on it (a carried component) move
+with it.  Nothing of the planner's scenes or bookkeeping is used.
+
+Each sample's signed distances (``ComputeSignedDistancePairwiseClosestPoints(cap)``) are
+sorted into classes:
+
+* ``arm-arm``: the right arm, its gripper and what it holds against the same on the left;
+* ``arm-environment``: an arm, its gripper or what it holds against the bench, the robot's
+  body (torso) and the standing blocks;
+* ``self``: one arm (with its gripper and what it holds) against itself (pairs the plant
+  does not filter: adjacent links are filtered by Drake);
+* ``contact``: pairs in contact by design, judged with the contact tolerance (a penetration
+  of at most ``contact_tolerance``) and only while by design: a carried block against the
+  block or bench it is picked from (put on) while its centre is within
+  ``grasp.approach_height`` of its rest pose there.
+
+Left out, by design: the fingers of a gripper against the blocks its grasp takes, from
+``t_close`` to ``t_opened``; the two fingers of one gripper against each other; the blocks
+carried by one grasp against each other; pairs of which neither body moves (blocks standing
+on blocks or on the bench, the bench and the robot's body).  Every other pair must keep more
+than ``layout.clearance.check``; distances above ``cap`` are not computed.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+import re
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, Role
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
+from pydrake.systems.framework import DiagramBuilder
+
+from foon_drake.errors import InputError
+from foon_drake.execute.outcome import Place, carried_blocks, check_stock, places_after
+from foon_drake.motion.timed_json import GraspEvent, TimedPlanFile
+from foon_drake.workcell.layout import Workcell
+from foon_drake.workcell.model import ARMS, finger_joint_names, tcp_frame_name
+from foon_drake.workcell.scene import add_workcell
+
+ARM_ARM, ARM_ENV, SELF, CONTACT = "arm-arm", "arm-environment", "self", "contact"
+CLASSES = (ARM_ARM, ARM_ENV, SELF, CONTACT)
+DEFAULT_CAP = 0.5  # m: large enough that the arms' distance to each other is measured
+BENCH = "workbench"
+ROBOT_BODY = "yumi_body"
+MAX_CHECK_SAMPLES = 2_000_000  # samples at most (rate_hz times the duration)
+_ARM_BODY = re.compile(r"^(?:yumi_link_\d_(?P<a>[rl])|gripper_(?P<b>[rl])_(?P<part>\w+))$")
+
+
+@dataclass(frozen=True)
+class PairMinimum:
+    """The closest pair of one class over the samples (``t`` None: none within the cap)."""
+
+    distance: float  # m
+    t: float | None = None
+    body_a: str | None = None
+    body_b: str | None = None
+
+    @property
+    def measured(self) -> bool:
+        return self.t is not None
+
+    def to_json(self) -> dict:
+        return {
+            "distance_mm": round(self.distance * 1000, 4),
+            "t": None if self.t is None else round(self.t, 4),
+            "bodies": None if self.t is None else [self.body_a, self.body_b],
+        }
+
+
+@dataclass(frozen=True)
+class Violation:
+    """A pair closer than it may be at one sample."""
+
+    kind: str  # one of CLASSES
+    t: float
+    body_a: str
+    body_b: str
+    distance: float  # m (negative: penetration)
+    limit: float  # m: it must stay above this
+
+    def line(self) -> str:
+        if self.kind == CONTACT:
+            need = f"in contact by design, penetration at most {-self.limit * 1000:.2f} mm"
+        else:
+            need = f"{self.kind}, needs more than {self.limit * 1000:.2f} mm"
+        return (
+            f"t={self.t:.3f} s: {self.body_a} / {self.body_b} "
+            f"{self.distance * 1000:.2f} mm ({need})"
+        )
+
+    def to_json(self) -> dict:
+        return {
+            "class": self.kind,
+            "t": round(self.t, 4),
+            "bodies": [self.body_a, self.body_b],
+            "distance_mm": round(self.distance * 1000, 4),
+            "limit_mm": round(self.limit * 1000, 4),
+            "line": self.line(),
+        }
+
+
+@dataclass
+class ClearanceReport:
+    """What :func:`check_clearance` measured."""
+
+    task: str
+    source: str
+    clearance: float  # m, layout.clearance.check
+    contact_tolerance: float  # m
+    cap: float  # m
+    rate_hz: float | None  # None: the file's samples
+    t_start: float
+    t_end: float
+    samples: int
+    minima: dict[str, PairMinimum]
+    violations: int  # samples with at least one violation
+    first_violation: Violation | None
+    seconds: float = 0.0  # wall-clock time of the check
+    plan_ok: bool = True  # the file's own ``ok``
+    violating_times: list[float] = field(default_factory=list, repr=False)
+
+    @property
+    def ok(self) -> bool:
+        return self.first_violation is None
+
+    def first_violation_line(self) -> str:
+        return "" if self.first_violation is None else self.first_violation.line()
+
+    def to_json(self) -> dict:
+        return {
+            "task": self.task,
+            "source": self.source,
+            "ok": self.ok,
+            "clearance_mm": round(self.clearance * 1000, 4),
+            "contact_tolerance_mm": round(self.contact_tolerance * 1000, 4),
+            "cap_mm": round(self.cap * 1000, 4),
+            "rate_hz": self.rate_hz,
+            "t_start": round(self.t_start, 4),
+            "t_end": round(self.t_end, 4),
+            "samples": self.samples,
+            "minima": {k: v.to_json() for k, v in self.minima.items()},
+            "violating_samples": self.violations,
+            "first_violation": None
+            if self.first_violation is None
+            else self.first_violation.to_json(),
+            "seconds": round(self.seconds, 3),
+            "plan_ok": self.plan_ok,
+        }
+
+    def summary_lines(self) -> list[str]:
+        rate = "the file's samples" if self.rate_hz is None else f"{self.rate_hz:g} Hz"
+        out = [
+            f"clearance of {self.task} ({self.source}): {self.samples} samples "
+            f"({rate}, t = {self.t_start:.3f} .. {self.t_end:.3f} s) in {self.seconds:.2f} s; "
+            f"every pair not in contact by design keeps more than {self.clearance * 1000:.1f} mm"
+        ]
+        for kind in CLASSES:
+            m = self.minima[kind]
+            if m.measured:
+                out.append(
+                    f"  {kind:16s} min {m.distance * 1000:8.2f} mm at t={m.t:.3f} s "
+                    f"({m.body_a} / {m.body_b})"
+                )
+            else:
+                out.append(f"  {kind:16s} nothing within {self.cap * 1000:.0f} mm")
+        if not self.plan_ok:
+            out.append("  (the timed plan is incomplete: 'ok' is false; its samples are checked)")
+        if self.ok:
+            out.append("clear")
+        else:
+            out.append(
+                f"VIOLATED at {self.violations} sample(s); first: {self.first_violation_line()}"
+            )
+        return out
+
+
+# --------------------------------------------------------------------------------------------
+# Where the blocks are.
+
+
+@dataclass(frozen=True)
+class _Carry:
+    """One block carried by one grasp from ``t_grip`` to ``t_open``."""
+
+    grasp: GraspEvent
+    block: str
+    group: tuple[str, ...]  # every block the grasp carries (the grasped one first)
+    x_tb: RigidTransform  # the block in the TCP frame, frozen when the fingers closed
+    supports: tuple[tuple[str, RigidTransform], ...]  # (support body, rest pose there)
+
+    @property
+    def t_grip(self) -> float:
+        return self.grasp.t_grip
+
+
+class _BlockSchedule:
+    """Every block's pose and role at any time, from the grasps and the places alone."""
+
+    def __init__(self, layout: Workcell, timed: TimedPlanFile, tcp_pose):
+        self.layout = layout
+        check_stock(layout, timed)
+        carried = carried_blocks(layout, timed)  # validates the grasp sequence (InputError)
+        self.place_times = sorted({-math.inf, *(g.t_open for g in timed.grasps)})
+        self.snapshots = [places_after(layout, timed, t) for t in self.place_times]
+        self.carries: dict[str, list[_Carry]] = {}
+        self.finger_grasps: list[tuple[GraspEvent, tuple[str, ...]]] = []
+        for g, blocks in carried.items():
+            group = tuple(blocks)
+            self.finger_grasps.append((g, group))
+            x_wt = tcp_pose(g.arm, g.t_grip)
+            before = self.places_at(g.t_close)
+            after = places_after(layout, timed, g.t_open)
+            for i, b in enumerate(blocks):
+                supports: tuple[tuple[str, RigidTransform], ...] = ()
+                if i == 0:  # the grasped block rests on a support where it is taken and put
+                    supports = (
+                        (self.support(before, g.from_cell, g.from_level, timed, g), before[b].pose),
+                        (self.support(after, g.to_cell, g.to_level, timed, g), after[b].pose),
+                    )
+                carry = _Carry(g, b, group, x_wt.inverse() @ before[b].pose, supports)
+                self.carries.setdefault(b, []).append(carry)
+        for cs in self.carries.values():
+            cs.sort(key=lambda c: c.t_grip)
+
+    def places_at(self, t: float) -> dict[str, Place]:
+        """The places after every grasp that opened at or before ``t``."""
+        i = bisect.bisect_right(self.place_times, t + 1e-9) - 1
+        return self.snapshots[i]
+
+    @staticmethod
+    def support(
+        places: dict[str, Place],
+        cell: str | None,
+        level: int | None,
+        timed: TimedPlanFile,
+        g: GraspEvent,
+    ) -> str:
+        """The body a grasped block rests on in a slot (the bench) or at ``level`` of ``cell``."""
+        if cell is None or level is None or level == 1:
+            return BENCH
+        where = f"{cell} level {level - 1}"
+        below = [name for name, p in places.items() if p.where == where]
+        if len(below) != 1:
+            raise InputError(
+                f"no block stands at {where} under the grasped {g.part}",
+                timed.source,
+                f"steps[{g.step}].grasps",
+            )
+        return below[0]
+
+    def holder(self, block: str, t: float) -> _Carry | None:
+        """The carry holding ``block`` at ``t`` (the latest to close, if two overlap)."""
+        out = None
+        for c in self.carries.get(block, ()):
+            if c.t_grip <= t < c.grasp.t_open:
+                out = c
+        return out
+
+    def fingers_on(self, arm: str, t: float) -> set[str]:
+        """Blocks the fingers of ``arm`` are closing on, holding or opening from at ``t``."""
+        out: set[str] = set()
+        for g, group in self.finger_grasps:
+            end = g.t_opened if g.t_opened is not None else g.t_open
+            if g.arm == arm and g.t_close <= t <= end:
+                out.update(group)
+        return out
+
+
+# --------------------------------------------------------------------------------------------
+# The scene.
+
+
+class _Scene:
+    """One continuous plant (workcell model: YuMi, bench, free blocks) and its queries."""
+
+    def __init__(self, layout: Workcell, timed: TimedPlanFile):
+        builder = DiagramBuilder()
+        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+        self.models = add_workcell(plant, layout, contact=False)
+        plant.Finalize()
+        self.plant, self.scene_graph = plant, scene_graph
+        inspector = scene_graph.model_inspector()
+        self.names: dict[int, str] = {}
+        static = []
+        for gid in inspector.GetAllGeometryIds(Role.kProximity):
+            body = plant.GetBodyFromFrameId(inspector.GetFrameId(gid))
+            self.names[gid.get_value()] = body.name()
+            if body.name() in (BENCH, ROBOT_BODY):
+                static.append(gid)
+        # The bench and the robot's body never move: their pair is of no interest.
+        scene_graph.collision_filter_manager().Apply(
+            CollisionFilterDeclaration().ExcludeWithin(GeometrySet(static))
+        )
+        self.diagram = builder.Build()
+        self.context = self.diagram.CreateDefaultContext()
+        self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
+        yumi = self.models.yumi
+        self.columns = []  # (file column, plant position index)
+        for k, name in enumerate(timed.joint_names):
+            self.columns.append((k, plant.GetJointByName(name, yumi).position_start()))
+        for arm in ARMS:  # the mimic finger follows the master if the file leaves it out
+            master, mimic = finger_joint_names(arm)
+            if mimic not in timed.joint_names:
+                index = plant.GetJointByName(mimic, yumi).position_start()
+                self.columns.append((timed.joint_names.index(master), index))
+        self.file_cols = np.array([c for c, _ in self.columns], dtype=int)
+        self.plant_idx = np.array([i for _, i in self.columns], dtype=int)
+        self.q0 = plant.GetPositions(self.plant_context)
+        self.tcp = {arm: plant.GetFrameByName(tcp_frame_name(arm), yumi) for arm in ARMS}
+        self.block_bodies = {
+            name: plant.GetBodyByName(name, instance)
+            for name, instance in self.models.blocks.items()
+        }
+
+    def set_robot(self, row: np.ndarray) -> None:
+        q = self.q0.copy()
+        q[self.plant_idx] = row[self.file_cols]
+        self.plant.SetPositions(self.plant_context, q)
+
+    def tcp_pose(self, arm: str) -> RigidTransform:
+        return self.tcp[arm].CalcPoseInWorld(self.plant_context)
+
+    def set_block(self, name: str, pose: RigidTransform) -> None:
+        self.plant.SetFreeBodyPose(self.plant_context, self.block_bodies[name], pose)
+
+    def distances(self, cap: float) -> Iterable[tuple[float, str, str]]:
+        query = self.plant.get_geometry_query_input_port().Eval(self.plant_context)
+        for p in query.ComputeSignedDistancePairwiseClosestPoints(cap):
+            yield (
+                float(p.distance),
+                self.names[p.id_A.get_value()],
+                self.names[p.id_B.get_value()],
+            )
+
+
+def _robot_arm(body: str) -> tuple[str | None, bool]:
+    """(arm, is a finger) of a robot body; (None, False) for anything else."""
+    m = _ARM_BODY.match(body)
+    if m is None:
+        return None, False
+    arm = m.group("a") or m.group("b")
+    return arm, (m.group("part") or "").startswith("finger")
+
+
+# --------------------------------------------------------------------------------------------
+# The check.
+
+
+def sample_times(
+    timed: TimedPlanFile, rate_hz: float | None, window: tuple[float, float] | None
+) -> np.ndarray:
+    """The file's sample times, plus a uniform grid at ``rate_hz``, within ``window``."""
+    t = timed.t
+    t0, t1 = float(t[0]), float(t[-1])
+    if window is not None:
+        t0, t1 = max(t0, window[0]), min(t1, window[1])
+    if rate_hz is not None:
+        if not (math.isfinite(rate_hz) and rate_hz > 0):
+            raise ValueError(f"rate_hz must be a positive number, not {rate_hz!r}")
+        n = math.floor((t1 - t0) * rate_hz) + 1
+        if n > MAX_CHECK_SAMPLES:
+            raise ValueError(f"{n} samples at {rate_hz:g} Hz; at most {MAX_CHECK_SAMPLES}")
+        t = np.union1d(t, t0 + np.arange(n) / rate_hz)
+    return t[(t >= t0 - 1e-12) & (t <= t1 + 1e-12)]
+
+
+def check_clearance(
+    layout: Workcell,
+    timed: TimedPlanFile,
+    *,
+    rate_hz: float | None = None,
+    window: tuple[float, float] | None = None,
+    cap: float = DEFAULT_CAP,
+    contact_tolerance: float | None = None,
+    clearance: float | None = None,
+) -> ClearanceReport:
+    """Replay ``timed`` kinematically and check every sample's signed distances (module
+    docstring).  ``rate_hz`` adds samples between the file's (joints linear in time);
+    ``window`` (t0, t1) checks only that time span; ``clearance`` defaults to
+    ``layout.clearance.check`` and ``contact_tolerance`` to plans/motion.yaml's
+    ``checks.contact_tolerance``.  Raises ``InputError`` if the grasps do not fit the
+    workcell."""
+    wall0 = time.perf_counter()
+    if contact_tolerance is None:
+        from foon_drake.motion.config import load_config
+
+        contact_tolerance = load_config().checks.contact_tolerance
+    limit = layout.clearance.check if clearance is None else clearance
+    approach = layout.grasp.approach_height
+    scene = _Scene(layout, timed)
+
+    def row_at(t: float) -> np.ndarray:
+        tt = min(max(t, timed.t[0]), timed.t[-1])
+        i = int(np.searchsorted(timed.t, tt))
+        if i < len(timed.t) and timed.t[i] == tt:
+            return timed.q[i]
+        a = (tt - timed.t[i - 1]) / (timed.t[i] - timed.t[i - 1])
+        return (1 - a) * timed.q[i - 1] + a * timed.q[i]
+
+    def tcp_at(arm: str, t: float) -> RigidTransform:
+        scene.set_robot(row_at(t))
+        return scene.tcp_pose(arm)
+
+    schedule = _BlockSchedule(layout, timed, tcp_at)
+    times = sample_times(timed, rate_hz, window)
+    minima = {k: PairMinimum(cap) for k in CLASSES}
+    first: Violation | None = None
+    bad_times: list[float] = []
+    robot = {}  # body -> (arm, finger) for robot bodies, cached
+
+    def role(body: str, held: dict[str, _Carry]) -> tuple[str | None, bool, _Carry | None]:
+        """(arm group, is a finger, carry) of a body at this sample."""
+        if body not in robot:
+            robot[body] = _robot_arm(body)
+        arm, finger = robot[body]
+        if arm is not None:
+            return arm, finger, None
+        c = held.get(body)
+        return (c.grasp.arm, False, c) if c is not None else (None, False, None)
+
+    for t in times:
+        t = float(t)
+        scene.set_robot(row_at(t))
+        places = schedule.places_at(t)
+        held: dict[str, _Carry] = {}
+        poses: dict[str, RigidTransform] = {}
+        tcp = {arm: scene.tcp_pose(arm) for arm in ARMS}
+        for name in scene.block_bodies:
+            c = schedule.holder(name, t)
+            if c is None:
+                scene.set_block(name, places[name].pose)
+            else:
+                held[name] = c
+                poses[name] = tcp[c.grasp.arm] @ c.x_tb
+                scene.set_block(name, poses[name])
+        fingers_on = {arm: schedule.fingers_on(arm, t) for arm in ARMS}
+        violated = False
+        for d, a, b in scene.distances(cap):
+            arm_a, fin_a, carry_a = role(a, held)
+            arm_b, fin_b, carry_b = role(b, held)
+            if arm_a is None and arm_b is None:
+                continue  # nothing of it moves: standing blocks, bench, robot body
+            kind, need = None, limit
+            if arm_a is not None and arm_b is not None:
+                if arm_a != arm_b:
+                    kind = ARM_ARM
+                elif fin_a and fin_b:
+                    continue  # the two fingers of one gripper
+                elif carry_a is not None and carry_b is not None and carry_a.group == carry_b.group:
+                    continue  # blocks carried together
+                elif (fin_a and b in fingers_on[arm_a]) or (fin_b and a in fingers_on[arm_b]):
+                    continue  # the fingers on the blocks they hold
+                else:
+                    kind = SELF
+            else:
+                arm, fin, carry, other = (
+                    (arm_a, fin_a, carry_a, b) if arm_a is not None else (arm_b, fin_b, carry_b, a)
+                )
+                if fin and other in fingers_on[arm]:
+                    continue  # the fingers closing on / opening from a standing block
+                kind = ARM_ENV
+                if carry is not None:
+                    x = poses[carry.block].translation()
+                    for support, rest in carry.supports:
+                        if support == other and np.linalg.norm(x - rest.translation()) <= approach:
+                            kind, need = CONTACT, -contact_tolerance
+            if d < minima[kind].distance:
+                minima[kind] = PairMinimum(d, t, a, b)
+            bad = d < need if kind == CONTACT else d <= need
+            if bad:
+                violated = True
+                if first is None:
+                    first = Violation(kind, t, a, b, d, need)
+        if violated:
+            bad_times.append(t)
+    return ClearanceReport(
+        task=timed.task,
+        source=timed.source,
+        clearance=limit,
+        contact_tolerance=contact_tolerance,
+        cap=cap,
+        rate_hz=rate_hz,
+        t_start=float(times[0]) if len(times) else 0.0,
+        t_end=float(times[-1]) if len(times) else 0.0,
+        samples=len(times),
+        minima=minima,
+        violations=len(bad_times),
+        first_violation=first,
+        seconds=time.perf_counter() - wall0,
+        plan_ok=timed.ok,
+        violating_times=bad_times,
+    )
