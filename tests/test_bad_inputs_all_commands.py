@@ -418,6 +418,21 @@ CASES = [
         {"t.json": timed_json(lambda d: d["trajectory"].update(t=[0.0, 0.5, 0.4]))},
         "t = 0.4 s after 0.5 s",
     ),
+    Case(
+        "clearance joint at 10 rad",
+        5,
+        ["clearance", o("t.json")],
+        {"t.json": timed_json(set_q(10.0))},
+        "joint yumi_joint_1_r at t = 0.5000 s: 10 is outside its limits",
+    ),
+    Case(
+        "clearance --rate 0",
+        5,
+        ["clearance", o("t.json"), "--rate", "0"],
+        {"t.json": timed_json()},
+        "--rate must be a number of Hz in (0, 1000]",
+        names=None,
+    ),
     # 6. configuration files
     Case(
         "demo --config time_step 0",
@@ -520,11 +535,25 @@ CASES = [
         {"p.json": plan_json()},
         "not a TIMED.json",
     ),
+    Case(
+        "clearance a task plan",
+        8,
+        ["clearance", o("p.json"), "--json"],
+        {"p.json": plan_json()},
+        "not a TIMED.json",
+    ),
     # 9. quiet servers: Drake imported and a live Meshcat made, the error is still one line
     Case(
         "simulate --meshcat, stock mismatch",
         9,
         ["simulate", o("t.json"), "--meshcat", "-o", o("out"), "--no-progress"],
+        {"t.json": timed_json(lambda d: d.update(initial_stock={"1": "O2"}))},
+        "initial_stock differs from the workcell",
+    ),
+    Case(
+        "clearance, stock mismatch",
+        9,
+        ["clearance", o("t.json")],
         {"t.json": timed_json(lambda d: d.update(initial_stock={"1": "O2"}))},
         "initial_stock differs from the workcell",
     ),

@@ -1,12 +1,18 @@
-"""Execution sub-commands: ``simulate`` (a TIMED.json), ``run`` (a goal) and ``demo``."""
+"""Execution sub-commands: ``simulate`` (a TIMED.json), ``clearance`` (a TIMED.json's
+samples against the workcell's clearance), ``run`` (a goal) and ``demo``."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import sys
 from pathlib import Path
 
+from foon_drake.errors import InputError
+
 EXIT_OK, EXIT_FAILED = 0, 1
+MAX_CHECK_RATE_HZ = 1000.0  # clearance --rate at most (like the motion level's rate_hz)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -36,6 +42,28 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--config", help="simulation YAML (default plans/simulation.yaml)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_simulate)
+
+    p = subparsers.add_parser(
+        "clearance",
+        help="check every sample of a timed plan against the workcell's clearance",
+        description=(
+            "Replay TIMED.json kinematically (both arms and fingers from the file, blocks in "
+            "their slots, in the gripper while a grasp holds them, then at their place) and "
+            "compute the signed distances at every sample: arm-arm, arm-environment and "
+            "self pairs must keep more than the workcell's clearance.check, pairs in contact "
+            "by design at most the contact tolerance. Exit 0 clear, 1 a violation (one line "
+            "naming the time and the bodies), 2 bad input."
+        ),
+    )
+    p.add_argument("timed", metavar="TIMED.json")
+    p.add_argument("--layout", help="workcell YAML (default: the file's layout or plans/)")
+    p.add_argument(
+        "--rate",
+        metavar="HZ",
+        help="also check between the file's samples at HZ (joints linear in time)",
+    )
+    p.add_argument("--json", action="store_true", help="print the report as JSON")
+    p.set_defaults(func=cmd_clearance)
 
     p = subparsers.add_parser(
         "run",
@@ -128,6 +156,45 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     _written(out, [p.name for p in (files.html, *files.pngs, files.result_json) if p])
     if not result.goal_reached:
         sys.stderr.write(f"foon-drake: goal not reached: {result.outcome.reason}\n")
+        return EXIT_FAILED
+    return EXIT_OK
+
+
+def _check_rate(text: str | None) -> float | None:
+    """``--rate``: a number of Hz in (0, MAX_CHECK_RATE_HZ] (InputError otherwise)."""
+    if text is None:
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and 0 < value <= MAX_CHECK_RATE_HZ):
+        raise InputError(
+            f"--rate must be a number of Hz in (0, {MAX_CHECK_RATE_HZ:g}], got {text!r}"
+        )
+    return value
+
+
+def cmd_clearance(args: argparse.Namespace) -> int:
+    from foon_drake.motion.timed_json import load_timed
+
+    rate = _check_rate(args.rate)
+    path = Path(args.timed)
+    timed = load_timed(path)
+    layout = resolve_layout(args.layout, timed.layout, path)
+
+    from foon_drake.drakelog import route_drake_logging
+
+    route_drake_logging()
+    from foon_drake.execute.clearance import check_clearance
+
+    report = check_clearance(layout, timed, rate_hz=rate)
+    if args.json:
+        sys.stdout.write(json.dumps(report.to_json(), indent=1) + "\n")
+    else:
+        sys.stdout.write("\n".join(report.summary_lines()) + "\n")
+    if not report.ok:
+        sys.stderr.write(f"foon-drake: clearance violated: {report.first_violation_line()}\n")
         return EXIT_FAILED
     return EXIT_OK
 
