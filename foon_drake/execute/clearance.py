@@ -42,7 +42,7 @@ import math
 import re
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, Role
@@ -52,6 +52,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from foon_drake.errors import InputError
 from foon_drake.execute.outcome import Place, carried_blocks, check_stock, places_after
+from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.motion.timed_json import GraspEvent, TimedPlanFile
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import ARMS, finger_joint_names, tcp_frame_name
@@ -227,39 +228,49 @@ class _BlockSchedule:
         for g, blocks in carried.items():
             group = tuple(blocks)
             self.finger_grasps.append((g, group))
-            x_wt = tcp_pose(g.arm, g.t_grip)
+            x_tw = tcp_pose(g.arm, g.t_grip).inverse()
             before = self.places_at(g.t_close)
-            after = places_after(layout, timed, g.t_open)
-            for i, b in enumerate(blocks):
-                supports: tuple[tuple[str, RigidTransform], ...] = ()
-                if i == 0:  # the grasped block rests on a support where it is taken and put
-                    supports = (
-                        (self.support(before, g.from_cell, g.from_level, timed, g), before[b].pose),
-                        (self.support(after, g.to_cell, g.to_level, timed, g), after[b].pose),
-                    )
-                carry = _Carry(g, b, group, x_wt.inverse() @ before[b].pose, supports)
+            for b in blocks:
+                carry = _Carry(g, b, group, x_tw @ before[b].pose, ())
                 self.carries.setdefault(b, []).append(carry)
         for cs in self.carries.values():
             cs.sort(key=lambda c: c.t_grip)
+        # The grasped block rests on a support where it is taken and where it is put.
+        for g, group in self.finger_grasps:
+            b = group[0]
+            before, after = self.places_at(g.t_close), self.places_at(g.t_open)
+            supports = (
+                (self.support(before, g.from_cell, g.from_level, g.t_close, timed, g), before[b]),
+                (self.support(after, g.to_cell, g.to_level, g.t_open - 1e-6, timed, g), after[b]),
+            )
+            self.carries[b] = [
+                replace(c, supports=tuple((name, p.pose) for name, p in supports))
+                if c.grasp is g
+                else c
+                for c in self.carries[b]
+            ]
 
     def places_at(self, t: float) -> dict[str, Place]:
         """The places after every grasp that opened at or before ``t``."""
         i = bisect.bisect_right(self.place_times, t + 1e-9) - 1
         return self.snapshots[i]
 
-    @staticmethod
     def support(
+        self,
         places: dict[str, Place],
         cell: str | None,
         level: int | None,
+        t: float,
         timed: TimedPlanFile,
         g: GraspEvent,
     ) -> str:
-        """The body a grasped block rests on in a slot (the bench) or at ``level`` of ``cell``."""
+        """The body a grasped block rests on at ``t``: the bench (a slot, level 1) or the block
+        standing at ``level - 1`` of ``cell`` (a block in a gripper keeps its last place:
+        it is not standing there)."""
         if cell is None or level is None or level == 1:
             return BENCH
         where = f"{cell} level {level - 1}"
-        below = [name for name, p in places.items() if p.where == where]
+        below = [n for n, p in places.items() if p.where == where and self.holder(n, t) is None]
         if len(below) != 1:
             raise InputError(
                 f"no block stands at {where} under the grasped {g.part}",
@@ -439,6 +450,7 @@ def check_clearance(
         return (c.grasp.arm, False, c) if c is not None else (None, False, None)
 
     for t in times:
+        raise_if_interrupted()
         t = float(t)
         scene.set_robot(row_at(t))
         places = schedule.places_at(t)

@@ -103,6 +103,26 @@ def test_block_left_standing_where_the_fingers_close_is_flagged(layout, doc):
     assert report.minima["arm-environment"].distance < 0  # the closed fingers are in it
 
 
+def test_contact_with_the_bench_is_by_design_only_at_the_grasps_rest_poses(layout, doc):
+    """Both grasps say they put their block in G4 while the arm puts O1 down in G5: O1
+    meets the bench 80 mm from the place the file names (farther than the approach height),
+    so that contact is not by design and must keep the clearance."""
+    edited = copy.deepcopy(doc)
+    for step in edited["steps"]:
+        for grasp in step["grasps"]:
+            assert grasp["to_cell"] == "G5"
+            grasp["to_cell"] = "G4"
+    g = parse_timed(copy.deepcopy(doc), "orig").grasps[0]
+    report = _check(layout, edited, "g4", window=(0.0, g.t_open))
+    first = report.first_violation
+    assert first is not None and first.kind == "arm-environment"
+    assert {first.body_a, first.body_b} == {"workbench", "block_01_O1"}
+    assert g.t_open - 0.25 < first.t < g.t_open, first  # while O1 is put down
+    # Lifting O1 from its slot, the same contact is by design (within the approach height).
+    assert report.minima["contact"].measured
+    assert report.minima["contact"].t < g.t_open - 0.25
+
+
 def test_cli_exit_codes_and_json(doc, tmp_path, capsys):
     good = tmp_path / "timed.json"
     good.write_text(json.dumps(doc), encoding="utf-8")
