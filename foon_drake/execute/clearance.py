@@ -29,9 +29,10 @@ sorted into classes:
   ``grasp.approach_height`` of its rest pose there.
 
 Left out, by design: the fingers of a gripper against the blocks its grasp takes, from
-``t_close`` to ``t_opened``; the two fingers of one gripper against each other; the blocks
-carried by one grasp against each other; pairs of which neither body moves (blocks standing
-on blocks or on the bench, the bench and the robot's body).  Every other pair must keep more
+``t_close`` to ``t_opened`` (standing, held by it, or still in the other gripper: a
+handover); the two fingers of one gripper against each other; the blocks carried by one
+grasp against each other; pairs of which neither body moves (blocks standing on blocks or
+on the bench, the bench and the robot's body).  Every other pair must keep more
 than ``layout.clearance.check``; distances above ``cap`` are not computed.
 """
 
@@ -466,13 +467,15 @@ def check_clearance(
                 poses[name] = tcp[c.grasp.arm] @ c.x_tb
                 scene.set_block(name, poses[name])
         fingers_on = {arm: schedule.fingers_on(arm, t) for arm in ARMS}
-        violated = False
+        worst: Violation | None = None  # this sample's pair with the least margin
         for d, a, b in scene.distances(cap):
             arm_a, fin_a, carry_a = role(a, held)
             arm_b, fin_b, carry_b = role(b, held)
             if arm_a is None and arm_b is None:
                 continue  # nothing of it moves: standing blocks, bench, robot body
-            kind, need = None, limit
+            if (fin_a and b in fingers_on[arm_a]) or (fin_b and a in fingers_on[arm_b]):
+                continue  # fingers closing on, holding or opening from their grasp's blocks
+            kind, need = ARM_ENV, limit
             if arm_a is not None and arm_b is not None:
                 if arm_a != arm_b:
                     kind = ARM_ARM
@@ -480,17 +483,10 @@ def check_clearance(
                     continue  # the two fingers of one gripper
                 elif carry_a is not None and carry_b is not None and carry_a.group == carry_b.group:
                     continue  # blocks carried together
-                elif (fin_a and b in fingers_on[arm_a]) or (fin_b and a in fingers_on[arm_b]):
-                    continue  # the fingers on the blocks they hold
                 else:
                     kind = SELF
             else:
-                arm, fin, carry, other = (
-                    (arm_a, fin_a, carry_a, b) if arm_a is not None else (arm_b, fin_b, carry_b, a)
-                )
-                if fin and other in fingers_on[arm]:
-                    continue  # the fingers closing on / opening from a standing block
-                kind = ARM_ENV
+                carry, other = (carry_a, b) if arm_a is not None else (carry_b, a)
                 if carry is not None:
                     x = poses[carry.block].translation()
                     for support, rest in carry.supports:
@@ -499,12 +495,11 @@ def check_clearance(
             if d < minima[kind].distance:
                 minima[kind] = PairMinimum(d, t, a, b)
             bad = d < need if kind == CONTACT else d <= need
-            if bad:
-                violated = True
-                if first is None:
-                    first = Violation(kind, t, a, b, d, need)
-        if violated:
+            if bad and (worst is None or d - need < worst.distance - worst.limit):
+                worst = Violation(kind, t, a, b, d, need)
+        if worst is not None:
             bad_times.append(t)
+            first = first or worst
     return ClearanceReport(
         task=timed.task,
         source=timed.source,
