@@ -1,10 +1,15 @@
 """The dense acceptance test of a timed segment (the optimiser's own success flag is not
 trusted: docs/motion.md, "What is trusted").
 
-Collision: signed distances of every unfiltered pair at samples no more than ``max_tcp_step``
-of TCP travel apart; a pair listed in ``allowed`` (a held block and the surface it leaves or
-is put on) may touch within ``contact_tolerance``, every other pair keeps more than
-``min_clearance`` (the workcell's one clearance, ``layout.clearance.check``).
+Collision: signed distances of every unfiltered pair at samples no more than
+``max_tcp_step`` of TCP travel apart, refined where the arm is near something: between two
+samples of which one is within ``REFINE_MARGIN`` of the clearance, samples are halved until
+they are at most ``REFINE_TCP_STEP`` of TCP travel apart (a finger passing the robot's torso
+can dip below the clearance between two samples 5 mm apart: the independent re-check,
+foon_drake.execute.clearance, found 1.88 mm where the samples said 2.18).  A pair listed in
+``allowed`` (a held block and the surface it leaves or is put on) may touch within
+``contact_tolerance``, every other pair keeps more than ``min_clearance`` (the workcell's
+one clearance, ``layout.clearance.check``).
 Limits: joint positions, velocities and accelerations sampled every ``time_step`` (analytic
 derivatives), within ``limit_tolerance`` of the limits; endpoints exact.  Optionally the
 carried-parts friction ratio; with ``cartesian`` the speed and acceleration of the TCP and
@@ -13,6 +18,7 @@ the blocks it carries (ABB's 1.5 m/s and 11 m/s^2), within the same tolerance.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Collection, Iterable
 from dataclasses import dataclass
@@ -24,6 +30,8 @@ from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.situation import PlanningWorld
 
 CLEARANCE_CAP = 0.05  # m: distances above this are not computed (reported as the cap)
+REFINE_MARGIN = 0.005  # m above the clearance: samples this near something are refined
+REFINE_TCP_STEP = 0.0005  # m of TCP travel between refined samples
 
 
 @dataclass(frozen=True)
@@ -100,32 +108,74 @@ def collision_times(world: PlanningWorld, traj, arm: str, max_step: float) -> np
     return ts
 
 
-def check_clearance(
+def _sample_clearance(
     world: PlanningWorld,
-    qs: np.ndarray,
+    q: np.ndarray,
     allowed: Collection[frozenset[str]],
     contact_tolerance: float,
-    min_clearance: float = 0.0,
-) -> tuple[float, list[int], tuple[str, str] | None]:
-    """Smallest clearance over ``qs`` (rows) and the indices closer than ``min_clearance``
-    (or colliding, for the allowed pairs)."""
+    min_clearance: float,
+) -> tuple[float, bool, tuple[str, str] | None]:
+    """(smallest distance of the pairs that keep the clearance, violated, the worst pair)."""
     worst = CLEARANCE_CAP
-    bad = []
+    bad = False
     pair = None
-    for i, q in enumerate(qs):
-        for d, a, b in world.distances(q, CLEARANCE_CAP):
-            if frozenset((a, b)) in allowed:
-                if d < -contact_tolerance:
-                    bad.append(i)
-                    pair = (a, b)
-                continue
-            if d < worst:
-                worst = d
-                if d <= min_clearance:
-                    pair = (a, b)
+    for d, a, b in world.distances(q, CLEARANCE_CAP):
+        if frozenset((a, b)) in allowed:
+            if d < -contact_tolerance:
+                bad, pair = True, (a, b)
+            continue
+        if d < worst:
+            worst = d
             if d <= min_clearance:
-                bad.append(i)
-    return worst, sorted(set(bad)), pair
+                pair = (a, b)
+        if d <= min_clearance:
+            bad = True
+    return worst, bad, pair
+
+
+def refined_clearance(
+    world: PlanningWorld,
+    traj,
+    arm: str,
+    ts: np.ndarray,
+    allowed: Collection[frozenset[str]],
+    contact_tolerance: float,
+    min_clearance: float,
+) -> tuple[float, list[float], tuple[str, str] | None]:
+    """The smallest clearance on the samples ``ts`` of ``traj``, refined near obstacles (the
+    module docstring), the times closer than ``min_clearance`` (or colliding, for the
+    allowed pairs) and the pair of the first of them."""
+    samples: dict[float, tuple[float, bool, tuple[str, str] | None]] = {}
+
+    def at(t: float):
+        if t not in samples:
+            q = traj.value(t).reshape(-1)
+            samples[t] = _sample_clearance(world, q, allowed, contact_tolerance, min_clearance)
+        return samples[t]
+
+    todo = [(float(a), float(b)) for a, b in itertools.pairwise(ts)]
+    for t in ts:
+        at(float(t))
+    while todo:
+        a, b = todo.pop()
+        near = min(at(a)[0], at(b)[0]) < min_clearance + REFINE_MARGIN
+        if not near:
+            continue
+        travel = float(
+            np.linalg.norm(
+                world.tcp_position(arm, traj.value(b).reshape(-1))
+                - world.tcp_position(arm, traj.value(a).reshape(-1))
+            )
+        )
+        if travel <= REFINE_TCP_STEP:
+            continue
+        m = (a + b) / 2
+        at(m)
+        todo += [(a, m), (m, b)]
+    worst = min(v[0] for v in samples.values())
+    bad = sorted(t for t, v in samples.items() if v[1])
+    pair = next((samples[t][2] for t in bad if samples[t][2]), None)
+    return worst, bad, pair
 
 
 def check_segment(
@@ -148,9 +198,8 @@ def check_segment(
     """Check one timed segment densely (see the module docstring)."""
     t0, t1 = traj.start_time(), traj.end_time()
     ts = collision_times(world, traj, arm, config.max_tcp_step)
-    qs = np.array([traj.value(t).reshape(-1) for t in ts])
-    clearance, bad, pair = check_clearance(
-        world, qs, allowed, config.contact_tolerance, min_clearance
+    clearance, bad_times, pair = refined_clearance(
+        world, traj, arm, ts, allowed, config.contact_tolerance, min_clearance
     )
     n = max(int(np.ceil((t1 - t0) / config.time_step)), 2)
     tt = list(np.linspace(t0, t1, n + 1))
@@ -178,6 +227,7 @@ def check_segment(
         speed, accel = (float(x) for x in both.max(axis=0))
     tol = 1.0 + config.limit_tolerance
     failure = None
+    bad = bool(bad_times)
     if bad:
         what = "collision" if clearance <= 0 else f"clearance {clearance * 1000:.1f} mm"
         failure = Failure(
@@ -203,6 +253,6 @@ def check_segment(
         failure,
         Checks(not bad, clearance, vr, ar, friction, speed, accel),
         end_err,
-        tuple(float(ts[i]) for i in bad),
+        tuple(bad_times),
         pair,
     )
