@@ -14,6 +14,11 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def stacking_plan() -> dict:
+    return task_plan("stacking")
+
+
+def task_plan(task: str) -> dict:
+    """PLAN.json of a paper task (plans/tasks/<task>.yaml) from the shipped demonstrations."""
     demos = sorted(str(p) for p in (REPO / "plans" / "demos").glob("*.yaml"))
     out = subprocess.run(
         [
@@ -21,7 +26,7 @@ def stacking_plan() -> dict:
             "-m",
             "foon_drake",
             "plan",
-            str(REPO / "plans/tasks/stacking.yaml"),
+            str(REPO / "plans" / "tasks" / f"{task}.yaml"),
             "--demos",
             *demos,
             "--json",

@@ -1,0 +1,131 @@
+"""Both paper plans with the two-arm schedule (the CLI's default), every claim recomputed from
+TIMED.json and physics: no arm waits for nothing (faster than one step at a time), the
+schedule's rules hold in the file, both arms move at once, no sample collides (the
+independent clearance check), joint and TCP limits hold, and both plans build their goal."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from foon_drake.execute.clearance import ARM_ARM
+from foon_drake.foon.order import cells_touched
+from foon_drake.motion.timed_json import parse_timed
+from foon_drake.workcell.layout import load_layout
+from foon_drake.workcell.model import ARMS, tcp_limits
+
+from ..conftest import REPO, task_plan
+
+pytestmark = pytest.mark.drake
+
+# The sequential figures of the same tasks (tests/motion/reference/paper_plans.json).
+REFERENCE = json.loads((REPO / "tests/motion/reference/paper_plans.json").read_text())
+
+
+@pytest.fixture(scope="module")
+def dual(tmp_path_factory) -> dict:
+    """task -> (TIMED.json document, parsed file), planned once with --schedule dual."""
+    d = tmp_path_factory.mktemp("dual")
+    out = {}
+    for task in ("stacking", "shape"):
+        plan_path, timed_path = d / f"{task}.json", d / f"{task}_timed.json"
+        plan_path.write_text(json.dumps(task_plan(task)))
+        proc = subprocess.run(
+            [
+                *(sys.executable, "-m", "foon_drake", "motion", str(plan_path)),
+                *("-o", str(timed_path), "--workers", "2", "--no-progress"),
+            ],
+            capture_output=True,
+            text=True,
+            cwd=REPO,
+        )
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        assert "makespan" in proc.stderr
+        doc = json.loads(timed_path.read_text())
+        out[task] = (doc, parse_timed(doc, str(timed_path)))
+    return out
+
+
+@pytest.mark.parametrize("task", ["stacking", "shape"])
+def test_two_arms_are_faster_than_one_step_at_a_time(dual, task):
+    doc, timed = dual[task]
+    sequential = REFERENCE[task]["total_duration"]
+    assert doc["schedule"]["kind"] == "dual"
+    ends = [s.start_time + s.duration for s in timed.steps]
+    assert timed.total_duration == pytest.approx(max(ends), abs=1e-3)
+    assert doc["makespan"] == pytest.approx(timed.total_duration, abs=1e-3)
+    # a single stack (stacking) is never slower than one step at a time; shape runs its
+    # two independent parts side by side
+    assert timed.total_duration < sequential
+    assert timed.total_duration <= doc["schedule"]["sequential_duration"] + 1e-6
+    bound = doc["schedule"]["lower_bound"]
+    assert 0 < bound <= timed.total_duration
+
+
+@pytest.mark.parametrize("task", ["stacking", "shape"])
+def test_the_schedule_rules_hold_in_the_file(dual, task):
+    _, timed = dual[task]
+    # an arm does one step at a time
+    for arm in ARMS:
+        mine = sorted(
+            (s.start_time, s.end_time) for s in timed.steps if any(a is arm for a in s.arms)
+        )
+        for (_, end), (start, _) in itertools.pairwise(mine):
+            assert start >= end - 1e-3, f"{task}: the {arm.word} arm does two steps at once"
+
+    # steps sharing a cell use it in plan order: the later step's block arrives there (its
+    # fingers start opening, or closing on a block taken from the cell) only after the
+    # earlier step is done with it (its fingers have opened, or closed on what it takes)
+    def arrivals(step, cell):
+        return [g.t_open for g in step.grasps if g.to_cell == cell] + [
+            g.t_close for g in step.grasps if g.from_cell == cell
+        ]
+
+    def done(step, cell):
+        return [g.t_opened for g in step.grasps if g.to_cell == cell] + [
+            g.t_closed for g in step.grasps if g.from_cell == cell
+        ]
+
+    for j, later in enumerate(timed.steps):
+        for i in range(j):
+            earlier = timed.steps[i]
+            for cell in cells_touched(earlier.motion) & cells_touched(later.motion):
+                assert min(arrivals(later, cell)) > max(done(earlier, cell)), (task, i, j, cell)
+    # both arms move at the same time somewhere
+    v = {arm: np.abs(np.gradient(timed.arm_q(arm), timed.t, axis=0)).max(axis=1) for arm in ARMS}
+    together = (v[ARMS[0]] > 0.05) & (v[ARMS[1]] > 0.05)
+    assert together.sum() * np.mean(np.diff(timed.t)) > 0.5, f"{task}: the arms take turns"
+
+
+@pytest.mark.parametrize("task", ["stacking", "shape"])
+def test_no_sample_collides_recomputed_from_the_file(dual, task):
+    from foon_drake.execute.clearance import check_clearance
+
+    _, timed = dual[task]
+    layout = load_layout()
+    report = check_clearance(layout, timed)
+    assert report.ok, report.first_violation_line()
+    assert report.minima[ARM_ARM].distance > layout.clearance.check
+
+
+@pytest.mark.parametrize("task", ["stacking", "shape"])
+def test_both_plans_build_their_goal_in_physics_with_both_arms(dual, task):
+    from foon_drake.execute.config import load_config
+    from foon_drake.execute.simulate import run_timed
+
+    _, timed = dual[task]
+    sim, _ = run_timed(load_layout(), timed, load_config(), progress=False)
+    assert sim.goal_reached, sim.outcome.reason
+    goal_parts = [p for p in sim.outcome.parts if p.goal_part]
+    assert goal_parts and all(p.position_error_mm < 5.0 for p in goal_parts)
+    assert {g.arm for g in sim.grasps} == set(ARMS) or task == "stacking"
+    # ABB's Cartesian limits, from forward kinematics of the file's samples (central
+    # differences at 100 Hz: a little above the planner's dense figures)
+    tcp = tcp_limits()
+    assert sim.planned_tcp_speed.max() <= tcp.max_speed * 1.02
+    assert sim.planned_tcp_acceleration.max() <= tcp.max_acceleration * 1.10
