@@ -1,0 +1,156 @@
+"""Schedule benchmark: the paper's optimal stacking and shape plans with one step at a time
+(``--schedule sequential``) and with both arms at once (``--schedule dual``), same run, same
+limits, against the lower bound of the makespan.
+
+    python benchmarks/schedule.py [--workers 2] [--write]
+
+Prints a Markdown section; ``--write`` replaces the "## Two-arm schedule" section of
+docs/benchmarks.md (and nothing else in that file).  Targets (issue 11): shape <= 0.55x
+sequential, stacking <= 0.75x, both within 1.3x of the lower bound, planning <= 60 s per
+plan on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import re
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from benchmarks.motion import TASKS, task_plan  # noqa: E402
+
+SECTION = "## Two-arm schedule"
+TARGETS = {"stacking": 0.75, "shape": 0.55}
+
+
+def run(workers: int) -> str:
+    from foon_drake.motion.planner import ScheduleKind, plan_motions
+    from foon_drake.workcell.layout import load_layout
+
+    layout = load_layout()
+    rows, weights = [], []
+    for task in TASKS:
+        goal, steps = task_plan(task)
+        plans = {}
+        for kind in (ScheduleKind.SEQUENTIAL, ScheduleKind.DUAL):
+            t0 = time.perf_counter()
+            timed = plan_motions(
+                task, steps, layout, goal=goal, workers=workers, progress=False, schedule=kind
+            )
+            plans[kind] = (timed, time.perf_counter() - t0)
+            assert timed.ok, timed.failure_line()
+        seq, seq_wall = plans[ScheduleKind.SEQUENTIAL]
+        dual, dual_wall = plans[ScheduleKind.DUAL]
+        info = dual.schedule
+        ratio = dual.total_duration / seq.total_duration
+        gap = dual.total_duration / info.lower_bound
+        arms = ", ".join(
+            f"{s.step.index + 1}:{s.arm_label[0]}@{s.start_time:.2f}" for s in dual.steps
+        )
+        weights.append(_weights_row(task, seq, dual))
+        rows.append(
+            f"| {task} | {seq.total_duration:.3f} | {dual.total_duration:.3f} | "
+            f"{ratio:.3f} (target <= {TARGETS[task]}) | {info.lower_bound:.3f} | "
+            f"{gap:.3f} (target <= 1.3) | {seq_wall:.1f} | {dual_wall:.1f} | "
+            f"{info.options} | {len(info.delays)} | {info.nodes} | {arms} |"
+        )
+    lines = [
+        SECTION,
+        "",
+        f"Command: `python benchmarks/schedule.py --workers {workers} --write` "
+        f"({platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"{time.strftime('%Y-%m-%d')}). One run, the same limits for both schedules.",
+        "",
+        "| task | sequential [s] | dual makespan [s] | dual / sequential | lower bound [s] | "
+        "dual / bound | planning seq. [s] | planning dual [s] | options | arm-arm delays | "
+        "search nodes | step:arm@start |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+        *rows,
+        "",
+        "*sequential*: `--schedule sequential`, one step at a time in plan order, each step's "
+        "fastest candidate in the world the plan leaves (the behaviour before the two-arm "
+        'schedule). *dual*: `--schedule dual` (docs/motion.md, "Two-arm schedule"). *lower '
+        "bound*: on the makespan of any schedule of the same step primitives (docs/motion.md, "
+        '"Lower bound"). *options*: (step, arm, stock slot) planned.',
+        "",
+        'Weights and time (docs/motion.md, "Weights and a two-arm schedule"): the product '
+        "of the plan's efficiency weights, from the paper's table and from the measured one "
+        "(plans/weights/measured.yaml, W_e = exp(-T / tau), tau = T_ref / ln(1 / 0.95), "
+        "T_ref = 2.978 s), beside exp(-T / tau) of the sequential total and of the two-arm "
+        "makespan. The product follows the sum of the durations; the makespan is not a "
+        "function of it.",
+        "",
+        "| task | prod W_e (paper) | prod W_e (measured) | sum T, sequential [s] | "
+        "exp(-sum T / tau) | makespan [s] | exp(-makespan / tau) |",
+        "|---|---:|---:|---:|---:|---:|---:|",
+        *weights,
+        "",
+    ]
+    return "\n".join(lines)
+
+
+T_REF = 2.978  # s, plans/weights/measured.yaml: the fastest single-part pick-and-place
+TAU = T_REF / math.log(1 / 0.95)
+
+
+def _weights_row(task: str, seq, dual) -> str:
+    from foon_drake.foon.weights import load_weight_table, paper_weights
+
+    units = plan_units(task)
+    measured = load_weight_table(REPO / "plans" / "weights" / "measured.yaml")
+    paper = paper_weights()
+    prod_paper = math.prod(paper.of(u).efficiency for u in units)
+    prod_measured = math.prod(measured.of(u).efficiency for u in units)
+    work = seq.total_duration
+    return (
+        f"| {task} | {prod_paper:.4f} | {prod_measured:.4f} | {work:.3f} | "
+        f"{math.exp(-work / TAU):.4f} | {dual.total_duration:.3f} | "
+        f"{math.exp(-dual.total_duration / TAU):.4f} |"
+    )
+
+
+def plan_units(task: str):
+    """The functional units of the stage-3 optimum of ``task``."""
+    import glob
+
+    from foon_drake.foon.demo import load_goal
+    from foon_drake.foon.io import load_and_merge
+    from foon_drake.foon.retrieval import retrieve
+    from foon_drake.foon.weights import paper_weights
+
+    foon = load_and_merge(sorted(glob.glob(str(REPO / "plans" / "demos" / "*.yaml"))))
+    goal = load_goal(REPO / f"plans/tasks/{task}.yaml").state
+    return [s.unit for s in retrieve(foon, goal, paper_weights()).plan.steps]
+
+
+def write_section(text: str, path: Path = REPO / "docs" / "benchmarks.md") -> None:
+    """Replace (or append) the section, leaving the rest of the file alone."""
+    from foon_drake.atomic import write_text_atomic
+
+    old = path.read_text(encoding="utf-8") if path.exists() else "# Benchmarks\n\n"
+    pattern = re.compile(rf"^{re.escape(SECTION)}\n.*?(?=^## |\Z)", re.S | re.M)
+    new = pattern.sub(lambda _m: text, old) if pattern.search(old) else old.rstrip() + "\n\n" + text
+    write_text_atomic(path, new)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
+    args = parser.parse_args()
+    text = run(args.workers)
+    print(text)
+    if args.write:
+        write_section(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
