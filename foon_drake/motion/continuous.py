@@ -52,7 +52,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from foon_drake.motion.bounds import segment_lower_bound
-from foon_drake.motion.checks import CheckResult, Checks, check_clearance, check_segment
+from foon_drake.motion.checks import CheckResult, Checks, check_segment, sample_clearance
 from foon_drake.motion.evaluate import (
     CandidatePlanner,
     CandidateResult,
@@ -450,27 +450,23 @@ def check_fused(
     scaling = traj.time_scaling()
     tcp_points: list[np.ndarray] = []
 
-    def clearance_of(ts: np.ndarray, qs: np.ndarray):
-        s = np.array([scaling.value(t)[0, 0] for t in ts])
-        tcp_points.extend(world0.tcp_position(arm, q).copy() for q in qs)
-        worst, bad, pair = math.inf, set(), None
+    def clearance_of(t: float, q: np.ndarray):
+        """One sample in the world of every piece whose span holds it (a blend: both)."""
+        s = scaling.value(t)[0, 0]
+        tcp_points.append(world0.tcp_position(arm, q).copy())
+        worst, bad, pair = math.inf, False, None
         for p, (lo, hi) in zip(pieces, fp.spans, strict=True):
-            sel = np.nonzero((s >= lo) & (s <= hi))[0]
-            if not len(sel):
+            if not lo <= s <= hi:
                 continue
             world = planner.cache.get(p.op.world.obstacles, p.op.world.held)
-            c, b, pr = check_clearance(
-                world,
-                qs[sel],
-                p.op.allowed,
-                cfg.checks.contact_tolerance,
-                planner.layout.clearance.check,
+            c, b, pr = sample_clearance(
+                world, q, p.op.allowed, cfg.checks.contact_tolerance, planner.layout.clearance.check
             )
             if b and (pair is None or c < worst):
                 pair = pr
+            bad = bad or b
             worst = min(worst, c)
-            bad.update(int(sel[k]) for k in b)
-        return worst, sorted(bad), pair
+        return worst, bad, pair
 
     result = check_segment(
         world0,
