@@ -62,6 +62,8 @@ def timed_two_steps(two_step_plan, tmp_path_factory) -> tuple[dict, dict, int]:
             str(out),
             "--workers",
             "2",
+            "--schedule",
+            "sequential",  # one step after the other: tests/execute/test_two_arms.py has dual
         ],
         capture_output=True,
         text=True,

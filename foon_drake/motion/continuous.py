@@ -448,12 +448,12 @@ def check_fused(
     first = pieces[0].op
     world0 = planner.cache.get(first.world.obstacles, first.world.held)
     scaling = traj.time_scaling()
-    tcp_points: list[np.ndarray] = []
+    tcp_points: list[tuple[float, np.ndarray]] = []  # (t, TCP) of every checked sample
 
     def clearance_of(t: float, q: np.ndarray):
         """One sample in the world of every piece whose span holds it (a blend: both)."""
         s = scaling.value(t)[0, 0]
-        tcp_points.append(world0.tcp_position(arm, q).copy())
+        tcp_points.append((t, world0.tcp_position(arm, q).copy()))
         worst, bad, pair = math.inf, False, None
         for p, (lo, hi) in zip(pieces, fp.spans, strict=True):
             if not lo <= s <= hi:
@@ -484,7 +484,7 @@ def check_fused(
         cartesian=cartesian,
         clearance_of=clearance_of,
     )
-    tcp = np.array(tcp_points)
+    tcp = np.array([p for _, p in sorted(tcp_points, key=lambda x: x[0])])  # in time order
     worst = max((c.deviation(tcp) for c in fp.corridors), default=0.0)
     if deviation is not None:
         deviation[0] = worst

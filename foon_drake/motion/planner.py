@@ -35,6 +35,7 @@ from foon_drake.motion.evaluate import (
     CandidateResult,
     candidates_in_worker,
     evaluate_candidates,
+    evaluate_option_groups,
     init_worker,
     warm_up,
 )
@@ -346,25 +347,16 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
         raise_if_interrupted()
         t0 = time.perf_counter()
         cands, bad = _candidates(step, state, ctx.layout, ctx.ik, ctx.config, ctx.taught, ctx.pool)
-        planned, results = [], [CandidateResult.infeasible(b) for b in bad]
-        for arms, groups in _option_groups(cands).items():
-            kept: list[float] = []  # durations of this arm's valid options so far
-            need = takes_from_stock.get(step.parts[0], 1) if step.source == "stock" else 1
-            for slot, group in groups:
-                if len(kept) >= need and group[0].lower_bound >= sorted(kept)[need - 1]:
-                    results += [_pruned_option(c, sorted(kept)[need - 1]) for c in group]
-                    continue
-                where = arms_label(arms) + (f", slot {slot}" if slot is not None else "")
-                evaluated = ctx.evaluate(group, f"step {step.index + 1} {where}")
-                results += evaluated
-                valid = [r for r in evaluated if r.valid]
-                if not valid:
-                    continue
-                best = min(valid, key=lambda r: r.duration)
-                kept.append(best.duration)
-                cand = next(c for c in group if c.name == best.name)
-                holds = _holds(step, cand, best)
-                planned.append(option_from(step, cand, best, ctx.layout, tcp, indices, holds))
+        need = takes_from_stock.get(step.parts[0], 1) if step.source == "stock" else 1
+        bar = _progress(len(cands), f"step {step.index + 1} options", ctx.progress)
+        best, results = evaluate_option_groups(cands, need, ctx.planner, ctx.pool, ctx.workers, bar)
+        bar.close()
+        results += [CandidateResult.infeasible(b) for b in bad]
+        planned = []
+        for res in sorted(best.values(), key=lambda r: r.duration):
+            cand = next(c for c in cands if c.name == res.name)
+            holds = _holds(step, cand, res)
+            planned.append(option_from(step, cand, res, ctx.layout, tcp, indices, holds))
         options.append(planned)
         everything.append(results)
         seconds.append(time.perf_counter() - t0)
@@ -468,32 +460,6 @@ def _fuse_all(ctx: _Planning, planned: Sequence[PlannedOption]) -> list[Candidat
         return [fuse_result(ctx.planner, p.candidate, p.result) for p in planned]
     futures = [ctx.pool.submit(fuse_in_worker, p.candidate, p.result) for p in planned]
     return [f.result() for f in futures]
-
-
-def _option_groups(cands: Sequence[Candidate]) -> dict[tuple, list[tuple]]:
-    """A step's candidates by arms, then by stock slot (the slots in order of their best
-    lower bound, each slot's candidates in lower-bound order)."""
-    by_arms: dict[tuple, dict] = {}
-    for c in sorted(cands, key=lambda c: c.lower_bound):
-        by_arms.setdefault(c.arms, {}).setdefault(c.slot, []).append(c)
-    return {
-        arms: sorted(slots.items(), key=lambda item: item[1][0].lower_bound)
-        for arms, slots in by_arms.items()
-    }
-
-
-def _pruned_option(c: Candidate, best: float) -> CandidateResult:
-    return CandidateResult(
-        c.name,
-        c.arms,
-        c.lower_bound,
-        failure=Failure(
-            FailureKind.PRUNED,
-            f"pruned: lower bound {c.lower_bound:.3f} s >= the arm's options from other "
-            f"slots ({best:.3f} s)",
-        ),
-        taught=c.taught,
-    )
 
 
 def _first_arm_arm_conflict(found: Schedule, by_id, checker: ArmArmChecker):

@@ -98,7 +98,7 @@ def test_interrupted_run_into_a_new_folder_leaves_no_folder(tmp_path):
     proc = start("run", goal, "--demos", *demos, "--kinematic", "-o", str(out_dir))
     out, err = Reader(proc.stdout), Reader(proc.stderr)
     try:
-        assert err.wait_for("step 1 candidates", proc, timeout=300), out.text + err.text
+        assert err.wait_for("step 1 ", proc, timeout=300), out.text + err.text
         code, _, stderr = interrupt(proc, out, err)
     finally:
         if proc.poll() is None:
@@ -120,7 +120,7 @@ def test_ctrl_c_of_motion_with_two_workers_prints_no_worker_traceback(tmp_path):
     out, err = Reader(proc.stdout), Reader(proc.stderr)
     try:
         # the candidates of step 1 are being evaluated by the two workers
-        assert err.wait_for("step 1 candidates", proc, timeout=300), err.text
+        assert err.wait_for("step 1 ", proc, timeout=300), err.text
         time.sleep(1.0)
         code, _, stderr = interrupt(proc, out, err)
     finally:

@@ -170,7 +170,7 @@ def test_report_markdown_lists_outcome_and_links(tmp_path):
         pngs=[tmp_path / "a.png"],
         result_json=tmp_path / "stacking_result.json",
     )
-    timed = SimpleNamespace(total_duration=9.7, steps=[])
+    timed = SimpleNamespace(total_duration=9.7, steps=[], schedule=None)
     run = TaskRun("stacking", 0.625, timed, tmp_path / "stacking_timed.json", sim, files, 11.0, 3)
     md = report_markdown(Report([run], 30.0, tables="TABLES"))
     assert "**NOT reached**: step 2 (pick_place O2 stock->G5)" in md

@@ -269,7 +269,10 @@ def test_independent_recheck_of_component_and_switch_plans(tmp_path) -> None:
         assert plan.returncode == 0, plan.stderr
         out = tmp_path / f"{demo}_timed.json"
         proc = _run(
-            ["motion", str(tmp_path / "p.json"), "-o", str(out), "--workers", "2", "--no-progress"]
+            [
+                *("motion", str(tmp_path / "p.json"), "-o", str(out), "--workers", "2"),
+                *("--no-progress", "--schedule", "sequential"),  # recheck_timed: step by step
+            ]
         )
         assert proc.returncode == 0, proc.stderr[-2000:]
         timed = json.loads(out.read_text())
