@@ -15,7 +15,7 @@ from foon_drake.drakelog import route_drake_logging
 from foon_drake.errors import InputError
 from foon_drake.foon.model import AssemblyState
 from foon_drake.limits import MAX_PLAN_STEPS, MAX_WORKERS
-from foon_drake.outputs import check_output, write_output
+from foon_drake.outputs import check_output, check_output_dir, write_output
 from foon_drake.readers import read_json, read_yaml
 
 
@@ -53,6 +53,15 @@ def register(subparsers) -> None:
         default="exp",
         help="W_e from the duration T: exp(-T/tau) (default) or T_ref/T (docs/motion.md)",
     )
+    p.add_argument(
+        "--cache",
+        default=None,
+        metavar="DIR",
+        help="measurement cache: units measured before under the same key are not planned "
+        "again, and an interrupted run continues (default $XDG_CACHE_HOME/foon-drake/measure "
+        "or ~/.cache/foon-drake/measure)",
+    )
+    p.add_argument("--no-cache", action="store_true", help="plan every unit, store nothing")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_measure)
 
@@ -170,6 +179,14 @@ def schedule_line(timed) -> str:
     )
 
 
+def cache_note(cache) -> str:
+    """`` (3 units from the cache DIR, 2 planned)`` for the summary line."""
+    if cache is None:
+        return " (no cache)"
+    failed = f"; {cache.write_failures} could not be stored" if cache.write_failures else ""
+    return f" ({cache.hits} units from the cache {cache.directory}, {cache.misses} planned{failed})"
+
+
 def cmd_measure(args: argparse.Namespace) -> int:
     import yaml
 
@@ -180,16 +197,23 @@ def cmd_measure(args: argparse.Namespace) -> int:
         weight_table_yaml,
         weights_from_measurements,
     )
+    from foon_drake.motion.measure_cache import MeasureCache, default_cache_dir
 
     workers = _workers(args.workers)
     check_output(args.output)  # before the measuring, not after
+    if args.no_cache and args.cache is not None:
+        raise InputError("--cache and --no-cache together: choose one")
+    cache = None
+    if not args.no_cache:
+        cache_dir = args.cache if args.cache is not None else default_cache_dir()
+        cache = MeasureCache(check_output_dir(cache_dir))  # writable, before the measuring
     foon = load_and_merge(args.foon)
     layout, _ = _layout(args.layout)
     base_path = args.base or default_table_path()
     base, node = read_yaml(base_path, "base weight table")
     parse_weight_table(base, str(base_path), node)  # its defaults are copied: must be valid
     route_drake_logging()
-    ms = measure_units(foon, layout, workers=workers, progress=not args.no_progress)
+    ms = measure_units(foon, layout, workers=workers, progress=not args.no_progress, cache=cache)
     t_ref, weights = weights_from_measurements(ms, args.mapping)
     doc = weight_table_yaml(base, ms, t_ref, weights, args.mapping)
     header = (
@@ -202,6 +226,6 @@ def cmd_measure(args: argparse.Namespace) -> int:
     bad = sum(1 for m in ms if not m.ok)
     sys.stderr.write(
         f"measure: {len(ms)} units, {len(ms) - bad} executable, {bad} not; T_ref = "
-        f"{t_ref if t_ref is None else round(t_ref, 3)} s -> {args.output}\n"
+        f"{t_ref if t_ref is None else round(t_ref, 3)} s -> {args.output}{cache_note(cache)}\n"
     )
     return 0

@@ -11,6 +11,10 @@ execute).  W_e from the time-optimal duration T, two mappings:
   (among equally reliable ones), which is what "minimum execution time" should mean.
 * ``ratio``: W_e = T_ref / T clipped to (0, 1].  Per-unit ratios multiply, so a plan of more,
   individually fast steps can beat a shorter plan (measured: the shape task, docs/motion.md).
+
+With a :class:`~foon_drake.motion.measure_cache.MeasureCache` every unit's result is stored
+the moment it is measured and units measured before under the same key are not planned again
+(the key, resuming: :mod:`foon_drake.motion.measure_cache`).
 """
 
 from __future__ import annotations
@@ -23,7 +27,9 @@ from typing import Any
 from foon_drake.foon.graph import Foon
 from foon_drake.foon.model import Action, AssemblyState, FunctionalUnit
 from foon_drake.foon.world import apply_unit
+from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.motion.config import MotionConfig
+from foon_drake.motion.measure_cache import CachedResult, MeasureCache, context_digest, unit_key
 from foon_drake.motion.steps import MotionStep
 from foon_drake.workcell.layout import Workcell
 
@@ -38,6 +44,8 @@ class UnitMeasurement:
     duration: float | None
     reason: str | None
     planning_seconds: float
+    chosen: str | None = None  # the valid candidate taken, when planned
+    cached: bool = False  # taken from the measurement cache, not planned in this run
 
 
 def unit_step(unit: FunctionalUnit) -> MotionStep:
@@ -54,37 +62,66 @@ def measure_units(
     workers: int = 1,
     progress: bool = False,
     config: MotionConfig | None = None,
+    taught: list | None = None,
+    cache: MeasureCache | None = None,
 ) -> list[UnitMeasurement]:
-    """Plan each unit of ``foon`` alone (see the module docstring)."""
-    from foon_drake.errors import InputError
+    """Plan each unit of ``foon`` alone (see the module docstring); with ``cache``, take
+    the units measured before from it and store each new result as soon as it is known."""
     from foon_drake.motion.config import load_config
-    from foon_drake.motion.planner import plan_motions
     from foon_drake.motion.taught import load_taught
 
     config = config or load_config()  # once: a bad settings file is an error, not a weight
-    taught = load_taught()
+    taught = load_taught() if taught is None else taught
+    context = context_digest(layout, config, taught) if cache is not None else ""
     out = []
     for unit in sorted(foon.units):
+        raise_if_interrupted()
         step = unit_step(unit)
-        try:
-            timed = plan_motions(
-                unit.label,
-                [step],
-                layout,
-                workers=workers,
-                progress=progress,
-                config=config,
-                taught=taught,
-                initial_cells=step.before.as_dict(),
-            )
-        except InputError as exc:  # the unit cannot even start in this workcell
-            out.append(UnitMeasurement(unit, False, None, f"not executable here: {exc}", 0.0))
-            continue
-        s = timed.steps[0]
-        out.append(
-            UnitMeasurement(unit, s.ok, s.duration if s.ok else None, s.reason, s.planning_seconds)
-        )
+        key = ""
+        if cache is not None:
+            key = unit_key(unit.label, step.before.as_dict(), step.after.as_dict(), context)
+            hit = cache.get(key)
+            if hit is not None:
+                out.append(_measurement(unit, hit, cached=True))
+                continue
+        result = _plan_unit(unit, step, layout, workers, progress, config, taught)
+        if cache is not None:
+            cache.put(key, unit.label, result)
+        out.append(_measurement(unit, result, cached=False))
     return out
+
+
+def _measurement(unit: FunctionalUnit, r: CachedResult, *, cached: bool) -> UnitMeasurement:
+    return UnitMeasurement(
+        unit, r.ok, r.duration if r.ok else None, r.reason, r.planning_seconds, r.chosen, cached
+    )
+
+
+def _plan_unit(unit, step, layout, workers, progress, config, taught) -> CachedResult:
+    from foon_drake.errors import InputError
+    from foon_drake.motion.planner import plan_motions
+
+    try:
+        timed = plan_motions(
+            unit.label,
+            [step],
+            layout,
+            workers=workers,
+            progress=progress,
+            config=config,
+            taught=taught,
+            initial_cells=step.before.as_dict(),
+        )
+    except InputError as exc:  # the unit cannot even start in this workcell
+        return CachedResult(False, None, f"not executable here: {exc}", 0.0)
+    s = timed.steps[0]
+    return CachedResult(
+        s.ok,
+        s.duration if s.ok else None,
+        s.reason,
+        s.planning_seconds,
+        s.chosen.name if s.chosen is not None else None,
+    )
 
 
 REFERENCE_EFFICIENCY = 0.95  # W_e of the fastest pick-and-place under the exp mapping

@@ -1,0 +1,178 @@
+"""The measurement cache of ``foon-drake measure``: one small JSON file per measured unit.
+
+A unit's result (valid or not, duration, reason, planning seconds, the chosen candidate) is
+stored under a content key, SHA-256 over a canonical JSON of everything its one-step plan
+depends on:
+
+* the unit: its label (inputs -> motion -> outputs) and the grid before and after the step
+  (:func:`foon_drake.motion.measure.unit_step`);
+* the workcell as parsed (every value of the layout file, not its name, comments or layout);
+* the motion settings as loaded (``plans/motion.yaml`` with its defaults filled in);
+* the taught via-points as loaded;
+* the package version and :data:`CACHE_FORMAT`.
+
+Change any of them and every key changes; merge another demonstration into the FOON and the
+old units keep their keys, so only the new ones are planned.  Each entry is written
+atomically the moment its unit has been measured, so a run killed at any point loses at most
+the unit in flight, and the next run continues where it stopped.  An entry that cannot be
+read or does not hold what it should (a truncated file, a different key) is ignored: the
+unit is measured again and the entry replaced.
+
+Default folder: ``$XDG_CACHE_HOME/foon-drake/measure`` (``~/.cache/foon-drake/measure``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import hashlib
+import json
+import math
+import os
+from collections.abc import Mapping, Sequence, Set
+from pathlib import Path
+from typing import Any
+
+from foon_drake.atomic import write_text_atomic
+from foon_drake.errors import FoonError
+
+CACHE_FORMAT = 1  # bump when what an entry means or how a key is made changes
+MAX_ENTRY_BYTES = 64_000  # an entry is a few hundred bytes; anything larger is not ours
+
+
+def default_cache_dir() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "foon-drake" / "measure"
+
+
+def canonical(value: Any) -> Any:
+    """``value`` as plain JSON data, the same for equal contents: dataclasses by field
+    (private ones left out), mappings with sorted string keys, sets
+    sorted, enums by value, floats by ``repr`` (exact, and finite or not)."""
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {
+            f.name: canonical(getattr(value, f.name))
+            for f in dataclasses.fields(value)
+            if not f.name.startswith("_")
+        }
+    if isinstance(value, enum.Enum):
+        return canonical(value.value)
+    if isinstance(value, bool) or value is None or isinstance(value, (int, str)):
+        return value
+    if isinstance(value, float):
+        return repr(value) if not math.isfinite(value) else value
+    if isinstance(value, Mapping):
+        return {str(k): canonical(v) for k, v in sorted(value.items(), key=lambda kv: str(kv[0]))}
+    if isinstance(value, Set):
+        return sorted((canonical(v) for v in value), key=lambda v: json.dumps(v, sort_keys=True))
+    if isinstance(value, Sequence):
+        return [canonical(v) for v in value]
+    if hasattr(value, "tolist"):  # numpy arrays and scalars
+        return canonical(value.tolist())
+    raise TypeError(f"cannot make a cache key of {type(value).__name__}")
+
+
+def digest(value: Any) -> str:
+    text = json.dumps(canonical(value), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def context_digest(layout: Any, config: Any, taught: Sequence[Any]) -> str:
+    """The part of every key that is the same for all units of one run (the layout's
+    ``source``, the file it was read from, left out: a copy elsewhere is the same workcell)."""
+    from foon_drake import __version__
+
+    if dataclasses.is_dataclass(layout) and hasattr(layout, "source"):
+        layout = dataclasses.replace(layout, source="")
+
+    return digest(
+        {
+            "format": CACHE_FORMAT,
+            "version": __version__,
+            "layout": layout,
+            "config": config,
+            "taught": list(taught),
+        }
+    )
+
+
+def unit_key(label: str, before: Mapping, after: Mapping, context: str) -> str:
+    """The key of a unit (``FunctionalUnit.label``) planned from grid ``before`` to ``after``
+    (its one-step plan, :func:`foon_drake.motion.measure.unit_step`) in ``context``."""
+    return digest({"context": context, "unit": label, "before": before, "after": after})
+
+
+@dataclasses.dataclass(frozen=True)
+class CachedResult:
+    ok: bool
+    duration: float | None
+    reason: str | None
+    planning_seconds: float
+    chosen: str | None = None
+
+
+class MeasureCache:
+    """A folder of entries ``<key[:2]>/<key>.json``."""
+
+    def __init__(self, directory: str | os.PathLike[str]):
+        self.directory = Path(directory)
+        self.hits = 0
+        self.misses = 0
+        self.write_failures = 0
+
+    def path(self, key: str) -> Path:
+        return self.directory / key[:2] / f"{key}.json"
+
+    def get(self, key: str) -> CachedResult | None:
+        """The entry under ``key``, or None (missing, unreadable or not a valid entry)."""
+        try:
+            path = self.path(key)
+            if path.stat().st_size > MAX_ENTRY_BYTES:
+                return None
+            doc = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):  # missing, unreadable, not UTF-8, not JSON
+            return None
+        result = _entry(doc, key)
+        if result is not None:
+            self.hits += 1
+        return result
+
+    def put(self, key: str, label: str, result: CachedResult) -> bool:
+        """Store ``result`` atomically; False (and counted) when it cannot be written."""
+        self.misses += 1
+        doc = {
+            "format": CACHE_FORMAT,
+            "key": key,
+            "unit": label,
+            **dataclasses.asdict(result),
+        }
+        try:
+            write_text_atomic(self.path(key), json.dumps(doc, indent=1, allow_nan=False) + "\n")
+        except (OSError, FoonError, ValueError):
+            self.write_failures += 1
+            return False
+        return True
+
+
+def _entry(doc: Any, key: str) -> CachedResult | None:
+    if not isinstance(doc, dict) or doc.get("format") != CACHE_FORMAT or doc.get("key") != key:
+        return None
+    ok, duration, reason = doc.get("ok"), doc.get("duration"), doc.get("reason")
+    seconds, chosen = doc.get("planning_seconds"), doc.get("chosen")
+    number = (int, float)
+    if not isinstance(ok, bool) or not isinstance(seconds, number) or isinstance(seconds, bool):
+        return None
+    if ok and (
+        not isinstance(duration, number)
+        or isinstance(duration, bool)
+        or not math.isfinite(duration)
+        or duration <= 0
+    ):
+        return None
+    if not ok and duration is not None:
+        return None
+    if reason is not None and not isinstance(reason, str):
+        return None
+    if chosen is not None and not isinstance(chosen, str):
+        return None
+    return CachedResult(ok, float(duration) if ok else None, reason, float(seconds), chosen)
