@@ -55,6 +55,18 @@ def unit_step(unit: FunctionalUnit) -> MotionStep:
     return MotionStep(0, unit.motion, before, AssemblyState.from_mapping(after or {}))
 
 
+def unit_keys(
+    foon: Foon, layout: Workcell, config: MotionConfig, taught: list
+) -> dict[FunctionalUnit, str]:
+    """The measurement-cache key of every unit of ``foon`` (:mod:`~.measure_cache`)."""
+    context = context_digest(layout, config, taught)
+    out = {}
+    for unit in sorted(foon.units):
+        step = unit_step(unit)
+        out[unit] = unit_key(unit.label, step.before.as_dict(), step.after.as_dict(), context)
+    return out
+
+
 def measure_units(
     foon: Foon,
     layout: Workcell,
@@ -72,14 +84,13 @@ def measure_units(
 
     config = config or load_config()  # once: a bad settings file is an error, not a weight
     taught = load_taught() if taught is None else taught
-    context = context_digest(layout, config, taught) if cache is not None else ""
+    keys = unit_keys(foon, layout, config, taught) if cache is not None else {}
     out = []
     for unit in sorted(foon.units):
         raise_if_interrupted()
         step = unit_step(unit)
-        key = ""
+        key = keys.get(unit, "")
         if cache is not None:
-            key = unit_key(unit.label, step.before.as_dict(), step.after.as_dict(), context)
             hit = cache.get(key)
             if hit is not None:
                 out.append(_measurement(unit, hit, cached=True))
