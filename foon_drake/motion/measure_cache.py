@@ -9,7 +9,9 @@ depends on:
 * the workcell as parsed (every value of the layout file, not its name, comments or layout);
 * the motion settings as loaded (``plans/motion.yaml`` with its defaults filled in);
 * the taught via-points as loaded;
-* the package version and :data:`CACHE_FORMAT`.
+* the package version, :data:`CACHE_FORMAT` and a digest of the code and model that plan
+  (every file of foon_drake/motion, foon_drake/workcell and models/yumi): a change of the
+  planner between two releases must not return results of the old one.
 
 Change any of them and every key changes; merge another demonstration into the FOON and the
 old units keep their keys, so only the new ones are planned.  Each entry is written
@@ -89,11 +91,32 @@ def context_digest(layout: Any, config: Any, taught: Sequence[Any]) -> str:
         {
             "format": CACHE_FORMAT,
             "version": __version__,
+            "code": code_digest(),
             "layout": layout,
             "config": config,
             "taught": list(taught),
         }
     )
+
+
+def code_digest() -> str:
+    """SHA-256 over the files that decide a measurement: the motion and workcell code and
+    the robot model (path and bytes of each, in sorted order)."""
+    from foon_drake.paths import repo_root
+
+    package = Path(__file__).resolve().parents[1]
+    files = sorted(
+        [*(package / "motion").glob("*.py"), *(package / "workcell").glob("*.py")]
+        + [
+            p
+            for p in (repo_root() / "models" / "yumi").rglob("*")
+            if p.is_file() and "__pycache__" not in p.parts
+        ]
+    )
+    h = hashlib.sha256()
+    for f in files:
+        h.update(f"{f.parent.name}/{f.name}".encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()
 
 
 def unit_key(label: str, before: Mapping, after: Mapping, context: str) -> str:
