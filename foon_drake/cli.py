@@ -72,6 +72,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:  # pressed after the command's own handler
         code = EXIT_INTERRUPTED
         sys.stderr.write("foon-drake: interrupted\n")
+    except Exception:
+        # Ctrl-C inside a C++ binding's argument conversion comes back as another error
+        # (pybind11 reports "incompatible constructor arguments"): an interrupt all the same
+        if not interrupted():
+            raise
+        code = EXIT_INTERRUPTED
+        sys.stderr.write("foon-drake: interrupted\n")
     if interrupted() and code != EXIT_INTERRUPTED:  # its KeyboardInterrupt was swallowed
         sys.stderr.write("foon-drake: interrupted\n")
         return EXIT_INTERRUPTED

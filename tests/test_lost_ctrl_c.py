@@ -71,3 +71,33 @@ def test_reproduce_with_a_lost_ctrl_c_leaves_no_folder(tmp_path, monkeypatch, ca
     err = capsys.readouterr().err
     assert err.strip().splitlines() == ["foon-drake: interrupted"]
     assert not (tmp_path / "new").exists()
+
+
+def test_an_interrupt_turned_into_another_error_is_an_interrupt(tmp_path, monkeypatch, capsys):
+    """Ctrl-C while pybind11 converts arguments comes back as a TypeError ("incompatible
+    constructor arguments", seen in CI while a scene was built): exit 130, no traceback."""
+    import foon_drake.foon.commands as commands
+
+    def write_after_ctrl_c(*args, **kwargs):
+        _lose_a_ctrl_c()
+        raise TypeError("__init__(): incompatible constructor arguments")
+
+    monkeypatch.setattr(commands, "write_output", write_after_ctrl_c)
+    goal = str(PLANS / "tasks" / "stacking.yaml")
+    out = tmp_path / "plan.json"
+    assert main(["plan", goal, "--demos", *DEMOS, "-o", str(out)]) == 130
+    err = capsys.readouterr().err
+    assert err.strip().splitlines() == ["foon-drake: interrupted"]
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_other_errors_are_not_hidden(tmp_path, monkeypatch):
+    import foon_drake.foon.commands as commands
+
+    def broken(*args, **kwargs):
+        raise TypeError("a real bug")
+
+    monkeypatch.setattr(commands, "write_output", broken)
+    goal = str(PLANS / "tasks" / "stacking.yaml")
+    with pytest.raises(TypeError, match="a real bug"):
+        main(["plan", goal, "--demos", *DEMOS, "-o", str(tmp_path / "plan.json")])
