@@ -259,9 +259,6 @@ def option_id(o: Option) -> str:
     return f"{o.step}:{o.key}"
 
 
-_id = option_id
-
-
 def sequential_schedule(options: Sequence[Sequence[Option]]) -> Schedule:
     """One step at a time in plan order, each with its fastest option (slots permitting):
     the baseline every two-arm schedule of the same options is at least as fast as."""
