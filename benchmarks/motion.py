@@ -80,13 +80,14 @@ def run(workers_list: list[int]) -> str:
             toppra_times += [g.toppra_seconds for g in segs if g.kind != "grip"]
             lb = sum(g.lower_bound for g in segs)
             trap = sum(g.trapezoid for g in segs)
-            free = [g for g in segs if g.kind == "free"]
+            free = [g for g in segs if g.kind == "free" and g.optimiser_duration is not None]
             ours_free = sum(g.duration for g in free)
-            opt_free = sum(g.optimiser_duration or 0.0 for g in free)
+            opt_free = sum(g.optimiser_duration for g in free)
+            free_cell = f"{ours_free:.3f} vs {opt_free:.3f}" if free else "n/a (all fused)"
             rows.append(
                 f"| {task} | {s.step.index + 1}: {s.step.action} {','.join(s.step.parts)} "
                 f"{s.step.source}->{s.step.target} ({s.chosen.name}) | {s.duration:.3f} | "
-                f"{lb:.3f} ({s.duration / lb:.3f}x) | {ours_free:.3f} vs {opt_free:.3f} | "
+                f"{lb:.3f} ({s.duration / lb:.3f}x) | {free_cell} | "
                 f"{trap:.3f} ({s.duration / trap:.3f}x) | "
                 f"{s.chosen.checks.max_tcp_speed_m_s:.3f} / "
                 f"{s.chosen.checks.max_tcp_acceleration_m_s2:.2f} | "
@@ -105,7 +106,11 @@ def run(workers_list: list[int]) -> str:
         " bang-bang lower bounds; on the free (optimised) segments, TOPPRA's time-optimal"
         " duration vs the optimiser's own duration (KinematicTrajectoryOptimization's"
         " duration variable, not rest-to-rest); the joint-space line with one common"
-        " trapezoid per segment (the same waypoints).",
+        " trapezoid per segment (the same waypoints). With continuous motion (the default)"
+        " the moves between two gripper events are one fused segment: its bound is the"
+        " bang-bang bound between its rest configurations (looser than the per-op sum of"
+        " rest-to-rest segments), it has no optimiser duration, and below 1x in the line"
+        " column means faster than stopping at every via configuration.",
         "",
         "| task | motion node (chosen candidate) | duration s | bang-bang bound s |"
         " free segments: TOPPRA vs optimiser s | line + trapezoid s |"
