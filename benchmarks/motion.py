@@ -138,12 +138,14 @@ def run(workers_list: list[int]) -> str:
     return "\n".join(lines)
 
 
-def write_section(text: str, path: Path = REPO / "docs" / "benchmarks.md") -> None:
-    """Replace (or append) the '## Motion' section, leaving the rest of the file alone."""
+def write_section(
+    text: str, path: Path = REPO / "docs" / "benchmarks.md", heading: str = "## Motion"
+) -> None:
+    """Replace (or append) the ``heading`` section, leaving the rest of the file alone."""
     from foon_drake.atomic import write_text_atomic
 
     old = path.read_text(encoding="utf-8") if path.exists() else "# Benchmarks\n\n"
-    pattern = re.compile(r"^## Motion\n.*?(?=^## |\Z)", re.S | re.M)
+    pattern = re.compile(rf"^{re.escape(heading)}\n.*?(?=^## |\Z)", re.S | re.M)
     new = pattern.sub(lambda _m: text, old) if pattern.search(old) else old.rstrip() + "\n\n" + text
     write_text_atomic(path, new)
 

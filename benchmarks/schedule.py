@@ -16,7 +16,6 @@ import argparse
 import math
 import os
 import platform
-import re
 import sys
 import time
 from pathlib import Path
@@ -24,7 +23,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from benchmarks.motion import TASKS, task_plan  # noqa: E402
+from benchmarks.motion import TASKS, task_plan, write_section  # noqa: E402
 
 SECTION = "## Two-arm schedule"
 TARGETS = {"stacking": 0.75, "shape": 0.55}
@@ -130,16 +129,6 @@ def plan_units(task: str):
     return [s.unit for s in retrieve(foon, goal, paper_weights()).plan.steps]
 
 
-def write_section(text: str, path: Path = REPO / "docs" / "benchmarks.md") -> None:
-    """Replace (or append) the section, leaving the rest of the file alone."""
-    from foon_drake.atomic import write_text_atomic
-
-    old = path.read_text(encoding="utf-8") if path.exists() else "# Benchmarks\n\n"
-    pattern = re.compile(rf"^{re.escape(SECTION)}\n.*?(?=^## |\Z)", re.S | re.M)
-    new = pattern.sub(lambda _m: text, old) if pattern.search(old) else old.rstrip() + "\n\n" + text
-    write_text_atomic(path, new)
-
-
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
@@ -148,7 +137,7 @@ def main() -> int:
     text = run(args.workers)
     print(text)
     if args.write:
-        write_section(text)
+        write_section(text, heading=SECTION)
     return 0
 
 

@@ -69,17 +69,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         with remembering_interrupts():
             code = _run(args)
-    except KeyboardInterrupt:  # pressed after the command's own handler
+    except KeyboardInterrupt:
         code = EXIT_INTERRUPTED
-        sys.stderr.write("foon-drake: interrupted\n")
     except Exception:
         # Ctrl-C inside a C++ binding's argument conversion comes back as another error
         # (pybind11 reports "incompatible constructor arguments"): an interrupt all the same
         if not interrupted():
             raise
         code = EXIT_INTERRUPTED
-        sys.stderr.write("foon-drake: interrupted\n")
-    if interrupted() and code != EXIT_INTERRUPTED:  # its KeyboardInterrupt was swallowed
+    if interrupted() or code == EXIT_INTERRUPTED:  # also when its KeyboardInterrupt was lost
         sys.stderr.write("foon-drake: interrupted\n")
         return EXIT_INTERRUPTED
     return code
@@ -99,9 +97,6 @@ def _run(args: argparse.Namespace) -> int:
 
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK
-    except KeyboardInterrupt:
-        sys.stderr.write("foon-drake: interrupted\n")
-        return EXIT_INTERRUPTED
     except OSError as exc:  # the file system changed under a running command
         where = f"{exc.filename}: " if exc.filename else ""
         reason = exc.strerror or exc.__class__.__name__

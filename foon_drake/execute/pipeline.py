@@ -71,13 +71,7 @@ class TaskRun:
             "integrated_weight": self.integrated_weight,
             "total_duration": self.timed.total_duration,
             "makespan": self.timed.total_duration,
-            "schedule": None
-            if self.timed.schedule is None
-            else {
-                "kind": self.timed.schedule.kind,
-                "sequential_duration": self.timed.schedule.sequential_duration,
-                "lower_bound": self.timed.schedule.lower_bound,
-            },
+            "schedule": None if self.timed.schedule is None else asdict(self.timed.schedule),
             "planning_seconds": self.planning_seconds,
             "motion_wall_seconds": round(self.motion_wall_seconds, 2),
             "simulated_seconds": round(sim.simulated_seconds, 3),

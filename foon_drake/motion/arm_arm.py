@@ -99,8 +99,7 @@ class ArmArmChecker:
         ts = np.append(np.arange(t0, t1, SAMPLE_STEP), t1)
 
         def at(tau: float):
-            d, pair = self.distance(*self._state(first, second, offset, tau))
-            return d, pair
+            return self.distance(*self._state(first, second, offset, tau))
 
         prev_t, (prev_d, prev_pair) = ts[0], at(ts[0])
         if prev_d <= self.clearance:

@@ -140,12 +140,14 @@ def option_from(
     for arm in cand.arms:
         held = [(t0, t1, parts) for a, t0, t1, parts in hold_times if a is arm]
         tracks[arm] = ArmTrack(arm, q[:, arm_indices[arm]], held, TRACK_RATE_HZ)
+    tcp = {arm: [tcp_position(arm, row).copy() for row in q] for arm in cand.arms}
+    top = _column_top(layout)
     windows = {}
     for cell in sorted(cells_touched(step.motion)):
         inside = [
             tau
-            for tau, row in zip(t, q, strict=True)
-            if any(_in_column(layout, cell, tcp_position(arm, row)) for arm in cand.arms)
+            for k, tau in enumerate(t)
+            if any(_in_column(layout, cell, tcp[arm][k], top) for arm in cand.arms)
         ]
         pad = 1.0 / TRACK_RATE_HZ
         windows[cell] = (
@@ -250,13 +252,13 @@ def option_bound(cand: Candidate, layout: Workcell, tcp_position, cells) -> Opti
     return OptionBound(total, out)
 
 
-def _in_column(layout: Workcell, cell: str, p: np.ndarray) -> bool:
+def _in_column(layout: Workcell, cell: str, p: np.ndarray, top: float) -> bool:
     """Whether a TCP position is in the column above ``cell`` that one arm serves at a time:
-    within half a grid pitch of its centre and below the highest stack top plus the
-    approach height (plus 1 cm)."""
+    within half a grid pitch of its centre and below ``top`` (:func:`_column_top`: the
+    highest stack top plus the approach height plus 1 cm)."""
     c = layout.cell(cell)
     half = layout.grid.pitch / 2
-    return abs(p[0] - c.xy[0]) < half and abs(p[1] - c.xy[1]) < half and p[2] < _column_top(layout)
+    return abs(p[0] - c.xy[0]) < half and abs(p[1] - c.xy[1]) < half and p[2] < top
 
 
 def sample_result(res: CandidateResult, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:

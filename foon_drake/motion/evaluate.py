@@ -331,69 +331,6 @@ def time_and_check(
     return checked
 
 
-def evaluate_option_groups(
-    cands: Sequence[Candidate],
-    need: int,
-    planner: CandidatePlanner | None,
-    pool: ProcessPoolExecutor | None = None,
-    workers: int = 1,
-    bar=None,
-) -> tuple[dict[tuple, CandidateResult], list[CandidateResult]]:
-    """The best valid candidate of every group (same arms, same stock slot) among the
-    ``need`` fastest groups of each arm, by branch and bound over all groups at once (in
-    lower-bound order, in parallel over the pool's workers): a candidate is planned only
-    while it can beat both its group's best and the ``need``-th best of its arm's other
-    groups.  Returns ({(arms, slot): best}, every result)."""
-    best: dict[tuple, CandidateResult] = {}
-    results: list[CandidateResult] = []
-
-    def group(c: Candidate) -> tuple:
-        return (c.arms, c.slot)
-
-    def bound_for(c: Candidate) -> float:
-        g = group(c)
-        own = best[g].duration if g in best else math.inf
-        others = sorted(r.duration for k, r in best.items() if k != g and k[0] == c.arms)
-        return min(own, others[need - 1] if len(others) >= need else math.inf)
-
-    def record(c: Candidate, r: CandidateResult) -> None:
-        results.append(r)
-        g = group(c)
-        if r.valid and (g not in best or r.duration < best[g].duration):
-            best[g] = r
-        if bar is not None:
-            bar.update(1)
-
-    order = sorted(cands, key=lambda c: c.lower_bound)
-    if pool is None or workers <= 1:
-        assert planner is not None
-        for c in order:
-            raise_if_interrupted()
-            b = bound_for(c)
-            record(c, _pruned_by_bound(c, b) if c.lower_bound >= b else planner.run(c, b))
-    else:
-        queue, running = list(order), {}
-        while queue or running:
-            while queue and len(running) < workers:
-                c = queue.pop(0)
-                b = bound_for(c)
-                if c.lower_bound >= b:
-                    record(c, _pruned_by_bound(c, b))
-                    continue
-                running[pool.submit(run_in_worker, c, b)] = c
-            if not running:
-                break
-            done, _ = wait(list(running), return_when=FIRST_COMPLETED)
-            raise_if_interrupted()
-            for f in done:
-                record(running.pop(f), f.result())
-    kept = {}
-    for arms in {g[0] for g in best}:
-        mine = sorted((r.duration, g) for g, r in best.items() if g[0] == arms)
-        kept.update({g: best[g] for _, g in mine[:need]})
-    return kept, results
-
-
 # Worker processes: one planner each, built on first use.
 _PLANNER: CandidatePlanner | None = None
 
@@ -454,9 +391,8 @@ def evaluate_candidates(
     """Plan candidates in lower-bound order, pruning those that cannot beat the best."""
     results: list[CandidateResult] = []
     best = math.inf
-    order = sorted(cands, key=lambda c: c.lower_bound)
 
-    def record(r: CandidateResult) -> None:
+    def record(_c: Candidate, r: CandidateResult) -> None:
         nonlocal best
         results.append(r)
         if r.valid and r.duration < best:
@@ -464,29 +400,84 @@ def evaluate_candidates(
         if bar is not None:
             bar.update(1)
 
+    _plan_in_bound_order(
+        cands, lambda _c: best if prune else math.inf, record, planner, pool, workers
+    )
+    return results
+
+
+def evaluate_option_groups(
+    cands: Sequence[Candidate],
+    need: int,
+    planner: CandidatePlanner | None,
+    pool: ProcessPoolExecutor | None = None,
+    workers: int = 1,
+    bar=None,
+) -> tuple[dict[tuple, CandidateResult], list[CandidateResult]]:
+    """The best valid candidate of every group (same arms, same stock slot) among the
+    ``need`` fastest groups of each arm, by branch and bound over all groups at once (in
+    lower-bound order, in parallel over the pool's workers): a candidate is planned only
+    while it can beat both its group's best and the ``need``-th best of its arm's other
+    groups.  Returns ({(arms, slot): best}, every result)."""
+    best: dict[tuple, CandidateResult] = {}
+    results: list[CandidateResult] = []
+
+    def group(c: Candidate) -> tuple:
+        return (c.arms, c.slot)
+
+    def bound_for(c: Candidate) -> float:
+        g = group(c)
+        own = best[g].duration if g in best else math.inf
+        others = sorted(r.duration for k, r in best.items() if k != g and k[0] == c.arms)
+        return min(own, others[need - 1] if len(others) >= need else math.inf)
+
+    def record(c: Candidate, r: CandidateResult) -> None:
+        results.append(r)
+        g = group(c)
+        if r.valid and (g not in best or r.duration < best[g].duration):
+            best[g] = r
+        if bar is not None:
+            bar.update(1)
+
+    _plan_in_bound_order(cands, bound_for, record, planner, pool, workers)
+    kept = {}
+    for arms in {g[0] for g in best}:
+        mine = sorted((r.duration, g) for g, r in best.items() if g[0] == arms)
+        kept.update({g: best[g] for _, g in mine[:need]})
+    return kept, results
+
+
+def _plan_in_bound_order(
+    cands: Sequence[Candidate],
+    bound_for: Callable[[Candidate], float],
+    record: Callable[[Candidate, CandidateResult], None],
+    planner: CandidatePlanner | None,
+    pool: ProcessPoolExecutor | None,
+    workers: int,
+) -> None:
+    """The branch and bound's loop: candidates in lower-bound order, each planned under
+    ``bound_for(c)`` when its lower bound can beat it (else recorded as pruned), in the
+    pool's workers when there is one; ``record`` sees every result as it comes."""
+    order = sorted(cands, key=lambda c: c.lower_bound)
     if pool is None or workers <= 1:
         assert planner is not None
         for c in order:
             raise_if_interrupted()
-            if prune and c.lower_bound >= best:
-                record(_pruned_by_bound(c, best))
-            else:
-                record(planner.run(c, best if prune else math.inf))
-        return results
-    queue = list(order)
-    running: dict = {}
+            b = bound_for(c)
+            record(c, _pruned_by_bound(c, b) if c.lower_bound >= b else planner.run(c, b))
+        return
+    queue, running = list(order), {}
     while queue or running:
         while queue and len(running) < workers:
             c = queue.pop(0)
-            if prune and c.lower_bound >= best:
-                record(_pruned_by_bound(c, best))
+            b = bound_for(c)
+            if c.lower_bound >= b:
+                record(c, _pruned_by_bound(c, b))
                 continue
-            running[pool.submit(run_in_worker, c, best if prune else math.inf)] = c
+            running[pool.submit(run_in_worker, c, b)] = c
         if not running:
             break
         done, _ = wait(list(running), return_when=FIRST_COMPLETED)
         raise_if_interrupted()
         for f in done:
-            running.pop(f)
-            record(f.result())
-    return results
+            record(running.pop(f), f.result())

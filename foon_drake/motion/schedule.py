@@ -34,6 +34,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
+from foon_drake.errors import NoPlanError
 from foon_drake.workcell.model import ARMS, Arm
 
 MAX_NODES = 200_000
@@ -127,15 +128,8 @@ class Schedule:
     optimal: bool
     nodes: int
 
-    def by_arm(self) -> dict[Arm, list[Scheduled]]:
-        out: dict[Arm, list[Scheduled]] = {arm: [] for arm in ARMS}
-        for s in sorted(self.steps, key=lambda s: s.start):
-            for arm in s.option.arms:
-                out[arm].append(s)
-        return out
 
-
-class NoSchedule(Exception):
+class NoSchedule(NoPlanError):
     """No option of some step can be scheduled (e.g. the stock slots run out)."""
 
 
