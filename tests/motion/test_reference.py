@@ -50,3 +50,16 @@ def test_same_results_as_the_reference(reference_plans, name: str) -> None:
         for gg, wg in zip(g["grasps"], w["grasps"], strict=True):
             for key in ("t_close", "t_closed", "t_open", "t_opened", "to_cell", "to_level"):
                 assert gg[key] == pytest.approx(wg[key], abs=1e-6), key
+
+
+@pytest.mark.parametrize("name", sorted(REFERENCE))
+def test_every_sample_keeps_the_clearance_recomputed_from_timed_json(reference_plans, name):
+    """The independent check of the output (foon_drake.execute.clearance) on the reference
+    plans, from their TIMED.json: no sample closer than the one clearance."""
+    from foon_drake.execute.clearance import check_clearance
+    from foon_drake.motion.timed_json import parse_timed, timed_document
+
+    plan = reference_plans[name]
+    report = check_clearance(plan.layout, parse_timed(timed_document(plan), name))
+    assert report.samples > 100
+    assert report.ok, report.first_violation_line()
