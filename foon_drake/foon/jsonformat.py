@@ -24,6 +24,13 @@ and a consistent manipulation (checked on loading), every observation well-forme
 checked when the unit's observations are first used, e.g. by ``learn`` or ``convert`` -
 retrieval does not need them, and checking a large FOON's hundreds of thousands of grids
 would take longer than loading its units; see :mod:`foon_drake.foon.graph`).
+
+A version-2 file in exactly the layout :func:`dumps` writes is read by a fast path
+(:func:`_fast_units`): one regular expression per line, and each unit's observations kept as
+the file's text until first used, when their JSON is parsed as strictly as the rest and
+checked (so a broken observation - its JSON syntax included - is reported then, naming the
+unit).  Anything else (another layout, a unit listed twice, any doubtful value) is read by the
+general path, which reports the first problem; both give the same FOON (property-tested).
 """
 
 from __future__ import annotations
@@ -231,46 +238,138 @@ class _Reader:
         return frozenset(built)
 
 
+# The writer's own layout of version 2 (:func:`dumps`): the fast path of :func:`loads`.
+_UNITS_START = ',\n "units": [\n'
+_UNITS_END = "\n]}\n"
+_STRINGS = r'(?:"[^"\\]+"(?:, "[^"\\]+")*)?'  # a list's items: strings without escapes
+_UNIT_LINE = re.compile(
+    r'\{"motion": \{"action": "(?P<action>[a-z_]+)", '
+    rf'"parts": \[(?P<parts>{_STRINGS})\], "from": "(?P<source>\w+)", "to": "(?P<target>\w+)", '
+    rf'"onto": \[(?P<onto>{_STRINGS})\], "kind": "[^"\\]*"\}}, '
+    rf'"inputs": \[(?P<inputs>{_STRINGS})\], "outputs": \[(?P<outputs>{_STRINGS})\], '
+    r'"observations": (?P<observations>\[[^\n]*\])\}(?P<comma>,?)$',
+    re.MULTILINE,
+)
+
+
+_FIELDS = ("action", "parts", "source", "target", "onto", "inputs", "outputs", "comma")
+
+
+def _strings(items: str) -> list[str]:
+    """The strings of a list's items matched by ``_STRINGS`` (``"a", "b"`` -> a, b)."""
+    return items[1:-1].split('", "') if items else []
+
+
+def _observations_at(reader: _Reader, text: str, span: tuple[int, int], index: int) -> Observations:
+    """The observations of unit ``index`` left in the file's ``text`` by the fast path (at
+    ``span``): parsed strictly, then checked as the general path checks them."""
+    where = f"unit {index}"
+    try:
+        raw = parse_json(text[span[0] : span[1]], reader.source, bulk=True)
+    except InputError as exc:
+        raise reader.fail(exc.message, where) from None
+    return reader.observations_v2(raw, where)
+
+
+def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | None:
+    """The units of a version-2 file exactly as :func:`dumps` writes it, read with one
+    regular expression per line and the observations left as text; None for anything else
+    (another layout, a unit listed twice, any value the general path would question), which
+    the general path then reads and, where something is wrong, reports.
+
+    Why: at 100,000 units most of a load was building the JSON tree of 765,000 observations
+    that retrieval never looks at, and per-unit dictionary work (docs/benchmarks.md, "The task
+    level at 100,000 units").  The header is still parsed strictly; the observations' JSON is
+    checked when first used, with their content (:func:`_observations_text`).
+    """
+    start, end = text.find(_UNITS_START), len(text) - len(_UNITS_END)
+    if start < 0 or not text.endswith(_UNITS_END) or end <= start + len(_UNITS_START):
+        return None
+    head = parse_json(text[:start] + "}", reader.source)
+    if not isinstance(head, dict) or head.get("format") != FORMAT_NAME or "units" in head:
+        return None
+    if head.get("version") != 2 or type(head.get("version")) is not int:
+        return None
+    parts: dict[str, tuple[str, ...]] = {}  # a list's text -> its parts, checked once
+    states: dict[str, frozenset[ObjectState]] = {}  # a list's text -> its object states
+    stored: dict[FunctionalUnit, Stored] = {}
+    node = reader.nodes.get  # interned object states (reader.node parses a new one)
+    at = start + len(_UNITS_START)  # where the next line must start
+    try:
+        for index, m in enumerate(_UNIT_LINE.finditer(text, at, end), start=1):
+            if m.start() != at or index > MAX_FOON_UNITS:
+                return None  # something between two lines that is not a unit
+            at = m.end() + 1
+            action, moved, source, target, onto, inputs, outputs, comma = m.group(*_FIELDS)
+            if (at > end) != (not comma) or source not in _LOCATIONS or target not in _LOCATIONS:
+                return None  # a comma after every line but the last
+            for items in (moved, onto):
+                if items not in parts:
+                    parts[items] = reader.parts(_strings(items), "")
+            for items in (inputs, outputs):
+                if items not in states:
+                    states[items] = frozenset(
+                        [node(t) or reader.node(t, "") for t in _strings(items)]
+                    )
+            unit = FunctionalUnit(
+                states[inputs],
+                Motion(_ACTIONS[action], parts[moved], source, target, parts[onto]),
+                states[outputs],
+            )
+            if unit in stored or not is_consistent(unit):
+                return None
+            stored[unit] = partial(_observations_at, reader, text, m.span("observations"), index)
+    except (KeyError, ValueError, TypeError, AttributeError, InputError):
+        return None
+    return stored if at == end + 1 else None
+
+
 def loads(text: str, source: str = "<string>") -> Foon:
     """Read a FOON file's text (version 1 or 2); ``source`` names it in errors."""
     reader = _Reader(source)
     with paused_gc():
-        data = parse_json(text, source, bulk=True)
-        if not isinstance(data, dict) or data.get("format") != FORMAT_NAME:
-            raise reader.fail(f'not a {FORMAT_NAME} FOON file (missing "format": "{FORMAT_NAME}")')
-        version = data.get("version")
-        if version not in READ_VERSIONS or type(version) is not int:
-            raise reader.fail(
-                f"unsupported format version {version!r} "
-                f"(this reads {', '.join(map(str, READ_VERSIONS))})"
-            )
-        units = data.get("units")
-        if not isinstance(units, list):
-            raise reader.fail("missing key 'units'")
-        if len(units) > MAX_FOON_UNITS:
-            raise reader.fail(f"{len(units)} units; a FOON file has at most {MAX_FOON_UNITS}")
-        stored: dict[FunctionalUnit, Stored] = {}
-        repeated: dict[FunctionalUnit, list[Stored]] = {}
-        for index, entry in enumerate(units, start=1):
-            where = f"unit {index}"
-            try:
-                unit = reader.unit(entry, where)
-                raw = entry.get("observations", [])
-                if version == 1:
-                    observations: Stored = reader.observations_v1(raw, where)
-                else:
-                    observations = partial(reader.observations_v2, raw, where)
-            except KeyError as exc:
-                raise reader.fail(f"missing key {exc.args[0]!r}", where) from None
-            except (ValueError, TypeError, AttributeError) as exc:
-                raise reader.fail(f"bad value ({exc})", where) from None
-            if unit in stored:
-                repeated.setdefault(unit, []).append(observations)
-            else:
-                stored[unit] = observations
-        for unit, more in repeated.items():  # a unit listed twice (a hand-made file)
-            alone = (Foon._stored({unit: s}) for s in (stored[unit], *more))
-            stored[unit] = merge(*alone).observations(unit)
-        # Free the parse tree while the collector still sleeps: it need not look at it.
-        del data, units
+        stored = _fast_units(text, reader)
+        if stored is None:
+            stored = _general_units(text, reader)
     return Foon._stored(stored)
+
+
+def _general_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored]:
+    """Any version-1 or version-2 file, through its JSON tree; the first problem raised."""
+    data = parse_json(text, reader.source, bulk=True)
+    if not isinstance(data, dict) or data.get("format") != FORMAT_NAME:
+        raise reader.fail(f'not a {FORMAT_NAME} FOON file (missing "format": "{FORMAT_NAME}")')
+    version = data.get("version")
+    if version not in READ_VERSIONS or type(version) is not int:
+        raise reader.fail(
+            f"unsupported format version {version!r} "
+            f"(this reads {', '.join(map(str, READ_VERSIONS))})"
+        )
+    units = data.get("units")
+    if not isinstance(units, list):
+        raise reader.fail("missing key 'units'")
+    if len(units) > MAX_FOON_UNITS:
+        raise reader.fail(f"{len(units)} units; a FOON file has at most {MAX_FOON_UNITS}")
+    stored: dict[FunctionalUnit, Stored] = {}
+    repeated: dict[FunctionalUnit, list[Stored]] = {}
+    for index, entry in enumerate(units, start=1):
+        where = f"unit {index}"
+        try:
+            unit = reader.unit(entry, where)
+            raw = entry.get("observations", [])
+            if version == 1:
+                observations: Stored = reader.observations_v1(raw, where)
+            else:
+                observations = partial(reader.observations_v2, raw, where)
+        except KeyError as exc:
+            raise reader.fail(f"missing key {exc.args[0]!r}", where) from None
+        except (ValueError, TypeError, AttributeError) as exc:
+            raise reader.fail(f"bad value ({exc})", where) from None
+        if unit in stored:
+            repeated.setdefault(unit, []).append(observations)
+        else:
+            stored[unit] = observations
+    for unit, more in repeated.items():  # a unit listed twice (a hand-made file)
+        alone = (Foon._stored({unit: s}) for s in (stored[unit], *more))
+        stored[unit] = merge(*alone).observations(unit)
+    return stored

@@ -16,7 +16,7 @@ from foon_drake.cli import main
 from foon_drake.errors import InputError
 from foon_drake.foon import jsonformat
 from foon_drake.foon.demo import subgraph
-from foon_drake.foon.graph import merge
+from foon_drake.foon.graph import Foon, merge
 from foon_drake.foon.io import load_and_merge, load_foon
 from foon_drake.foon.model import CELLS, PARTS, STOCK, Action, FunctionalUnit, ObjectState
 from foon_drake.foon.synthetic import random_walk_demonstration
@@ -55,6 +55,74 @@ def test_loaded_observations_are_built_on_use_and_merge_passes_them_on(foon):
     assert [loaded.observations(u) for u in loaded.units] == [
         foon.observations(u) for u in foon.units
     ]
+
+
+# -- the fast path of the reader -----------------------------------------------------------
+
+
+@pytest.fixture
+def foon(stage_foons):
+    return stage_foons[3]
+
+
+def _general(text: str):
+    return Foon._stored(jsonformat._general_units(text, jsonformat._Reader("<test>")))
+
+
+@settings(max_examples=80, deadline=None)
+@given(foons(max_demos=5))
+def test_the_fast_path_reads_written_files_as_the_general_path_does(foon):
+    text = jsonformat.dumps(foon)
+    fast = jsonformat._fast_units(text, jsonformat._Reader("<test>"))
+    assert fast is not None or len(foon) == 0  # the writer's own layout takes the fast path
+    loaded = jsonformat.loads(text)
+    assert loaded == _general(text) == foon
+    assert loaded.units == foon.units  # the file's order
+    assert loaded.counts() == foon.counts()
+
+
+def test_other_layouts_of_version_2_take_the_general_path(foon):
+    text = jsonformat.dumps(foon)
+    indented = json.dumps(jsonformat.foon_to_json(foon), indent=2)
+    shuffled = text.replace('"inputs": ', '"inputs" : ', 1)
+    reordered = json.dumps(
+        {"version": 2, "format": "foon-drake", "units": json.loads(text)["units"]}
+    )
+    for other in (indented, shuffled, reordered):
+        assert jsonformat._fast_units(other, jsonformat._Reader("<test>")) is None
+        assert jsonformat.loads(other) == foon
+
+
+def test_a_unit_listed_twice_is_merged_by_the_general_path(foon):
+    lines = jsonformat.dumps(foon).split("\n")
+    first = next(i for i, line in enumerate(lines) if line.startswith('{"motion"'))
+    twice = "\n".join([*lines[: first + 1], lines[first].rstrip(",") + ",", *lines[first + 1 :]])
+    assert jsonformat._fast_units(twice, jsonformat._Reader("<test>")) is None
+    assert jsonformat.loads(twice) == foon
+
+
+def test_broken_observation_json_is_reported_when_used(tmp_path, capsys, large_text):
+    lines = large_text.split("\n")
+    at = [i for i, line in enumerate(lines) if line.startswith('{"motion"')][776]
+    lines[at] = lines[at].replace('"observations": [[', '"observations": [[[', 1)  # unit 777
+    path = tmp_path / "big.json"
+    path.write_text("\n".join(lines))
+    foon = load_foon(path)  # the units are fine; their observations are read when used
+    with pytest.raises(InputError, match="malformed JSON") as exc:
+        foon.counts()
+    assert exc.value.location == "unit 777" and exc.value.source == str(path)
+    assert main(["convert", str(path), str(tmp_path / "out.txt")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "unit 777" in err
+    assert not (tmp_path / "out.txt").exists()
+
+
+def test_text_after_the_units_takes_the_general_path_and_is_refused(foon, tmp_path):
+    text = jsonformat.dumps(foon)
+    for bad in (text[:-3] + "\nxyz\n]}\n", text + "{}", text.replace("\n]}", "\n}", 1)):
+        assert jsonformat._fast_units(bad, jsonformat._Reader("<test>")) is None
+        with pytest.raises(InputError, match="malformed JSON"):
+            jsonformat.loads(bad)
 
 
 # -- the fast consistency check --------------------------------------------------------------
