@@ -45,7 +45,21 @@ def register(subparsers) -> None:
     p.add_argument("foon", nargs="+", help="a FOON file, or demonstrations to merge")
     p.add_argument("-o", "--output", required=True, help="weight table YAML to write")
     p.add_argument("--layout", default=None)
-    p.add_argument("--workers", type=int, default=1)
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local processes, each planning whole units (default 1); with --ray: the "
+        "number of Ray actors (default one per CPU of the cluster)",
+    )
+    p.add_argument(
+        "--ray",
+        default=None,
+        metavar="auto|ADDRESS",
+        help="plan the units on a Ray cluster (pip install 'foon-drake[ray]'): auto = the one "
+        "started on this machine by `ray start --head` (else a local instance for this run), "
+        "or its ADDRESS (docs/motion.md)",
+    )
     p.add_argument("--base", default=None, help="table whose defaults are copied (paper.yaml)")
     p.add_argument(
         "--mapping",
@@ -198,8 +212,14 @@ def cmd_measure(args: argparse.Namespace) -> int:
         weights_from_measurements,
     )
     from foon_drake.motion.measure_cache import MeasureCache, default_cache_dir
+    from foon_drake.runner import LocalPool, RayCluster, Serial, require_ray
 
-    workers = _workers(args.workers)
+    workers = None if args.workers is None else _workers(args.workers)
+    if args.ray is not None:
+        require_ray()
+        backend = RayCluster(args.ray or "auto", actors=workers)
+    else:
+        backend = LocalPool(workers) if workers and workers > 1 else Serial()
     check_output(args.output)  # before the measuring, not after
     if args.no_cache and args.cache is not None:
         raise InputError("--cache and --no-cache together: choose one")
@@ -213,7 +233,7 @@ def cmd_measure(args: argparse.Namespace) -> int:
     base, node = read_yaml(base_path, "base weight table")
     parse_weight_table(base, str(base_path), node)  # its defaults are copied: must be valid
     route_drake_logging()
-    ms = measure_units(foon, layout, workers=workers, progress=not args.no_progress, cache=cache)
+    ms = measure_units(foon, layout, backend=backend, progress=not args.no_progress, cache=cache)
     t_ref, weights = weights_from_measurements(ms, args.mapping)
     doc = weight_table_yaml(base, ms, t_ref, weights, args.mapping)
     header = (

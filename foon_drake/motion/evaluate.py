@@ -99,12 +99,12 @@ class CandidateResult:
 class CandidatePlanner:
     """Plans candidates on its own scene cache (one per worker process)."""
 
-    def __init__(self, layout: Workcell, config: MotionConfig):
+    def __init__(self, layout: Workcell, config: MotionConfig, cache: SceneCache | None = None):
         self.layout, self.config = layout, config
-        self.cache = SceneCache(layout)
+        self.cache = cache if cache is not None else SceneCache(layout)
         self.fingers = finger_limits()
         self.tcp = tcp_limits()
-        self._memo: dict[tuple, Segment | Failure] = {}
+        self._memo: dict[tuple, tuple[object, Segment | Failure]] = {}
 
     def run(self, cand: Candidate, bound: float = math.inf) -> CandidateResult:
         """Plan ``cand`` op by op; give up once it cannot finish under ``bound``."""
@@ -198,9 +198,9 @@ class CandidatePlanner:
     ) -> Segment | Failure:
         world = self.cache.get(op.world.obstacles, op.world.held)
         key = (id(world), as_line, q0.tobytes(), op.q_end.tobytes(), op.allowed)
-        if key not in self._memo:
-            self._memo[key] = self._plan_uncached(world, op, q0, lim, as_line)
-        return self._memo[key]
+        if key not in self._memo:  # the world kept with it: its id is not reused meanwhile
+            self._memo[key] = (world, self._plan_uncached(world, op, q0, lim, as_line))
+        return self._memo[key][1]
 
     def _plan_uncached(self, world, op: Op, q0, lim: ArmMotionLimits, as_line: bool):
         cfg = self.config

@@ -19,8 +19,11 @@ the moment it is measured and units measured before under the same key are not p
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import math
-from collections.abc import Mapping
+import sys
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,6 +34,7 @@ from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.motion.config import MotionConfig
 from foon_drake.motion.measure_cache import CachedResult, MeasureCache, context_digest, unit_key
 from foon_drake.motion.steps import MotionStep
+from foon_drake.runner import Backend, JobFactory, LocalPool, Serial, run_items
 from foon_drake.workcell.layout import Workcell
 
 UNEXECUTABLE_SR = 0.01
@@ -72,34 +76,89 @@ def measure_units(
     layout: Workcell,
     *,
     workers: int = 1,
+    backend: Backend | None = None,
     progress: bool = False,
     config: MotionConfig | None = None,
     taught: list | None = None,
     cache: MeasureCache | None = None,
+    job: JobFactory | None = None,
 ) -> list[UnitMeasurement]:
     """Plan each unit of ``foon`` alone (see the module docstring); with ``cache``, take
-    the units measured before from it and store each new result as soon as it is known."""
+    the units measured before from it and store each new result as soon as it is known.
+
+    The units to plan are the work items of :func:`foon_drake.runner.run_items` on
+    ``backend`` (default: this process for ``workers`` 1, else a local pool of ``workers``
+    processes); each worker builds its planning scenes once.  ``job``: what a worker runs on
+    a unit (default :class:`UnitPlanning`; a factory returning a function unit ->
+    :class:`CachedResult`).  The result does not depend on the backend or on the order in
+    which units finish."""
     from foon_drake.motion.config import load_config
     from foon_drake.motion.taught import load_taught
 
     config = config or load_config()  # once: a bad settings file is an error, not a weight
     taught = load_taught() if taught is None else taught
+    if backend is None:
+        backend = Serial() if workers <= 1 else LocalPool(workers)
+    units = sorted(foon.units)
     keys = unit_keys(foon, layout, config, taught) if cache is not None else {}
-    out = []
-    for unit in sorted(foon.units):
-        raise_if_interrupted()
-        step = unit_step(unit)
-        key = keys.get(unit, "")
-        if cache is not None:
-            hit = cache.get(key)
-            if hit is not None:
-                out.append(_measurement(unit, hit, cached=True))
-                continue
-        result = _plan_unit(unit, step, layout, workers, progress, config, taught)
-        if cache is not None:
-            cache.put(key, unit.label, result)
-        out.append(_measurement(unit, result, cached=False))
-    return out
+    results: dict[FunctionalUnit, CachedResult] = {}
+    cached: set[FunctionalUnit] = set()
+    todo = []
+    for unit in units:
+        hit = cache.get(keys[unit]) if cache is not None else None
+        if hit is not None:
+            results[unit] = hit
+            cached.add(unit)
+        else:
+            todo.append(unit)
+    raise_if_interrupted()
+    job = job or UnitPlanning(layout, config, tuple(taught))
+    bar = _progress(len(todo), "measure units", progress)
+    try:
+        with contextlib.closing(run_items(job, todo, backend)) as finished:
+            for i, result in finished:
+                unit = todo[i]
+                if cache is not None:  # stored at once: a killed run loses only units in flight
+                    cache.put(keys[unit], unit.label, result)
+                results[unit] = result
+                bar.update(1)
+    finally:
+        bar.close()
+    return [_measurement(u, results[u], cached=u in cached) for u in units]
+
+
+@dataclass(frozen=True)
+class UnitPlanning:
+    """The job of a measuring worker (picklable, for :func:`foon_drake.runner.run_items`):
+    called once in the worker, it builds the planning scenes of ``layout`` and returns the
+    function that plans one unit on them.  ``candidate_workers`` > 1 plans each unit's
+    candidates in a pool of processes of its own (the per-candidate parallelism of
+    ``foon-drake motion --workers``; docs/motion.md compares the two)."""
+
+    layout: Workcell
+    config: MotionConfig
+    taught: tuple
+    candidate_workers: int = 1
+
+    def __call__(self) -> Callable[[FunctionalUnit], CachedResult]:
+        from foon_drake.motion.situation import SceneCache
+
+        scenes = SceneCache(self.layout)
+        scenes.get([])  # the empty scene now (imports, parsing), not in the first unit
+        return functools.partial(
+            plan_unit,
+            layout=self.layout,
+            config=self.config,
+            taught=list(self.taught),
+            scenes=scenes,
+            workers=self.candidate_workers,
+        )
+
+
+def _progress(total: int, desc: str, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, file=sys.stderr, disable=not enabled, leave=False)
 
 
 def _measurement(unit: FunctionalUnit, r: CachedResult, *, cached: bool) -> UnitMeasurement:
@@ -108,20 +167,31 @@ def _measurement(unit: FunctionalUnit, r: CachedResult, *, cached: bool) -> Unit
     )
 
 
-def _plan_unit(unit, step, layout, workers, progress, config, taught) -> CachedResult:
+def plan_unit(
+    unit: FunctionalUnit,
+    *,
+    layout: Workcell,
+    config: MotionConfig,
+    taught: list,
+    scenes: Any = None,
+    workers: int = 1,
+) -> CachedResult:
+    """``unit`` planned alone (its one-step plan, :func:`unit_step`) as a cache entry."""
     from foon_drake.errors import InputError
     from foon_drake.motion.planner import plan_motions
 
+    step = unit_step(unit)
     try:
         timed = plan_motions(
             unit.label,
             [step],
             layout,
             workers=workers,
-            progress=progress,
+            progress=False,
             config=config,
             taught=taught,
             initial_cells=step.before.as_dict(),
+            scenes=scenes,
         )
     except InputError as exc:  # the unit cannot even start in this workcell
         return CachedResult(False, None, f"not executable here: {exc}", 0.0)

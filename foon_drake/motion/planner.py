@@ -208,6 +208,7 @@ def plan_motions(
     stop_at_failure: bool = True,
     source: str = "<plan>",
     schedule: ScheduleKind = ScheduleKind.SEQUENTIAL,
+    scenes: SceneCache | None = None,
 ) -> TimedPlan:
     """Timed, collision-checked trajectories for every step of a task plan.
 
@@ -219,11 +220,15 @@ def plan_motions(
     ``taught`` via-points default to plans/taught.  A step that cannot start in the world
     the steps before it leave raises InputError (naming ``source`` and the step); a step
     without a valid trajectory is reported in the result.
+
+    ``scenes``: planning scenes of ``layout`` built before (a worker that plans many units
+    builds them once, :mod:`foon_drake.motion.measure`); scenes are keyed by their contents,
+    so the result is the same as with fresh ones.
     """
     start = time.perf_counter()
     config = config or load_config()
     taught = load_taught() if taught is None else list(taught)
-    cache = SceneCache(layout)
+    cache = scenes if scenes is not None else SceneCache(layout)
     ik = IkSolver(layout, cache, config)
     base = cache.get([])
     q_home = base.scene.home_positions()
@@ -234,7 +239,7 @@ def plan_motions(
         if why:
             raise InputError(why, source, f"step {step.index + 1}")
         advance(abstract, step)
-    planner = CandidatePlanner(layout, config) if workers <= 1 else None
+    planner = CandidatePlanner(layout, config, scenes) if workers <= 1 else None
     pool = (
         ProcessPoolExecutor(workers, initializer=init_worker, initargs=(layout, config))
         if workers > 1
