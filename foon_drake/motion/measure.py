@@ -15,6 +15,11 @@ execute).  W_e from the time-optimal duration T, two mappings:
 With a :class:`~foon_drake.motion.measure_cache.MeasureCache` every unit's result is stored
 the moment it is measured and units measured before under the same key are not planned again
 (the key, resuming: :mod:`foon_drake.motion.measure_cache`).
+
+The units are planned by :func:`foon_drake.runner.run_items`: in this process, in a local
+pool of processes or on Ray actors, each worker building its planning scenes once
+(:class:`UnitPlanning`); the driver stores each result as it arrives (docs/motion.md,
+"Measuring on many cores or a cluster").
 """
 
 from __future__ import annotations
