@@ -95,15 +95,16 @@ def run_items(
     """``(index, factory()(items[index]))`` for every item, as each finishes.
 
     A generator: close it (``contextlib.closing``) to stop the workers early."""
-    if not items:
-        return iter(())
     if isinstance(backend, Serial):
-        return _serial(factory, items)
-    if isinstance(backend, LocalPool):
-        return _local_pool(factory, items, backend.workers, max_attempts)
-    if isinstance(backend, RayCluster):
-        return _ray(factory, items, backend, max_attempts)
-    raise TypeError(f"not a backend: {backend!r}")
+        run = _serial(factory, items)
+    elif isinstance(backend, LocalPool):
+        run = _local_pool(factory, items, backend.workers, max_attempts)
+    elif isinstance(backend, RayCluster):
+        run = _ray(factory, items, backend, max_attempts)
+    else:
+        raise TypeError(f"not a backend: {backend!r}")
+    if items:  # no workers started for nothing
+        yield from run
 
 
 def _serial(factory: JobFactory, items: Sequence[Any]) -> Iterator[tuple[int, Any]]:

@@ -8,6 +8,7 @@ demonstration (the one of tests/motion/test_measure_cache.py).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -108,7 +109,9 @@ def test_every_backend_returns_every_item_once(ray_instance, tmp_path) -> None:
         pids = {r[1] for r in got.values()}
         assert (os.getpid() in pids) == isinstance(backend, Serial), backend
         assert len(pids) <= (2 if not isinstance(backend, Serial) else 1)  # long-lived workers
-    assert list(run_items(Square(), [], RayCluster())) == []
+    for backend in (Serial(), LocalPool(2), RayCluster()):  # nothing to do: nothing started
+        with contextlib.closing(run_items(Square(), [], backend)) as nothing:
+            assert list(nothing) == []
 
 
 def test_a_worker_that_dies_has_its_item_run_elsewhere(ray_instance, tmp_path) -> None:
@@ -185,14 +188,15 @@ def test_measure_on_ray_with_a_dying_actor_writes_the_serial_table(ray_instance,
 
 
 @pytest.mark.drake
-def test_ctrl_c_of_measure_on_ray_exits_130_and_writes_nothing(ray_instance, tmp_path) -> None:
-    """Ctrl-C to the process group (as a terminal sends it) while the actors plan: exit 130,
-    no table, no traceback."""
+@pytest.mark.parametrize("backend", [["--ray", "auto"], ["--workers", "2"]])
+def test_ctrl_c_of_measure_exits_130_and_writes_nothing(ray_instance, tmp_path, backend) -> None:
+    """Ctrl-C to the process group (as a terminal sends it) while the actors or the pool's
+    processes plan: exit 130, no table, no traceback."""
     demo, out = tmp_path / "a.yaml", tmp_path / "w.yaml"
     demo.write_text(DEMO_A)
     path = os.environ.get("PYTHONPATH")
     env = {**os.environ, "PYTHONPATH": str(REPO) + (os.pathsep + path if path else "")}
-    argv = ["measure", str(demo), "-o", str(out), "--ray", "auto", "--cache", str(tmp_path / "c")]
+    argv = ["measure", str(demo), "-o", str(out), *backend, "--cache", str(tmp_path / "c")]
     proc = subprocess.Popen(
         [sys.executable, "-m", "foon_drake", *argv],
         cwd=REPO,
