@@ -9,7 +9,9 @@ units. Per size it measures:
 
 * merge: Algorithm 1 over all the demonstrations' subgraphs (in this process);
 * load: ``load_foon`` of the FOON's JSON file in a fresh Python process, with that process's
-  peak resident memory (what ``foon-drake plan --foon U.json`` pays before retrieving);
+  peak resident memory (what ``foon-drake plan --foon U.json`` pays before retrieving), the
+  fastest and the median of ``--load-repeats`` runs; beside it the reader's general path
+  (any layout of the file; the writer's own layout takes a fast path) in the same way;
 * learn: ``foon-drake learn U.json -o U2.json`` as a command (load, merge, print every unit
   with its weights and sources, write);
 * retrieval: exact A* on ``--queries`` goals (time, relevant units, expansions) and the
@@ -84,23 +86,44 @@ def build(
 
 _LOAD = """
 import json, re, sys, time
+from foon_drake.foon import jsonformat
+from foon_drake.foon.gcpause import paused_gc
 from foon_drake.foon.io import load_foon
 t = time.perf_counter()
-foon = load_foon(sys.argv[1])
+if sys.argv[2] == "general":  # the reader's general path, which any layout takes
+    with paused_gc():
+        text = open(sys.argv[1], encoding="utf-8").read()
+        units = len(jsonformat._general_units(text, jsonformat._Reader(sys.argv[1])))
+else:
+    units = len(load_foon(sys.argv[1]))
 seconds = time.perf_counter() - t
 # peak resident memory of this process (VmHWM: ru_maxrss would include the parent's, on Linux)
 with open("/proc/self/status") as status:
     peak = int(re.search(r"VmHWM:\\s+(\\d+) kB", status.read()).group(1)) / 1024
-print(json.dumps({"seconds": seconds, "peak_mb": peak, "units": len(foon)}))
+print(json.dumps({"seconds": seconds, "peak_mb": peak, "units": units}))
 """
 
 
-def measure_load(path: Path) -> dict:
-    """``load_foon(path)`` in a fresh interpreter: seconds and peak RSS (MiB, Linux)."""
-    out = subprocess.run(
-        [sys.executable, "-c", _LOAD, str(path)], capture_output=True, text=True, check=True
-    )
-    return json.loads(out.stdout.strip().splitlines()[-1])
+def measure_load(path: Path, repeats: int = 1, path_kind: str = "load_foon") -> dict:
+    """``load_foon(path)`` (or the reader's general path) in ``repeats`` fresh interpreters,
+    one after another: the fastest and the median seconds, the peak RSS (MiB, Linux).  The
+    minimum is the figure least disturbed by other work on a shared machine."""
+    runs = []
+    for _ in range(repeats):
+        out = subprocess.run(
+            [sys.executable, "-c", _LOAD, str(path), path_kind],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+        runs.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    seconds = [r["seconds"] for r in runs]
+    return {
+        "seconds": min(seconds),
+        "median": statistics.median(seconds),
+        "peak_mb": max(r["peak_mb"] for r in runs),
+        "units": runs[0]["units"],
+    }
 
 
 def measure_learn(path: Path, out: Path) -> float:
@@ -126,6 +149,9 @@ def main() -> None:
     ap.add_argument("--walk-steps", type=int, default=8, help="steps per random walk")
     ap.add_argument("--goal-steps", type=int, default=8, help="walks: goal after this many")
     ap.add_argument("--no-files", action="store_true", help="skip the load and learn columns")
+    ap.add_argument(
+        "--load-repeats", type=int, default=3, help="fresh-process loads per size (min, median)"
+    )
     args = ap.parse_args()
     weights = paper_weights()
     print(
@@ -135,12 +161,13 @@ def main() -> None:
         f"capped at {args.paper_seconds:g} s per goal"
     )
     print(
-        "| units | observations | JSON MB | merge (s) | load (s) | load peak RSS (MB) "
+        "| units | observations | JSON MB | merge (s) | load min / median (s) "
+        "| general path min (s) | load peak RSS (MB) "
         "| learn (s) | exact median (s) | exact max (s) | relevant units median "
         "| A* expansions median / max | paper finished | median paper/exact time "
         "| same optimum |"
     )
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     paper_alive = args.paper_seconds > 0
     med = statistics.median
     for size in args.sizes:
@@ -151,17 +178,21 @@ def main() -> None:
         t_merge = time.perf_counter() - t
         del subs
         observations = sum(len(obs) for _, obs in foon.items())
-        mb_cell, file_cells = "-", "- | - | -"
+        mb_cell, file_cells = "-", "- | - | - | -"
         if not args.no_files:
             with tempfile.TemporaryDirectory() as tmp:
                 path = Path(tmp) / "U.json"
                 save_foon(foon, path)
                 mb = path.stat().st_size / 1e6
-                load = measure_load(path)
-                assert load["units"] == len(foon)
+                load = measure_load(path, args.load_repeats)
+                general = measure_load(path, args.load_repeats, "general")
+                assert load["units"] == general["units"] == len(foon)
                 t_learn = measure_learn(path, Path(tmp) / "U2.json")
             mb_cell = f"{mb:.1f}"
-            file_cells = f"{load['seconds']:.2f} | {load['peak_mb']:.0f} | {t_learn:.1f}"
+            file_cells = (
+                f"{load['seconds']:.2f} / {load['median']:.2f} | {general['seconds']:.2f} "
+                f"| {load['peak_mb']:.0f} | {t_learn:.1f}"
+            )
         exact_t, exps, relevant, paper_t, ratios = [], [], [], [], []
         same, finished = 0, 0
         for goal in targets[: args.queries]:
