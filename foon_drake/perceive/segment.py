@@ -103,6 +103,7 @@ class Rest:
     samples: int
     place: Place | None = None
     offset: float = 0.0  # horizontal distance to the place's centre (m)
+    under: bool = False  # inferred, hidden under the part carried on it (a top-view camera)
 
     @property
     def duration(self) -> float:
@@ -460,6 +461,7 @@ class _Replay:
         self.geo, self.th, self.source = geo, th, source
         self.grid: dict[str, list[str]] = {}
         self.where: dict[str, Place] = {}
+        self.last: dict[str, Rest] = {}  # each part's latest rest
         self.notes: list[str] = []
 
     def fail(self, message: str) -> InputError:
@@ -501,6 +503,7 @@ class _Replay:
             )
         self.check_level_one(part, rest)
         self.where[part] = rest.place
+        self.last[part] = rest
 
     def check_level_one(self, part: str, rest: Rest) -> None:
         z, want = rest.xyz[2], self.expected_z((), part)
@@ -550,8 +553,77 @@ class _Replay:
             step, parts = self._switch(group, heights)
         else:
             self._ride_along(group, pending)
+            self._carried_under(group, pending)
             step, parts = self._move(group, heights)
+        for tr in group:
+            if tr.part not in self.last or not tr.target.under:
+                self.last[tr.part] = tr.target
         return self._inferred(step, parts, group, heights, before)
+
+    def _carried_under(self, group: list[Transit], pending: Sequence[list[Transit]]) -> None:
+        """Parts under a moved stack that were hidden under it before it left and not seen
+        at the source after it left went with it, hidden under it at both ends (a top-view
+        camera never sees the bottom of a stack): the moved parts landing that much higher
+        than the target stack says how many. Their transits are added; a later one of theirs
+        from the source (seen again after being uncovered) now starts at the target."""
+        src, dst = group[0].source.place, group[0].target.place
+        stack = self.grid.get(src.cell, [])
+        moving = {tr.part for tr in group}
+        if not stack or not moving <= set(stack):
+            return
+        ordered = self._stack_order(group, stack)
+        bottom = ordered[0]
+        below = stack[: stack.index(bottom.part)]
+        if not below:
+            return
+        under_dst = self.grid.get(dst.cell, [])
+        rise = bottom.target.xyz[2] - self.expected_z(under_dst, bottom.part)
+        leave = min(tr.t_leave for tr in group)
+        carried: list[str] = []
+        for part in reversed(below):  # from the one just under the moved parts down
+            if rise < (1 - self.th.level_tolerance) * self.geo.height(part):
+                break
+            rest = self.last.get(part)
+            if rest is None or rest.place != src or rest.t_end > leave + 1e-6:
+                break  # seen at the source after the stack left: it stayed
+            carried.append(part)
+            rise -= self.geo.height(part)
+        if not carried:
+            return
+        z = self.geo.bench_top + sum(self.geo.height(p) for p in under_dst)
+        arrive = max(tr.t_arrive for tr in group)
+        for part in reversed(carried):  # bottom first
+            rel = np.subtract(self.last[part].xyz, bottom.source.xyz)[:2]
+            xy = np.add(bottom.target.xyz[:2], rel)
+            h = self.geo.height(part)
+            unseen = Rest(
+                part,
+                arrive,
+                arrive,
+                (float(xy[0]), float(xy[1]), z + h / 2),
+                0,
+                dst,
+                bottom.target.offset,
+                under=True,
+            )
+            z += h
+            source = self.last[part]
+            group.append(Transit(part, source, unseen))
+            for g in pending:
+                if len(g) == 1 and g[0].part == part and g[0].source is source:
+                    later = g[0].target
+                    same = later.place == dst and abs(later.xyz[2] - unseen.xyz[2]) < (
+                        self.th.level_tolerance * h
+                    )
+                    # seen again where it was carried to: that is the rest it had there
+                    g[:] = [] if same else [Transit(part, unseen, later)]
+                    if same:
+                        self.last[part] = later
+                    break
+            self.notes.append(
+                f"{part} went along under {bottom.part} ({src.label} -> {dst.label}, "
+                f"t={leave:.2f}), hidden under it at both ends (inferred)"
+            )
 
     def _ride_along(self, group: list[Transit], pending: Sequence[list[Transit]]) -> None:
         """Parts standing on a moved stack that left with it but were next seen elsewhere rode
@@ -671,9 +743,18 @@ class _Replay:
                 doubts.append(
                     f"{tr.part} {1000 * tr.target.offset:.0f} mm off {tr.target.place.label}"
                 )
-            evidence = _score(
-                -tr.target.duration, -th.rest_safe_duration, -th.min_rest_duration
-            ) * _score(-tr.source.duration, -th.rest_safe_duration, -th.min_rest_duration)
+            # a part hidden under a moved one is judged by that one (its rests are not seen)
+            target = (
+                1.0
+                if tr.target.under
+                else _score(-tr.target.duration, -th.rest_safe_duration, -th.min_rest_duration)
+            )
+            source = (
+                1.0
+                if tr.target.under
+                else _score(-tr.source.duration, -th.rest_safe_duration, -th.min_rest_duration)
+            )
+            evidence = target * source
             if evidence < 1:
                 doubts.append(f"{tr.part} seen at rest only briefly")
             scores += [place, evidence]
@@ -682,7 +763,8 @@ class _Replay:
             if level < 1:
                 doubts.append(f"height {100 * err:.0f} % of a part off its level")
             scores.append(level)
-        span = (min(tr.t_leave for tr in group), max(tr.t_arrive for tr in group))
+        seen = [tr for tr in group if not tr.target.under] or group
+        span = (min(tr.t_leave for tr in seen), max(tr.t_arrive for tr in group))
         return InferredStep(
             step,
             tuple(parts),
@@ -744,6 +826,8 @@ def segment(
     groups.sort(key=lambda g: (max(tr.t_arrive for tr in g), min(tr.t_leave for tr in g)))
     steps = []
     for i, g in enumerate(groups):
+        if not g:
+            continue  # emptied: a transit of a part carried unseen (see _Replay.apply)
         inferred = replay.apply(g, groups[i + 1 :])
         if inferred is not None:
             steps.append(inferred)

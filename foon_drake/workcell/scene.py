@@ -231,7 +231,9 @@ def _weld_fingers(
         plant.WeldFrames(frame_f, frame_m, RigidTransform(np.asarray(axis) * opening))
 
 
-def _add_bench(plant: MultibodyPlant, layout: Workcell) -> ModelInstanceIndex:
+def add_bench(plant: MultibodyPlant, layout: Workcell) -> ModelInstanceIndex:
+    """The bench top (collision and visual), its legs, grid lines, slot patches and the
+    cell/slot frames, welded to the world (also the camera scene's, workcell/camera.py)."""
     bench = plant.AddModelInstance("workbench")
     wb = layout.workbench
     sx, sy, thick = wb.size
@@ -329,9 +331,10 @@ _PIPS = {
 }
 
 
-def _block_body(
+def add_block_body(
     plant: MultibodyPlant, layout: Workcell, name: str, part: str, contact: bool
 ) -> RigidBody:
+    """A block body of type ``part`` in its own model instance (coloured, pips on top)."""
     pt = layout.part_type(part)
     instance = plant.AddModelInstance(name)
     sx, sy, sz = pt.size
@@ -405,9 +408,9 @@ def add_workcell(
                 plant.GetJointByName(name, yumi).set_default_translation(openings[arm])
         else:
             raise ValueError(f"fingers must be 'free' or 'welded', not {fingers!r}")
-    models = WorkcellModels(yumi=yumi, bench=_add_bench(plant, layout))
+    models = WorkcellModels(yumi=yumi, bench=add_bench(plant, layout))
     for b in stock_blocks(layout) if blocks is None else blocks:
-        body = _block_body(plant, layout, b.name, b.part, contact)
+        body = add_block_body(plant, layout, b.name, b.part, contact)
         models.blocks[b.name] = body.model_instance()
         if free_blocks:
             plant.SetDefaultFloatingBaseBodyPose(body, b.pose)
@@ -457,7 +460,7 @@ def _add_held(
         if i > 0:
             z -= h / 2
         name = held_block_name(arm, i, part)
-        body = _block_body(plant, layout, name, part, contact)
+        body = add_block_body(plant, layout, name, part, contact)
         x_tb = RigidTransform(RotationMatrix.MakeXRotation(math.pi), [0, 0, z])
         plant.WeldFrames(tcp, body.body_frame(), x_tb)
         models.blocks[name] = body.model_instance()
