@@ -7,6 +7,12 @@ from pathlib import Path
 
 from foon_drake.errors import InputError
 from foon_drake.perceive.bagformat import Storage, is_bag, read_bag, write_bag
+from foon_drake.perceive.camformat import (
+    is_camera_bag,
+    is_camera_recording,
+    is_image_folder,
+    read_camera,
+)
 from foon_drake.perceive.csvformat import read_csv, write_csv
 from foon_drake.perceive.tracks import Recording
 
@@ -14,14 +20,24 @@ BAG_FILE_SUFFIXES = (".db3", ".mcap")
 
 
 def is_recording_path(path: str | os.PathLike[str]) -> bool:
-    """True for a ``.csv`` file, a bag directory or a bag's ``.db3``/``.mcap`` file."""
+    """True for a ``.csv`` file, a bag directory or a bag's ``.db3``/``.mcap`` file, or a
+    camera recording (a folder of PNGs)."""
     p = Path(path)
-    return p.suffix.lower() in (".csv", *BAG_FILE_SUFFIXES) or is_bag(p)
+    return p.suffix.lower() in (".csv", *BAG_FILE_SUFFIXES) or is_bag(p) or is_image_folder(p)
 
 
 def load_recording(path: str | os.PathLike[str]) -> Recording:
-    """Read a recording: a ``.csv`` file or a bag (its directory, or the file inside it)."""
+    """Read a recording: a ``.csv`` file or a bag (its directory, or the file inside it); a
+    camera recording (a folder of PNGs, a bag with images) is tracked first
+    (:mod:`~foon_drake.perceive.tracker`, docs/camera.md)."""
     p = Path(path)
+    if p.suffix.lower() in BAG_FILE_SUFFIXES and p.is_file() and is_camera_bag(p.parent):
+        p = p.parent
+    if is_camera_recording(p):
+        from foon_drake.perceive.tracker import track_camera
+        from foon_drake.workcell.layout import load_layout
+
+        return track_camera(read_camera(p), load_layout()).recording
     if p.suffix.lower() == ".csv":
         return read_csv(p)
     if p.suffix.lower() in BAG_FILE_SUFFIXES and p.is_file():

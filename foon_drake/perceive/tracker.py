@@ -60,6 +60,7 @@ class TrackerSettings:
     gate_xy: float = 0.03  # m
     gate_z: float = 0.010  # m
     confirm_frames: int = 3
+    adopt_frames: int = 30  # a new part waits this long for a hidden one to be seen gone
     glove_max_saturation: float = 0.18
     glove_min_value: float = 0.7
     glove_min_height: float = 0.03  # m above the bench
@@ -242,7 +243,7 @@ class Associator:
 
     def _covered(self, track: _Track, height: np.ndarray) -> bool:
         """Is the track's last place covered now (something above its top face)?"""
-        top = (*track.last, 0, 0, self.layout.part_type(track.ptype).size[2] / 2)
+        top = track.last + np.array([0.0, 0.0, self.layout.part_type(track.ptype).size[2] / 2])
         uv, _ = self.calib.project(top[None, :])
         u, v = round(float(uv[0, 0])), round(float(uv[0, 1]))
         h, w = height.shape
@@ -275,15 +276,16 @@ class Associator:
                     self._extend(tracks[j], dets[i], found.t)
                     free.discard(i)
                     taken.add(j)
-            # the rest: parts that reappear elsewhere, preferring tracks that left their place
+            # the rest: parts that reappear elsewhere, taken by tracks whose last place is
+            # visibly empty now (the part left); a track still covered there is hidden in place
             waiting = [j for j, tr in enumerate(tracks) if j not in taken and tr.name is not None]
-            pairs = []
-            for j in waiting:
-                penalty = 1.0 if self._covered(tracks[j], height) else 0.0
-                for i in free:
-                    pairs.append(
-                        (penalty + float(np.linalg.norm(dets[i].xyz - tracks[j].last)), i, j)
-                    )
+            covered = {j for j in waiting if self._covered(tracks[j], height)}
+            gone = [j for j in waiting if j not in covered]
+            pairs = [
+                (float(np.linalg.norm(dets[i].xyz - tracks[j].last)), i, j)
+                for j in gone
+                for i in free
+            ]
             for _, i, j in sorted(pairs):
                 if i in free and j not in taken:
                     self._extend(tracks[j], dets[i], found.t)
@@ -293,17 +295,37 @@ class Associator:
                 tr = _Track(ptype, dets[i].xyz)
                 self._extend(tr, dets[i], found.t)
                 self.tracks.append(tr)
-        # tentative tracks must be seen in consecutive frames
-        kept = []
+            self._confirm(ptype, [tracks[j] for j in gone if j not in taken], bool(covered))
+        self.tracks = [tr for tr in self.tracks if tr.name is not None or tr.seen]
+        self._update_hands(found)
+
+    def _confirm(self, ptype: str, gone: list[_Track], any_covered: bool) -> None:
+        """Tentative tracks seen ``confirm_frames`` times in a row: a part that reappeared
+        (it takes over a track that left its place), else a new part - once no track of its
+        type is still hidden in place (for up to ``adopt_frames``)."""
         for tr in self.tracks:
-            if tr.name is None and not tr.seen:
+            if tr.ptype != ptype or tr.name is not None or not tr.seen:
                 continue
-            if tr.name is None and tr.streak >= s.confirm_frames:
+            if tr.streak < self.s.confirm_frames:
+                continue
+            if gone:
+                old = min(gone, key=lambda o: float(np.linalg.norm(o.last - tr.last)))
+                gone.remove(old)
+                old.samples += tr.samples
+                old.last, old.seen, old.streak = tr.last, True, tr.streak
+                tr.seen = False  # dropped below
+                continue
+            if any_covered and tr.streak < self.s.adopt_frames:
+                continue
+            self.count[ptype] = self.count.get(ptype, 0) + 1
+            tr.name = f"{ptype}-{self.count[ptype]}"
+
+    def finish(self) -> None:
+        """At the end: tentative tracks seen long enough are parts."""
+        for tr in self.tracks:
+            if tr.name is None and tr.streak >= self.s.confirm_frames:
                 self.count[tr.ptype] = self.count.get(tr.ptype, 0) + 1
                 tr.name = f"{tr.ptype}-{self.count[tr.ptype]}"
-            kept.append(tr)
-        self.tracks = kept
-        self._update_hands(found)
 
     def _extend(self, tr: _Track, d: Detection, t: float) -> None:
         tr.samples.append((t, d.xyz, d.yaw))
@@ -395,6 +417,7 @@ def track_frames(
             kept.append(found)
     if count == 0:
         raise InputError("no frames", source)
+    assoc.finish()
     return TrackResult(assoc.recording(source), count, spent, kept)
 
 
