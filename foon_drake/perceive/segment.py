@@ -550,6 +550,7 @@ class _Replay:
             step = Step(Action.PICK_PLACE, part=part_type(tr.part), source=STOCK, target=dst.cell)
             parts: tuple[str, ...] = (tr.part,)
         elif src == dst:
+            self._switched_under(group, pending)
             step, parts = self._switch(group, heights)
         else:
             self._ride_along(group, pending)
@@ -559,6 +560,61 @@ class _Replay:
             if tr.part not in self.last or not tr.target.under:
                 self.last[tr.part] = tr.target
         return self._inferred(step, parts, group, heights, before)
+
+    def _add_unseen(self, group, pending, part: str, unseen: Rest) -> None:
+        """Add ``part``'s transit to an unseen rest; a later transit of it from its last rest
+        (seen again after being uncovered) now starts there, or is dropped when it ends at
+        the same place and level (that is the rest it had there)."""
+        source = self.last[part]
+        group.append(Transit(part, source, unseen))
+        h = self.geo.height(part)
+        for g in pending:
+            if len(g) == 1 and g[0].part == part and g[0].source is source:
+                later = g[0].target
+                same = later.place == unseen.place and abs(later.xyz[2] - unseen.xyz[2]) < (
+                    self.th.level_tolerance * h
+                )
+                g[:] = [] if same else [Transit(part, unseen, later)]
+                if same:
+                    self.last[part] = later
+                break
+
+    def _switched_under(self, group: list[Transit], pending: Sequence[list[Transit]]) -> None:
+        """A switch whose upper part was not seen set down: the part under it rose one level
+        in its cell after the upper one was lifted, and the upper one - not seen since - is
+        under it now (hidden by it, as a top-view camera sees a switch)."""
+        if len(group) != 1:
+            return
+        (tr,) = group
+        cell = tr.source.place.cell
+        stack = self.grid.get(cell, [])
+        if len(stack) < 2 or stack[-2] != tr.part:
+            return
+        upper = stack[-1]
+        rest = self.last.get(upper)
+        if rest is None or rest.place != tr.source.place or rest.t_end > tr.t_leave + 1e-6:
+            return
+        h_up, h_low = self.geo.height(upper), self.geo.height(tr.part)
+        rise = tr.target.xyz[2] - tr.source.xyz[2]
+        if abs(rise - h_up) > self.th.level_tolerance * h_up:
+            return
+        z = tr.source.xyz[2] - h_low / 2 + h_up / 2
+        xy = tr.target.xyz[:2]
+        unseen = Rest(
+            upper,
+            tr.t_arrive,
+            tr.t_arrive,
+            (float(xy[0]), float(xy[1]), float(z)),
+            0,
+            tr.source.place,
+            tr.target.offset,
+            under=True,
+        )
+        self._add_unseen(group, pending, upper, unseen)
+        self.notes.append(
+            f"{upper} was set down under {tr.part} at {cell} (switch, t={rest.t_end:.2f}), "
+            "hidden under it (inferred)"
+        )
 
     def _carried_under(self, group: list[Transit], pending: Sequence[list[Transit]]) -> None:
         """Parts under a moved stack that were hidden under it before it left and not seen
@@ -607,19 +663,7 @@ class _Replay:
                 under=True,
             )
             z += h
-            source = self.last[part]
-            group.append(Transit(part, source, unseen))
-            for g in pending:
-                if len(g) == 1 and g[0].part == part and g[0].source is source:
-                    later = g[0].target
-                    same = later.place == dst and abs(later.xyz[2] - unseen.xyz[2]) < (
-                        self.th.level_tolerance * h
-                    )
-                    # seen again where it was carried to: that is the rest it had there
-                    g[:] = [] if same else [Transit(part, unseen, later)]
-                    if same:
-                        self.last[part] = later
-                    break
+            self._add_unseen(group, pending, part, unseen)
             self.notes.append(
                 f"{part} went along under {bottom.part} ({src.label} -> {dst.label}, "
                 f"t={leave:.2f}), hidden under it at both ends (inferred)"

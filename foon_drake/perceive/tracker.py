@@ -286,6 +286,14 @@ class Associator:
                 for j in gone
                 for i in free
             ]
+            # a part seen at another level of the place where one is hidden: that one, moved
+            # up or down in its stack (a switch)
+            pairs += [
+                (1.0 + float(np.hypot(*(dets[i].xyz[:2] - tracks[j].last[:2]))), i, j)
+                for j in covered
+                for i in free
+                if float(np.hypot(*(dets[i].xyz[:2] - tracks[j].last[:2]))) <= s.gate_xy
+            ]
             for _, i, j in sorted(pairs):
                 if i in free and j not in taken:
                     self._extend(tracks[j], dets[i], found.t)
@@ -295,27 +303,33 @@ class Associator:
                 tr = _Track(ptype, dets[i].xyz)
                 self._extend(tr, dets[i], found.t)
                 self.tracks.append(tr)
-            self._confirm(ptype, [tracks[j] for j in gone if j not in taken], bool(covered))
+            self._confirm(
+                ptype,
+                [tracks[j] for j in gone if j not in taken],
+                [tracks[j] for j in covered if j not in taken],
+            )
         self.tracks = [tr for tr in self.tracks if tr.name is not None or tr.seen]
         self._update_hands(found)
 
-    def _confirm(self, ptype: str, gone: list[_Track], any_covered: bool) -> None:
+    def _confirm(self, ptype: str, gone: list[_Track], covered: list[_Track]) -> None:
         """Tentative tracks seen ``confirm_frames`` times in a row: a part that reappeared
-        (it takes over a track that left its place), else a new part - once no track of its
-        type is still hidden in place (for up to ``adopt_frames``)."""
+        (it takes over a track that left its place; after ``adopt_frames``, also one still
+        covered there: every part is in view at the start, none comes from nowhere), else a
+        new part."""
         for tr in self.tracks:
             if tr.ptype != ptype or tr.name is not None or not tr.seen:
                 continue
             if tr.streak < self.s.confirm_frames:
                 continue
-            if gone:
-                old = min(gone, key=lambda o: float(np.linalg.norm(o.last - tr.last)))
-                gone.remove(old)
+            if not gone and covered and tr.streak < self.s.adopt_frames:
+                continue
+            candidates = gone or covered
+            if candidates:
+                old = min(candidates, key=lambda o: float(np.linalg.norm(o.last - tr.last)))
+                candidates.remove(old)
                 old.samples += tr.samples
                 old.last, old.seen, old.streak = tr.last, True, tr.streak
                 tr.seen = False  # dropped below
-                continue
-            if any_covered and tr.streak < self.s.adopt_frames:
                 continue
             self.count[ptype] = self.count.get(ptype, 0) + 1
             tr.name = f"{ptype}-{self.count[ptype]}"

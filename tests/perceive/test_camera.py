@@ -78,12 +78,17 @@ def test_a_hidden_part_has_no_samples_and_keeps_its_identity(layout):
 
 
 def test_a_part_under_another_is_not_seen(layout):
-    cell = (0.40, 0.0)
-    frames = [_frame(i, [(cell, 1)]) for i in range(4)]
-    frames += [_frame(i, [(cell, 1), ((0.4015, 0.0), 2)]) for i in range(4, 9)]
+    cell, stock = (0.40, 0.0), (0.33, -0.20)
+    frames = [_frame(i, [(cell, 1), (stock, 1)]) for i in range(4)]
+    frames += [_frame(i, [(cell, 1), (stock, 1)], [(stock, BENCH + 0.07)]) for i in range(4, 7)]
+    frames += [_frame(i, [(cell, 1), ((0.4015, 0.0), 2)]) for i in range(7, 12)]
     rec = _track(frames, layout)
-    lower = next(tr for tr in rec.parts.values() if tr.xyz[0, 2] < BENCH + H)
-    assert len(lower) == 4  # the 1.5 mm sliver left visible is not a part
+    assert len(rec.parts) == 2
+    lower = next(tr for tr in rec.parts.values() if abs(tr.xyz[0, 1]) < 0.01)
+    upper = next(tr for tr in rec.parts.values() if tr is not lower)
+    assert len(lower) == 7  # not after frame 6: the 1.5 mm sliver left visible is not a part
+    assert np.all(lower.xyz[:, 2] < BENCH + H)
+    assert len(upper) == 9 and upper.xyz[-1, 2] > BENCH + H  # the stock part, now on top
 
 
 def test_nothing_recognisable_and_bad_files_are_one_line_errors(tmp_path, layout):
