@@ -64,9 +64,18 @@ class CameraRecording:
     calibration: Calibration
     count: int
     _frames: object  # a callable returning an iterator of Frame
+    times: np.ndarray | None = None  # frame times, when known without reading the images
+    _one: object = None  # folders: frame number in frames.csv order -> Frame
 
     def frames(self) -> Iterator[Frame]:
         return self._frames()  # type: ignore[operator]
+
+    def frame_near(self, t: float) -> Frame | None:
+        """The frame nearest ``t`` (image folders only; ``None`` for bags)."""
+        if self.times is None or self._one is None or not len(self.times):
+            return None
+        i = int(np.argmin(np.abs(self.times - t)))
+        return self._one(i)  # type: ignore[operator]
 
 
 def is_image_folder(path: str | os.PathLike[str]) -> bool:
@@ -171,13 +180,18 @@ def _read_folder(path: Path) -> CameraRecording:
     if not entries:
         raise InputError("no frames listed", str(index_file))
 
-    def frames() -> Iterator[Frame]:
-        for frame, t, color, depth in entries:
-            rgb = _read_image(path / color, False, calib)
-            d = _read_image(path / depth, True, calib)
-            yield Frame(frame, t, rgb, d, str(path / color))
+    def one(i: int) -> Frame:
+        frame, t, color, depth = entries[i]
+        rgb = _read_image(path / color, False, calib)
+        d = _read_image(path / depth, True, calib)
+        return Frame(frame, t, rgb, d, str(path / color))
 
-    return CameraRecording(source, calib, len(entries), frames)
+    def frames() -> Iterator[Frame]:
+        for i in range(len(entries)):
+            yield one(i)
+
+    times = np.array([e[1] for e in entries])
+    return CameraRecording(source, calib, len(entries), frames, times, one)
 
 
 class _FolderWriter:

@@ -86,9 +86,10 @@ def _draw_scene(ax, layout: Workcell, grid, moved: set[str], title: str) -> None
     pitch = layout.grid.pitch
     for cell in layout.grid.cells:
         x, y = cell.xy
-        # view from above with the robot at the top: x grows downwards, y to the left
-        ax.add_patch(Rectangle((-y - pitch / 2, -x - pitch / 2), pitch, pitch, fill=False, lw=0.6))
-        ax.text(-y + pitch / 2.3, -x + pitch / 2.3, cell.name, fontsize=6, ha="right", va="top")
+        # view from above, from the human's side, with the robot at the top: x grows
+        # downwards, y to the right (G1 top left), as the parts below are drawn
+        ax.add_patch(Rectangle((y - pitch / 2, -x - pitch / 2), pitch, pitch, fill=False, lw=0.6))
+        ax.text(y + pitch / 2.3, -x + pitch / 2.3, cell.name, fontsize=6, ha="right", va="top")
         stack = grid.get(cell.name, ())
         for level, part in enumerate(stack):
             s = 0.028 - 0.006 * level
@@ -123,10 +124,40 @@ def step_figure(step: InferredStep, index: int, layout: Workcell) -> Figure:
     return fig
 
 
+def camera_views(recording: Recording, seg: Segmentation) -> list[str]:
+    """Per step, the camera frames at its start and end as inline ``<img>`` tags (half size),
+    when the recording was tracked from a folder of PNGs (docs/camera.md); else nothing."""
+    from foon_drake.perceive.camformat import is_image_folder, read_camera
+
+    if not is_image_folder(recording.source):
+        return []
+    import cv2
+
+    camera = read_camera(recording.source)
+    out = []
+    for step in seg.steps:
+        tags = []
+        for t, what in ((step.span[0], "start"), (step.span[1], "end")):
+            frame = camera.frame_near(t)
+            if frame is None:
+                continue
+            small = cv2.resize(frame.rgb, None, fx=0.5, fy=0.5, interpolation=cv2.INTER_AREA)
+            ok, png = cv2.imencode(".png", cv2.cvtColor(small, cv2.COLOR_RGB2BGR))
+            if ok:
+                data = base64.b64encode(png.tobytes()).decode("ascii")
+                tags.append(
+                    f'<img src="data:image/png;base64,{data}" alt="camera at the {what}" '
+                    f'title="camera, t={frame.t:.2f} ({what})">'
+                )
+        out.append("".join(tags))
+    return out
+
+
 def review_html(recording: Recording, seg: Segmentation, layout: Workcell | None = None) -> str:
     """The whole review page as one HTML string (images inline)."""
     layout = layout if layout is not None else load_layout()
     e = html.escape
+    views = camera_views(recording, seg)
     rows = []
     for i, step in enumerate(seg.steps, start=1):
         a, b = step.span
@@ -143,7 +174,9 @@ def review_html(recording: Recording, seg: Segmentation, layout: Workcell | None
         steps_html.append(
             f'<div class="step"><img src="data:image/png;base64,'
             f'{_png(step_figure(step, i, layout))}" alt="step {i}"><br>{i}. '
-            f"{e(step.label)}{flag}</div>"
+            f"{e(step.label)}{flag}"
+            + (f"<br>camera at its start and end:<br>{views[i - 1]}" if views else "")
+            + "</div>"
         )
     goal = e(seg.goal.label)
     low = sum(s.low_confidence for s in seg.steps)

@@ -175,3 +175,9 @@ def test_a_filmed_demonstration_tracks_and_segments_to_its_steps(tmp_path):
     from foon_drake.foon.io import load_foon
 
     assert load_foon(out, report=None) == subgraph(demo)
+    # the review page of a camera recording shows the frames at each step's start and end
+    assert (
+        main(["segment", str(out), "-o", str(tmp_path / "d.yaml"), "--review", str(tmp_path)]) == 0
+    )
+    page = (tmp_path / "stacking_1.html").read_text(encoding="utf-8")
+    assert page.count("camera at its start and end") == len(demo.steps)
