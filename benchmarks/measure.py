@@ -76,12 +76,13 @@ def run() -> str:
     layout, config, taught = load_layout(), load_config(), load_taught()
     n = len(foon.units)
     tmp = Path(tempfile.mkdtemp(prefix="measure-bench-"))
-    rows, walls, tables = [], {}, {}
+    rows, walls, tables, loads = [], {}, {}, {}
 
     def measure(name: str, **kw) -> None:
         t0 = time.perf_counter()
         ms = measure_units(foon, layout, config=config, taught=taught, **kw)
         walls[name] = time.perf_counter() - t0
+        loads[name] = os.getloadavg()[0]  # the other jobs on the machine: say how busy it was
         tables[name] = table(ms)
         assert all(not m.cached for m in ms)
         bad = sum(not m.ok for m in ms)
@@ -120,7 +121,7 @@ def run() -> str:
     for name, wall in walls.items():
         rows.append(
             f"| {name} | {wall:.1f} | {wall / n:.2f} | {60 * n / wall:.1f} | "
-            f"{walls['serial'] / wall:.2f} |"
+            f"{walls['serial'] / wall:.2f} | {loads[name]:.2f} |"
         )
     per_unit_cpu = walls["serial"] / n
     ray_over = (walls["Ray x2"] - walls["per-unit pool x2"]) / n
@@ -144,8 +145,8 @@ def run() -> str:
         "each configuration from nothing (no cache, new processes), one after another. The "
         "tables of all configurations are byte for byte the serial one (checked by the script).",
         "",
-        "| configuration | wall [s] | s / unit | units / min | speed-up |",
-        "|---|---:|---:|---:|---:|",
+        "| configuration | wall [s] | s / unit | units / min | speed-up | load at the end |",
+        "|---|---:|---:|---:|---:|---:|",
         *rows,
         "",
         "*serial*: `measure FOON -o W.yaml` (`--workers 1`). *per-candidate x2*: each unit's "
@@ -153,7 +154,9 @@ def run() -> str:
         "what `measure --workers 2` did before). *per-unit pool x2*: `measure --workers 2`, 2 "
         "long-lived processes that build their scenes once and plan whole units. *Ray x2*: "
         "`measure --ray auto`, 2 actors on a local Ray instance with 2 CPUs (started before, "
-        f"in {ray_start:.1f} s: `ray.init`; not in the wall time).",
+        f"in {ray_start:.1f} s: `ray.init`; not in the wall time). *load at the end*: the "
+        "1-minute load average when the configuration finished (2 cores: above 2 the "
+        "configurations share the CPU with other jobs, and their walls are not comparable).",
         "",
         f"Ray's overhead: {ray_over:+.2f} s per unit measured (Ray x2 wall minus per-unit pool "
         f"x2 wall, over {n} units: actor processes started fresh, not forked, and Ray's own "
