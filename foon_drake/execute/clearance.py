@@ -52,7 +52,13 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
 from foon_drake.errors import InputError
-from foon_drake.execute.outcome import Place, carried_blocks, check_stock, places_after
+from foon_drake.execute.outcome import (
+    Place,
+    carried_blocks,
+    check_stock,
+    initial_blocks,
+    places_after,
+)
 from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.motion.timed_json import GraspEvent, TimedPlanFile
 from foon_drake.workcell.layout import Workcell
@@ -308,7 +314,9 @@ class _Scene:
     def __init__(self, layout: Workcell, timed: TimedPlanFile):
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
-        self.models = add_workcell(plant, layout, contact=False)
+        self.models = add_workcell(
+            plant, layout, contact=False, blocks=initial_blocks(layout, timed)
+        )
         plant.Finalize()
         self.plant, self.scene_graph = plant, scene_graph
         inspector = scene_graph.model_inspector()

@@ -26,10 +26,11 @@ from pydrake.geometry import (
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import ModelInstanceIndex, PdControllerGains
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import TrajectorySource
+from pydrake.systems.primitives import Adder, ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from foon_drake.execute.config import SimConfig
+from foon_drake.execute.outcome import initial_blocks
 from foon_drake.motion.timed_json import TimedPlanFile
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import ARMS, arm_joint_names, finger_joint_names
@@ -48,6 +49,9 @@ class SimDiagram:
     desired: PiecewisePolynomial  # desired actuated positions (fingers squeezed)
     visualizer: MeshcatVisualizer | None = None
     block_bodies: dict[str, object] = field(default_factory=dict)  # block name -> RigidBody
+    # with ``state_offset``: a constant added to the desired state [q; v] (actuator order), a
+    # parameter of the context (an arm's joint calibration error; foon_drake/execute/trials.py)
+    state_offset: ConstantVectorSource | None = None
 
 
 def finger_targets(timed: TimedPlanFile, arm: str, cfg: SimConfig) -> np.ndarray:
@@ -125,9 +129,12 @@ def build_sim_diagram(
     *,
     meshcat: Meshcat | None = None,
     kinematic: bool = False,
+    state_offset: bool = False,
 ) -> SimDiagram:
     """The physics diagram (or, with ``kinematic``, only plant + scene graph + Meshcat for
-    playback: no controller, the runner sets positions itself)."""
+    playback: no controller, the runner sets positions itself).  ``state_offset`` adds a
+    constant (zero by default, set in the context) to the desired state the PD controllers
+    track: the joints then stand off the trajectory by it, as with a calibration error."""
     builder = DiagramBuilder()
     plant_cfg = MultibodyPlantConfig(
         time_step=cfg.time_step,
@@ -136,7 +143,9 @@ def build_sim_diagram(
         sap_near_rigid_threshold=cfg.sap_near_rigid_threshold,
     )
     plant, scene_graph = AddMultibodyPlant(plant_cfg, builder)
-    models = add_workcell(plant, layout, parser=make_parser(plant))
+    models = add_workcell(
+        plant, layout, parser=make_parser(plant), blocks=initial_blocks(layout, timed)
+    )
     gains = {}
     for arm in ARMS:
         for name, kp, kd in zip(arm_joint_names(arm), cfg.arm_kp, cfg.arm_kd, strict=True):
@@ -159,7 +168,16 @@ def build_sim_diagram(
     if not kinematic:
         source = builder.AddSystem(TrajectorySource(traj, 1, True))
         source.set_name("desired_state")
-        builder.Connect(source.get_output_port(), plant.get_desired_state_input_port(models.yumi))
+        desired = source.get_output_port()
+        if state_offset:
+            n = 2 * len(actuated)
+            offset = builder.AddSystem(ConstantVectorSource(np.zeros(n)))
+            offset.set_name("desired_state_offset")
+            adder = builder.AddSystem(Adder(2, n))
+            builder.Connect(desired, adder.get_input_port(0))
+            builder.Connect(offset.get_output_port(), adder.get_input_port(1))
+            desired = adder.get_output_port()
+        builder.Connect(desired, plant.get_desired_state_input_port(models.yumi))
         times = np.arange(timed.t[0], timed.t[-1] + 0.02, 0.02)
         u = _feedforward(plant, models.yumi, actuated, traj, times)
         ff = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(times, u.T)))
@@ -174,4 +192,14 @@ def build_sim_diagram(
     diagram = builder.Build()
     diagram.set_name("foon_drake_execution")
     bodies = {name: plant.GetBodyByName(name, instance) for name, instance in models.blocks.items()}
-    return SimDiagram(diagram, plant, scene_graph, models, actuated, traj, visualizer, bodies)
+    return SimDiagram(
+        diagram,
+        plant,
+        scene_graph,
+        models,
+        actuated,
+        traj,
+        visualizer,
+        bodies,
+        offset if not kinematic and state_offset else None,
+    )

@@ -20,7 +20,12 @@ from pydrake.math import RigidTransform, RotationMatrix
 from foon_drake.errors import InputError
 from foon_drake.motion.timed_json import GraspEvent, TimedPlanFile
 from foon_drake.workcell.layout import Workcell
-from foon_drake.workcell.scene import block_pose_in_cell, block_pose_in_slot
+from foon_drake.workcell.scene import (
+    PlacedBlock,
+    block_pose_in_cell,
+    block_pose_in_slot,
+    stock_blocks,
+)
 
 
 @dataclass(frozen=True)
@@ -71,6 +76,25 @@ def block_names(layout: Workcell) -> dict[int, str]:
     return {s.index: s.block_name for s in layout.stock}
 
 
+def initial_cell_blocks(layout: Workcell, timed: TimedPlanFile) -> list[PlacedBlock]:
+    """The blocks standing in the grid at the start (``timed.initial_cells``, a unit measured
+    alone): body ``block_<cell>_L<level>_<part>`` at its place in the stack."""
+    out = []
+    for cell, parts in sorted(timed.initial_cells.items()):
+        for i, part in enumerate(parts):
+            try:
+                pose = block_pose_in_cell(layout, cell, i + 1, part, below=list(parts[:i]))
+            except (KeyError, ValueError) as exc:
+                raise InputError(str(exc), timed.source, f"initial_cells.{cell}") from None
+            out.append(PlacedBlock(f"block_{cell}_L{i + 1}_{part}", part, pose))
+    return out
+
+
+def initial_blocks(layout: Workcell, timed: TimedPlanFile) -> list[PlacedBlock]:
+    """Every block at the start: the stock in its slots, then the initial stacks."""
+    return stock_blocks(layout) + initial_cell_blocks(layout, timed)
+
+
 def check_stock(layout: Workcell, timed: TimedPlanFile) -> None:
     """The plan's initial stock must be the workcell's."""
     have = {s.index: s.part for s in layout.stock}
@@ -105,6 +129,10 @@ def _replay(layout: Workcell, timed: TimedPlanFile, t: float = math.inf):
     }
     in_slot = dict(names)
     stacks: dict[str, list[str]] = {}
+    for b in initial_cell_blocks(layout, timed):
+        cell, level = b.name.split("_")[1], int(b.name.split("_")[2][1:])
+        places[b.name] = Place(b.name, b.part, f"{cell} level {level}", b.pose, False, None)
+        stacks.setdefault(cell, []).append(b.name)
     hands: dict[GraspEvent, list[str]] = {}
     for time, kind, g in _events(timed):
         if time > t + 1e-9:

@@ -391,7 +391,8 @@ class _RiderMonitor:
 
     def results(self) -> list[CarriedPart]:
         out = []
-        part_of = {slot.block_name: slot.part for slot in self.run.layout.stock}
+        places = places_after(self.run.layout, self.run.timed)
+        part_of = {name: place.part for name, place in places.items()}
         for i, (g, base, rider) in enumerate(self.watch):
             step = self.run.timed.steps[g.step]
             width = self.run.layout.part_type(g.part).size[0]

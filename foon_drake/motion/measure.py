@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from foon_drake.foon.graph import Foon
 from foon_drake.foon.model import Action, AssemblyState, FunctionalUnit
@@ -32,6 +32,9 @@ from foon_drake.motion.config import MotionConfig
 from foon_drake.motion.measure_cache import CachedResult, MeasureCache, context_digest, unit_key
 from foon_drake.motion.steps import MotionStep
 from foon_drake.workcell.layout import Workcell
+
+if TYPE_CHECKING:
+    from foon_drake.motion.planner import TimedPlan
 
 UNEXECUTABLE_SR = 0.01
 MIN_EFFICIENCY = 0.01
@@ -46,6 +49,7 @@ class UnitMeasurement:
     planning_seconds: float
     chosen: str | None = None  # the valid candidate taken, when planned
     cached: bool = False  # taken from the measurement cache, not planned in this run
+    timed_doc: dict | None = field(default=None, repr=False)  # TIMED.json (keep_timed)
 
 
 def unit_step(unit: FunctionalUnit) -> MotionStep:
@@ -88,35 +92,97 @@ def measure_units(
     out = []
     for unit in sorted(foon.units):
         raise_if_interrupted()
-        step = unit_step(unit)
-        key = keys.get(unit, "")
-        if cache is not None:
-            hit = cache.get(key)
-            if hit is not None:
-                out.append(_measurement(unit, hit, cached=True))
-                continue
-        result = _plan_unit(unit, step, layout, workers, progress, config, taught)
-        if cache is not None:
-            cache.put(key, unit.label, result)
-        out.append(_measurement(unit, result, cached=False))
+        out.append(
+            measure_unit(
+                unit,
+                layout,
+                key=keys.get(unit, ""),
+                cache=cache,
+                workers=workers,
+                progress=progress,
+                config=config,
+                taught=taught,
+            )
+        )
     return out
 
 
-def _measurement(unit: FunctionalUnit, r: CachedResult, *, cached: bool) -> UnitMeasurement:
+def measure_unit(
+    unit: FunctionalUnit,
+    layout: Workcell,
+    *,
+    key: str,
+    cache: MeasureCache | None,
+    config: MotionConfig,
+    taught: list,
+    workers: int = 1,
+    progress: bool = False,
+    keep_timed: bool = False,
+) -> UnitMeasurement:
+    """One unit: from ``cache`` under ``key`` if measured before, else planned (and stored).
+
+    ``keep_timed``: the measurement carries the TIMED.json document of the unit's one-step
+    plan (``timed_doc``, what ``measure --trials`` simulates); with a cache it is stored
+    beside the entry, and a valid unit whose entry has no stored plan is planned again."""
+    if cache is not None:
+        hit = cache.get(key)
+        if hit is not None:
+            doc = cache.get_timed(key) if keep_timed and hit.ok else None
+            if not keep_timed or not hit.ok or doc is not None:
+                return _measurement(unit, hit, cached=True, timed_doc=doc)
+            cache.hits -= 1  # planned again below, for its trajectory
+    result, timed = plan_unit(
+        unit, layout, workers=workers, progress=progress, config=config, taught=taught
+    )
+    doc = None
+    if keep_timed and timed is not None and result.ok:
+        from foon_drake.motion.timed_json import timed_document
+
+        doc = timed_document(timed)
+    if cache is not None:
+        if doc is not None:
+            cache.put_timed(key, doc)
+        cache.put(key, unit.label, result)  # after the plan: an entry always has its plan
+    return _measurement(unit, result, cached=False, timed_doc=doc)
+
+
+def _measurement(
+    unit: FunctionalUnit, r: CachedResult, *, cached: bool, timed_doc: dict | None = None
+) -> UnitMeasurement:
     return UnitMeasurement(
-        unit, r.ok, r.duration if r.ok else None, r.reason, r.planning_seconds, r.chosen, cached
+        unit,
+        r.ok,
+        r.duration if r.ok else None,
+        r.reason,
+        r.planning_seconds,
+        r.chosen,
+        cached,
+        timed_doc,
     )
 
 
-def _plan_unit(unit, step, layout, workers, progress, config, taught) -> CachedResult:
+def plan_unit(
+    unit: FunctionalUnit,
+    layout: Workcell,
+    *,
+    config: MotionConfig,
+    taught: list,
+    workers: int = 1,
+    progress: bool = False,
+) -> tuple[CachedResult, TimedPlan | None]:
+    """Plan ``unit`` alone as a one-step plan from the grid its inputs describe (those stacks
+    in ``initial_cells``, the unit's outputs as the plan's ``goal``): the result, and the
+    timed plan (None when the unit cannot even start in this workcell)."""
     from foon_drake.errors import InputError
     from foon_drake.motion.planner import plan_motions
 
+    step = unit_step(unit)
     try:
         timed = plan_motions(
             unit.label,
             [step],
             layout,
+            goal=step.after,
             workers=workers,
             progress=progress,
             config=config,
@@ -124,15 +190,16 @@ def _plan_unit(unit, step, layout, workers, progress, config, taught) -> CachedR
             initial_cells=step.before.as_dict(),
         )
     except InputError as exc:  # the unit cannot even start in this workcell
-        return CachedResult(False, None, f"not executable here: {exc}", 0.0)
+        return CachedResult(False, None, f"not executable here: {exc}", 0.0), None
     s = timed.steps[0]
-    return CachedResult(
+    result = CachedResult(
         s.ok,
         s.duration if s.ok else None,
         s.reason,
         s.planning_seconds,
         s.chosen.name if s.chosen is not None else None,
     )
+    return result, timed
 
 
 REFERENCE_EFFICIENCY = 0.95  # W_e of the fastest pick-and-place under the exp mapping

@@ -13,6 +13,11 @@ depends on:
   (every file of foon_drake/motion, foon_drake/workcell and models/yumi): a change of the
   planner between two releases must not return results of the old one.
 
+Beside the entries, other documents of a unit can be stored under a key
+(:meth:`MeasureCache.put_doc`, ``DIR/<kind>/<key[:2]>/<key>.json``): the TIMED.json of its
+one-step plan (``timed``, under the unit's key) and the physics trials of ``measure
+--trials`` (``trials``, under a key of their own: foon_drake/execute/trials.py).
+
 Change any of them and every key changes; merge another demonstration into the FOON and the
 old units keep their keys, so only the new ones are planned.  Each entry is written
 atomically the moment its unit has been measured, so a run killed at any point loses at most
@@ -159,6 +164,53 @@ class MeasureCache:
         if result is not None:
             self.hits += 1
         return result
+
+    def get_doc(self, kind: str, key: str, max_bytes: int = 4_000_000) -> dict | None:
+        """A stored document of ``kind`` (a sub-folder: ``timed``, ``trials``) under ``key``,
+        or None (missing, unreadable, too large, or stored under another key)."""
+        try:
+            path = self.directory / kind / key[:2] / f"{key}.json"
+            if path.stat().st_size > max_bytes:
+                return None
+            doc = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return None
+        if not isinstance(doc, dict) or doc.get("format") != CACHE_FORMAT or doc.get("key") != key:
+            return None
+        body = doc.get("doc")
+        return body if isinstance(body, dict) else None
+
+    def put_doc(self, kind: str, key: str, body: dict) -> bool:
+        """Store ``body`` atomically as ``kind/<key[:2]>/<key>.json``; False when it cannot
+        be written (counted in ``write_failures``)."""
+        doc = {"format": CACHE_FORMAT, "key": key, "doc": body}
+        try:
+            write_text_atomic(
+                self.directory / kind / key[:2] / f"{key}.json",
+                json.dumps(doc, separators=(",", ":"), allow_nan=False) + "\n",
+            )
+        except (OSError, FoonError, ValueError):
+            self.write_failures += 1
+            return False
+        return True
+
+    def get_timed(self, key: str) -> dict | None:
+        """The TIMED.json document of the unit planned under ``key`` (``measure --trials``
+        simulates it), or None; a stored document that does not parse is None too."""
+        from foon_drake.errors import InputError
+        from foon_drake.motion.timed_json import parse_timed
+
+        doc = self.get_doc("timed", key)
+        if doc is None:
+            return None
+        try:
+            parse_timed(doc, str(self.directory))
+        except InputError:
+            return None
+        return doc
+
+    def put_timed(self, key: str, doc: dict) -> bool:
+        return self.put_doc("timed", key, doc)
 
     def put(self, key: str, label: str, result: CachedResult) -> bool:
         """Store ``result`` atomically; False (and counted) when it cannot be written."""

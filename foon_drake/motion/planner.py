@@ -162,6 +162,8 @@ class TimedPlan:
     initial_stock: dict[int, str] = field(default_factory=dict)
     goal: AssemblyState | None = None
     schedule: ScheduleInfo | None = None  # None: sequential
+    # stacks standing in the grid at the start ({cell: parts, bottom first}; empty: none)
+    initial_cells: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -266,6 +268,7 @@ def plan_motions(
         initial_stock=initial_stock,
         goal=goal,
         schedule=info,
+        initial_cells={c: tuple(p) for c, p in sorted((initial_cells or {}).items()) if p},
     )
 
 

@@ -160,6 +160,9 @@ class TimedPlanFile:
     q: np.ndarray  # (N, len(joint_names))
     raw: dict[str, Any] = field(default_factory=dict, repr=False)
     schedule: ScheduleSummary | None = None  # None: a file from before two-arm schedules
+    # stacks standing in the grid at the start, {cell: parts bottom first} (a unit measured
+    # alone by `foon-drake measure`); empty: the grid starts empty
+    initial_cells: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     @property
     def grasps(self) -> list[GraspEvent]:
@@ -309,6 +312,11 @@ def timed_document(plan: TimedPlan) -> dict[str, Any]:
         "failure": plan.failure_line(),
         "layout": plan.layout_path,
         "initial_stock": {str(k): v for k, v in sorted(plan.initial_stock.items())},
+        **(
+            {"initial_cells": {c: list(p) for c, p in sorted(plan.initial_cells.items())}}
+            if plan.initial_cells
+            else {}
+        ),
         "total_duration": round(plan.total_duration, 4),
         "makespan": round(plan.total_duration, 4),
         "schedule": _schedule_json(plan),
@@ -419,7 +427,23 @@ def parse_timed(data: Any, source: str = "<timed>") -> TimedPlanFile:
         q=q,
         raw=data,
         schedule=_schedule(data, source),
+        initial_cells=_initial_cells(data, source),
     )
+
+
+def _initial_cells(data: Mapping, source: str) -> dict[str, tuple[str, ...]]:
+    """The optional ``initial_cells``: {cell: [parts, bottom first]} standing at the start."""
+    node = data.get("initial_cells")
+    if node is None:
+        return {}
+    try:
+        grid = grid_from_json(node)
+    except ValueError as exc:
+        raise _fail(source, "initial_cells", str(exc)) from None
+    for cell, parts in grid.cells:
+        if len(parts) > MAX_STACK_HEIGHT:
+            raise _fail(source, f"initial_cells.{cell}", f"more than {MAX_STACK_HEIGHT} parts")
+    return {cell: tuple(parts) for cell, parts in grid.cells if parts}
 
 
 def _schedule(data: Mapping, source: str) -> ScheduleSummary | None:
