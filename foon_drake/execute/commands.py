@@ -92,6 +92,90 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     _schedule_option(p)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_demo)
+    _extend_measure(subparsers)
+
+
+def _extend_measure(subparsers: argparse._SubParsersAction) -> None:
+    """``measure --trials N``: the motion level's ``measure`` command, with W_SR from physics
+    trials of each unit (this layer's simulation; motion does not import execute)."""
+    p = subparsers.choices.get("measure")
+    if p is None:
+        return
+    p.add_argument(
+        "--trials",
+        type=int,
+        default=None,
+        metavar="N",
+        help="execute each executable unit's trajectory N times in physics under randomised "
+        "conditions; W_SR = (k + 1) / (N + 2) (docs/trials.md)",
+    )
+    p.add_argument(
+        "--randomisation",
+        default=None,
+        metavar="YAML",
+        help="the trials' randomised conditions (default plans/trials.yaml)",
+    )
+    p.add_argument(
+        "--seed", type=int, default=None, help="seed of the trials (default: the file's)"
+    )
+    p.add_argument("--sim-config", default=None, help="simulation YAML (plans/simulation.yaml)")
+    p.set_defaults(func=cmd_measure_trials)
+
+
+def cmd_measure_trials(args: argparse.Namespace) -> int:
+    """``measure`` with or without ``--trials`` (without: the motion level's command)."""
+    from foon_drake.motion.commands import cmd_measure
+
+    if args.trials is None:
+        for opt in ("randomisation", "seed", "sim_config"):
+            if getattr(args, opt) is not None:
+                raise InputError(f"--{opt.replace('_', '-')} needs --trials N")
+        return cmd_measure(args)
+    from foon_drake.drakelog import route_drake_logging
+    from foon_drake.execute.config import load_config as load_sim_config
+    from foon_drake.execute.measure_trials import measure_with_trials, trials_table
+    from foon_drake.execute.trials import MAX_TRIALS, load_randomisation
+    from foon_drake.motion.commands import cache_note, measure_inputs, write_weight_table
+
+    if not 1 <= args.trials <= MAX_TRIALS:
+        raise InputError(f"--trials must be 1..{MAX_TRIALS}, not {args.trials}")
+    if args.seed is not None and not 0 <= args.seed < 2**63:
+        raise InputError(f"--seed must be a whole number >= 0, not {args.seed}")
+    spec = load_randomisation(args.randomisation)
+    sim = load_sim_config(args.sim_config)
+    workers, cache, foon, layout, base = measure_inputs(args)
+    seed = spec.seed if args.seed is None else args.seed
+    route_drake_logging()
+    results = measure_with_trials(
+        foon,
+        layout,
+        spec=spec,
+        trials=args.trials,
+        seed=seed,
+        sim=sim,
+        cache=cache,
+        workers=workers,
+        progress=not args.no_progress,
+    )
+    doc, t_ref = trials_table(base, results, args.mapping, spec, seed)
+    header = (
+        "# Measured weights (foon-drake measure --trials): every unit planned alone on the\n"
+        f"# YuMi, its trajectory executed {args.trials} times in physics ({spec.source}, seed "
+        f"{seed});\n# W_SR = (k + 1) / (N + 2), Wilson 95 % interval; W_e from the duration\n"
+        "# (docs/trials.md, docs/motion.md).\n"
+    )
+    write_weight_table(args.output, doc, header)
+    bad = sum(1 for r in results if r.outcome is None)
+    ran = sum(1 for r in results if r.outcome is not None and not r.cached)
+    stored = sum(1 for r in results if r.cached)
+    k = sum(r.outcome.successes for r in results if r.outcome is not None)
+    n = sum(len(r.outcome.trials) for r in results if r.outcome is not None)
+    sys.stderr.write(
+        f"measure: {len(results)} units, {len(results) - bad} executable, {bad} not; "
+        f"{k}/{n} trials succeeded ({ran} units simulated, {stored} from the cache); T_ref = "
+        f"{t_ref if t_ref is None else round(t_ref, 3)} s -> {args.output}{cache_note(cache)}\n"
+    )
+    return 0
 
 
 def resolve_layout(explicit: str | None, from_file: str | None, timed_path: Path):

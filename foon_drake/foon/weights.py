@@ -13,6 +13,8 @@ overrides, and optionally per-unit entries (what ``foon-drake measure`` writes):
       - unit: "O3@stock -[pick_place O3 stock->G5]-> O3@G5"
         success_rate: 1.0
         efficiency: 0.87
+        note: "..."                   # optional text
+        trials: {...}                 # optional: how measure --trials got W_SR (not read)
 
 Code can add per-unit weights too (:meth:`WeightTable.with_unit_weights`), e.g. measured by
 the motion level. Every lookup says where its numbers came from.
@@ -194,9 +196,13 @@ def parse_weight_table(data: Any, source: str, node=None) -> WeightTable:
     for raw, where in _entries(data, "units", node, source):
         if not isinstance(raw, Mapping) or not isinstance(raw.get("unit"), str):
             raise InputError("a units entry needs 'unit' (a unit label)", source, where)
-        extra = sorted(map(str, set(raw) - {"unit", "success_rate", "efficiency", "note"}))
+        extra = sorted(
+            map(str, set(raw) - {"unit", "success_rate", "efficiency", "note", "trials"})
+        )
         if extra:
             raise InputError(f"a units entry takes no key {extra[0]!r}", source, where)
+        if "trials" in raw and not isinstance(raw["trials"], Mapping):
+            raise InputError("'trials' must be a mapping (measure --trials)", source, where)
         sr = _probability(raw.get("success_rate"), source, where, "success_rate")
         eff = _probability(raw.get("efficiency"), source, where, "efficiency")
         note = _note(raw, source, where)

@@ -187,16 +187,11 @@ def cache_note(cache) -> str:
     return f" ({cache.hits} units from the cache {cache.directory}, {cache.misses} planned{failed})"
 
 
-def cmd_measure(args: argparse.Namespace) -> int:
-    import yaml
-
+def measure_inputs(args: argparse.Namespace) -> tuple[int, Any, Any, Any, dict]:
+    """The checked inputs of ``measure``: (workers, cache or None, FOON, layout, base table).
+    Everything that can be wrong is found here, before any planning."""
     from foon_drake.foon.io import load_and_merge
     from foon_drake.foon.weights import default_table_path, parse_weight_table
-    from foon_drake.motion.measure import (
-        measure_units,
-        weight_table_yaml,
-        weights_from_measurements,
-    )
     from foon_drake.motion.measure_cache import MeasureCache, default_cache_dir
 
     workers = _workers(args.workers)
@@ -212,6 +207,23 @@ def cmd_measure(args: argparse.Namespace) -> int:
     base_path = args.base or default_table_path()
     base, node = read_yaml(base_path, "base weight table")
     parse_weight_table(base, str(base_path), node)  # its defaults are copied: must be valid
+    return workers, cache, foon, layout, base
+
+
+def write_weight_table(path: str, doc: Mapping[str, Any], header: str) -> None:
+    import yaml
+
+    write_output(path, header + yaml.safe_dump(dict(doc), sort_keys=False, width=200), keep=True)
+
+
+def cmd_measure(args: argparse.Namespace) -> int:
+    from foon_drake.motion.measure import (
+        measure_units,
+        weight_table_yaml,
+        weights_from_measurements,
+    )
+
+    workers, cache, foon, layout, base = measure_inputs(args)
     route_drake_logging()
     ms = measure_units(foon, layout, workers=workers, progress=not args.no_progress, cache=cache)
     t_ref, weights = weights_from_measurements(ms, args.mapping)
@@ -221,8 +233,7 @@ def cmd_measure(args: argparse.Namespace) -> int:
         "# W_SR = 1 with a valid trajectory, 0.01 without; W_e from the time-optimal duration\n"
         "# (docs/motion.md, foon_drake/motion/measure.py).\n"
     )
-    text = header + yaml.safe_dump(doc, sort_keys=False, width=200)
-    write_output(args.output, text, keep=True)
+    write_weight_table(args.output, doc, header)
     bad = sum(1 for m in ms if not m.ok)
     sys.stderr.write(
         f"measure: {len(ms)} units, {len(ms) - bad} executable, {bad} not; T_ref = "
