@@ -511,7 +511,7 @@ class UnitTrials:
             t = min(t + MONITOR_PERIOD, self.t_end)
             _advance(sim, t)
             if failure is not None:
-                continue  # run on: the final state is still of interest, the cause is not
+                return failure  # the first failure decides the trial: no need to run on
             for i, (g, block, riders, t_check) in enumerate(watch):
                 if not t_check <= t <= g.t_open - cfg.squeeze_ramp:
                     continue
@@ -559,12 +559,9 @@ class UnitTrials:
                         break
                 if failure is not None:
                     break
-        final = self._final(ctx, start)
         if failure is not None:
             return failure
-        if final is not None:
-            return final
-        return None, ""
+        return self._final(ctx, start) or (None, "")
 
     def _part(self, block: str) -> str:
         return self.places[block].part
