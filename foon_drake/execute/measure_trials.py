@@ -10,6 +10,7 @@ planned keep 0.01.  docs/trials.md.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import sys
 from dataclasses import dataclass
@@ -31,7 +32,9 @@ from foon_drake.motion.measure_cache import MeasureCache, digest
 SIM_CODE = ("trials.py", "diagram.py", "simulate.py", "outcome.py", "config.py")
 
 
+@functools.cache
 def sim_code_digest() -> str:
+    """SHA-256 of the simulation code, read once: the code this process runs."""
     h = hashlib.sha256()
     here = Path(__file__).resolve().parent
     for name in SIM_CODE:

@@ -142,8 +142,9 @@ class SimResult:
         }
 
 
-class _Run:
-    """Shared state of one run (physics or kinematic)."""
+class SimRun:
+    """Shared state of one run (physics or kinematic): the plant's handles and the
+    measurements of the run (also used by the trials of foon_drake/execute/trials.py)."""
 
     def __init__(self, layout: Workcell, timed: TimedPlanFile, cfg: SimConfig, sd: SimDiagram):
         self.layout, self.timed, self.cfg, self.sd = layout, timed, cfg, sd
@@ -292,7 +293,7 @@ def run_timed(
         meshcat.Delete()
         meshcat.DeleteRecording()
     sd = build_sim_diagram(layout, timed, cfg, meshcat=meshcat, kinematic=kinematic)
-    run = _Run(layout, timed, cfg, sd)
+    run = SimRun(layout, timed, cfg, sd)
     t_end = float(timed.t[-1]) + (0.0 if kinematic else cfg.settle_time)
     grasps = sorted(timed.grasps, key=lambda g: g.t_close)
     checks = sorted(
@@ -369,7 +370,7 @@ def run_timed(
 class _RiderMonitor:
     """Watches the parts riding on grasped blocks during their carries (physics only)."""
 
-    def __init__(self, run: _Run):
+    def __init__(self, run: SimRun):
         self.run = run
         self.watch = []  # (grasp, grasped block, rider block)
         for g, blocks in carried_blocks(run.layout, run.timed).items():
@@ -425,7 +426,7 @@ def _camera(meshcat: Meshcat, cfg: SimConfig) -> None:
     )
 
 
-def _check(run: _Run, ctx, kind: str, obj, t: float, reports, step_checks):
+def _check(run: SimRun, ctx, kind: str, obj, t: float, reports, step_checks):
     """One scheduled check; returns a failure line or None."""
     layout, timed, cfg = run.layout, run.timed, run.cfg
     if kind == "grasp":
@@ -476,7 +477,7 @@ def _check(run: _Run, ctx, kind: str, obj, t: float, reports, step_checks):
     return None
 
 
-def _advance(sim: Simulator, t: float) -> None:
+def advance(sim: Simulator, t: float) -> None:
     """``AdvanceTo`` that reports a solver failure as one line (exit 1), not a traceback."""
     try:
         sim.AdvanceTo(t)
@@ -486,7 +487,7 @@ def _advance(sim: Simulator, t: float) -> None:
         raise FoonError(f"the physics simulation failed at t={now:.3f} s: {first}") from exc
 
 
-def _physics(run: _Run, checks, t_end: float, progress: bool):
+def _physics(run: SimRun, checks, t_end: float, progress: bool):
     sim = Simulator(run.sd.diagram)
     sim.set_target_realtime_rate(0.0)
     sim.Initialize()
@@ -516,10 +517,10 @@ def _physics(run: _Run, checks, t_end: float, progress: bool):
             tc, kind, obj = pending.pop(0)
             tc = min(tc, t_next)
             if tc > sim.get_context().get_time():
-                _advance(sim, tc)
+                advance(sim, tc)
             msg = _check(run, ctx, kind, obj, tc, reports, step_checks)
             failure = failure or msg
-        _advance(sim, t_next)
+        advance(sim, t_next)
         run.log(t_next, ctx, True)
         riders.update(t_next, ctx)
         bar.update(min(t_next, bar.total) - min(t, bar.total))
@@ -529,7 +530,7 @@ def _physics(run: _Run, checks, t_end: float, progress: bool):
     return reports, step_checks, failure
 
 
-def _kinematic(run: _Run, checks, t_end: float, progress: bool, grasps: list[GraspEvent]):
+def _kinematic(run: SimRun, checks, t_end: float, progress: bool, grasps: list[GraspEvent]):
     """Playback: set the robot's positions from the trajectory, move held blocks along."""
     plant, timed = run.plant, run.timed
     root = run.sd.diagram.CreateDefaultContext()

@@ -372,7 +372,7 @@ class UnitTrials:
     ):
         from foon_drake.execute.diagram import build_sim_diagram
         from foon_drake.execute.outcome import check_stock, places_after
-        from foon_drake.execute.simulate import _Run
+        from foon_drake.execute.simulate import SimRun
         from foon_drake.motion.timed_json import parse_timed
 
         timed = parse_timed(dict(timed_doc), f"<{unit}>")
@@ -389,7 +389,7 @@ class UnitTrials:
             sim,
         )
         self.sd = build_sim_diagram(layout, timed, sim, state_offset=True)
-        self.run_state = _Run(layout, timed, sim, self.sd)
+        self.run_state = SimRun(layout, timed, sim, self.sd)
         from foon_drake.workcell.model import ARMS, arm_joint_names
 
         plant = self.sd.plant
@@ -494,7 +494,7 @@ class UnitTrials:
     def _simulate(self, sim, ctx, start: dict) -> tuple[str | None, str]:
         """Advance to the end, watching the grasps and the carried parts; then judge."""
         from foon_drake.execute.outcome import carried_blocks
-        from foon_drake.execute.simulate import MONITOR_PERIOD, _advance
+        from foon_drake.execute.simulate import MONITOR_PERIOD, advance
 
         run, cfg, timed = self.run_state, self.cfg, self.timed
         carried = carried_blocks(self.layout, timed)
@@ -509,7 +509,7 @@ class UnitTrials:
         t = 0.0
         while t < self.t_end - 1e-9:
             t = min(t + MONITOR_PERIOD, self.t_end)
-            _advance(sim, t)
+            advance(sim, t)
             if failure is not None:
                 return failure  # the first failure decides the trial: no need to run on
             for i, (g, block, riders, t_check) in enumerate(watch):
