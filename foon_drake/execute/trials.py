@@ -26,7 +26,7 @@ import hashlib
 import math
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -87,13 +87,12 @@ class Randomisation:
 
     def digest(self) -> str:
         """SHA-256 of the distributions as parsed (not the file's comments, name or seed)."""
-        body = {k: asdict(v) for k, v in asdict_shallow(self).items() if isinstance(v, Dist)}
+        body = {k: asdict(v) for k in DIST_FIELDS for v in [getattr(self, k)]}
         text = repr(sorted((k, sorted(v.items())) for k, v in body.items()))
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-def asdict_shallow(obj: Any) -> dict[str, Any]:
-    return {k: getattr(obj, k) for k in obj.__dataclass_fields__}
+DIST_FIELDS = ("position", "yaw", "friction", "mass", "joint_offset", "gain")
 
 
 def default_randomisation_path() -> Path:
@@ -356,9 +355,11 @@ def run_unit_trials(job: TrialJob) -> TrialOutcome:
 class UnitTrials:
     """The physics scene of one unit's timed plan, built once; :meth:`run` does trial i.
 
-    Per trial a fresh context of the same diagram: block poses, block masses and friction
-    (the SceneGraph context's proximity properties), the arms' PD gains (plant context) and
-    joint offsets (the diagram's desired-state offset) are set in it, nothing is rebuilt.
+    Per trial a fresh context of the same diagram, nothing rebuilt: block poses and masses
+    (plant context), friction (the SceneGraph context's proximity properties) and joint
+    offsets (the diagram's desired-state offset) are set in it; the arms' PD gains are set
+    as the actuators' defaults just before the context is created (pydrake binds no
+    per-context gains).
     """
 
     def __init__(
@@ -374,24 +375,17 @@ class UnitTrials:
         from foon_drake.execute.outcome import check_stock, places_after
         from foon_drake.execute.simulate import SimRun
         from foon_drake.motion.timed_json import parse_timed
+        from foon_drake.workcell.model import ARMS, arm_joint_names
 
         timed = parse_timed(dict(timed_doc), f"<{unit}>")
         if not timed.ok:
             raise InputError(f"the timed plan of {unit} is not executable: {timed.failure}")
         check_stock(layout, timed)
         self.places = places_after(layout, timed)  # validates the grasps (InputError)
-        self.unit, self.layout, self.timed, self.spec, self.seed, self.cfg = (
-            unit,
-            layout,
-            timed,
-            spec,
-            seed,
-            sim,
-        )
+        self.unit, self.layout, self.timed = unit, layout, timed
+        self.spec, self.seed, self.cfg = spec, seed, sim
         self.sd = build_sim_diagram(layout, timed, sim, state_offset=True)
         self.run_state = SimRun(layout, timed, sim, self.sd)
-        from foon_drake.workcell.model import ARMS, arm_joint_names
-
         plant = self.sd.plant
         arm_of = {j: str(arm) for arm in ARMS for j in arm_joint_names(arm)}
         self.nominal_gains = []  # (actuator, arm or "" for a finger, (kp, kd))
@@ -615,13 +609,3 @@ class UnitTrials:
 def _describe_all(bad: list, describe) -> str:
     more = f" (+{len(bad) - 1} more)" if len(bad) > 1 else ""
     return describe(bad[0]) + more
-
-
-@dataclass
-class TrialStats:
-    """Wall time of the trials run (not stored: it depends on the machine)."""
-
-    trials: int = 0
-    wall_seconds: float = 0.0
-    sim_seconds: float = 0.0
-    per_unit: dict[str, float] = field(default_factory=dict)
