@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+from foon_drake.errors import InputError
 from foon_drake.execute.trials import (
     Conditions,
     Dist,
@@ -261,3 +262,26 @@ def test_measure_trials_through_the_cache_reuses_the_plan(tmp_path) -> None:
     assert "1 units simulated" in third and "0 planned" in third, third
     stored = list((cache / "trials").rglob("*.json"))
     assert len(stored) == 2 and all(json.loads(p.read_text())["doc"]["trials"] for p in stored)
+
+
+@pytest.mark.drake
+def test_initial_cells_are_read_and_stand_in_the_grid(unit_doc) -> None:
+    from foon_drake.execute.outcome import initial_blocks, places_after
+    from foon_drake.motion.timed_json import parse_timed
+
+    _label, doc, layout = unit_doc
+    assert "initial_cells" not in doc  # an empty grid is not written: task plans unchanged
+    doc = json.loads(json.dumps(doc))
+    doc["initial_cells"] = {"G1": ["O1", "O2"]}
+    timed = parse_timed(doc, "unit.json")
+    assert timed.initial_cells == {"G1": ("O1", "O2")}
+    names = [b.name for b in initial_blocks(layout, timed)]
+    assert names[-2:] == ["block_G1_L1_O1", "block_G1_L2_O2"] and len(names) == 14
+    places = places_after(layout, timed)
+    assert places["block_G1_L2_O2"].where == "G1 level 2" and not places["block_G1_L2_O2"].moved
+    doc["initial_cells"] = {"G1": "O1"}
+    with pytest.raises(InputError, match="initial_cells"):
+        parse_timed(doc, "unit.json")
+    doc["initial_cells"] = {"G12": ["O1"]}
+    with pytest.raises(InputError, match=r"initial_cells\.G12"):
+        initial_blocks(layout, parse_timed(doc, "unit.json"))
