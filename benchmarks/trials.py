@@ -87,10 +87,10 @@ def run(trials: int, seed: int, cache: Path, work: Path) -> str:
     lines = [
         HEADING,
         "",
-        f"`python benchmarks/trials.py --trials {trials} --seed {seed} --write` (the universal "
-        "FOON of plans/demos/*.yaml, 23 units; `foon-drake measure U.json -o W.yaml --trials "
-        f"{trials} --seed {seed}` with plans/trials.yaml: {_spec_line(spec)}; 1 process, 2 "
-        "cores shared with two other jobs). W_SR = (k + 1) / (N + 2) of k successes in N "
+        f"`python {' '.join(sys.argv)}` (the universal FOON of plans/demos/*.yaml, 23 units; "
+        f"`foon-drake measure U.json -o W.yaml --trials {trials} --seed {seed}` with "
+        f"plans/trials.yaml: {_spec_line(spec)}; 1 process, 2 cores shared with other "
+        "jobs). W_SR = (k + 1) / (N + 2) of k successes in N "
         "trials, Wilson 95 % interval of the success probability; the paper's W_SR are its "
         "guesses by step kind (plans/weights/paper.yaml). docs/trials.md.",
         "",
