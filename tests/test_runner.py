@@ -219,3 +219,40 @@ def test_ctrl_c_of_measure_exits_130_and_writes_nothing(ray_instance, tmp_path, 
     assert code == 130, err[-2000:]
     assert "Traceback" not in err and err.strip().splitlines()[-1] == "foon-drake: interrupted"
     assert not out.exists()
+
+
+@pytest.mark.drake
+def test_measure_trials_on_ray_gives_the_serial_trials(ray_instance, tmp_path) -> None:
+    """`measure --trials` runs a unit's planning and its physics trials as one work item of
+    the runner: on Ray (2 actors, one per unit) every trial's outcome is the serial run's -
+    each trial's conditions depend on (seed, unit, index) only.  Pose errors of up to 8 mm
+    make some trials fail, so the comparison is not of all-successes."""
+    from foon_drake.execute.config import load_config as load_sim_config
+    from foon_drake.execute.measure_trials import measure_with_trials
+    from foon_drake.execute.trials import load_randomisation
+    from foon_drake.foon.io import load_and_merge
+    from foon_drake.motion.measure_cache import MeasureCache
+    from foon_drake.workcell.layout import load_layout
+    from tests.execute.test_trials import _spec_yaml
+
+    demo, spec_path = tmp_path / "a.yaml", tmp_path / "r.yaml"
+    demo.write_text(DEMO_A)
+    spec_path.write_text(_spec_yaml(position_mm=8.0))
+    foon, layout = load_and_merge([demo], report=None), load_layout()
+    spec, sim = load_randomisation(spec_path), load_sim_config()
+    kwargs = {"spec": spec, "trials": 3, "seed": 4, "sim": sim}
+    serial = measure_with_trials(foon, layout, cache=None, **kwargs)
+    cache = MeasureCache(tmp_path / "cache")
+    on_ray = measure_with_trials(foon, layout, cache=cache, backend=RayCluster(actors=2), **kwargs)
+
+    def outcomes(results):
+        return [
+            [(t.index, t.success, t.cause, t.detail) for t in r.outcome.trials] for r in results
+        ]
+
+    assert all(r.outcome is not None for r in serial)
+    assert outcomes(on_ray) == outcomes(serial)
+    assert [r.measurement.duration for r in on_ray] == [r.measurement.duration for r in serial]
+    assert (cache.hits, cache.misses) == (0, 2)  # plans stored by the driver as they came
+    assert len(list((cache.directory / "trials").rglob("*.json"))) == 2
+    print("trial outcomes:", outcomes(serial))

@@ -30,7 +30,7 @@ import math
 import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from foon_drake.foon.graph import Foon
 from foon_drake.foon.model import Action, AssemblyState, FunctionalUnit
@@ -41,6 +41,9 @@ from foon_drake.motion.measure_cache import CachedResult, MeasureCache, context_
 from foon_drake.motion.steps import MotionStep
 from foon_drake.runner import Backend, JobFactory, LocalPool, Serial, run_items
 from foon_drake.workcell.layout import Workcell
+
+if TYPE_CHECKING:
+    from foon_drake.motion.planner import TimedPlan
 
 UNEXECUTABLE_SR = 0.01
 MIN_EFFICIENCY = 0.01
@@ -151,7 +154,7 @@ class UnitPlanning:
         scenes = SceneCache(self.layout)
         scenes.get([])  # the empty scene now (imports, parsing), not in the first unit
         return functools.partial(
-            plan_unit,
+            _plan_unit_entry,
             layout=self.layout,
             config=self.config,
             taught=list(self.taught),
@@ -174,14 +177,17 @@ def _measurement(unit: FunctionalUnit, r: CachedResult, *, cached: bool) -> Unit
 
 def plan_unit(
     unit: FunctionalUnit,
-    *,
     layout: Workcell,
+    *,
     config: MotionConfig,
     taught: list,
     scenes: Any = None,
     workers: int = 1,
-) -> CachedResult:
-    """``unit`` planned alone (its one-step plan, :func:`unit_step`) as a cache entry."""
+) -> tuple[CachedResult, TimedPlan | None]:
+    """Plan ``unit`` alone as a one-step plan from the grid its inputs describe (those stacks
+    in ``initial_cells``, the unit's outputs as the plan's ``goal``): the result as a cache
+    entry, and the timed plan (None when the unit cannot even start in this workcell; what
+    ``measure --trials`` simulates)."""
     from foon_drake.errors import InputError
     from foon_drake.motion.planner import plan_motions
 
@@ -191,6 +197,7 @@ def plan_unit(
             unit.label,
             [step],
             layout,
+            goal=step.after,
             workers=workers,
             progress=False,
             config=config,
@@ -199,15 +206,20 @@ def plan_unit(
             scenes=scenes,
         )
     except InputError as exc:  # the unit cannot even start in this workcell
-        return CachedResult(False, None, f"not executable here: {exc}", 0.0)
+        return CachedResult(False, None, f"not executable here: {exc}", 0.0), None
     s = timed.steps[0]
-    return CachedResult(
+    result = CachedResult(
         s.ok,
         s.duration if s.ok else None,
         s.reason,
         s.planning_seconds,
         s.chosen.name if s.chosen is not None else None,
     )
+    return result, timed
+
+
+def _plan_unit_entry(unit: FunctionalUnit, **kwargs: Any) -> CachedResult:
+    return plan_unit(unit, **kwargs)[0]
 
 
 REFERENCE_EFFICIENCY = 0.95  # W_e of the fastest pick-and-place under the exp mapping

@@ -1,0 +1,281 @@
+"""``foon-drake measure --trials N``: measured weights whose W_SR comes from physics trials.
+
+Per unit (foon_drake/execute/trials.py does the physics): its planning result comes from
+the measurement cache or is planned (:func:`foon_drake.motion.measure.plan_unit`); an
+executable unit's trials come from the cache under :func:`trial_key` or are run on its
+one-step TIMED plan (stored in the cache beside the unit's entry, so a new randomisation
+re-runs only the trials, not the planning).  Planning and trials of a unit are one work item
+of :func:`foon_drake.runner.run_items`: in this process, a local pool or on Ray, like the
+planning of ``measure`` (docs/motion.md, "Measuring on many cores or a cluster").
+W_SR = (k + 1) / (N + 2); units that cannot be planned keep 0.01.  docs/trials.md.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import hashlib
+import sys
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from foon_drake.execute.trials import (
+    TRIALS_FORMAT,
+    Randomisation,
+    TrialJob,
+    TrialOutcome,
+    run_unit_trials,
+)
+from foon_drake.foon.model import FunctionalUnit
+from foon_drake.interrupts import raise_if_interrupted
+from foon_drake.motion.measure import UnitMeasurement, plan_unit, unit_keys
+from foon_drake.motion.measure_cache import CachedResult, MeasureCache, digest
+from foon_drake.runner import Backend, LocalPool, Serial, run_items
+
+# The code that decides a trial (its digest is part of every trial key).
+SIM_CODE = ("trials.py", "diagram.py", "simulate.py", "outcome.py", "config.py")
+
+
+@functools.cache
+def sim_code_digest() -> str:
+    """SHA-256 of the simulation code, read once: the code this process runs."""
+    h = hashlib.sha256()
+    here = Path(__file__).resolve().parent
+    for name in SIM_CODE:
+        h.update(name.encode() + b"\0" + (here / name).read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def trial_key(plan_key: str, spec: Randomisation, trials: int, seed: int, sim: Any) -> str:
+    """The key of a unit's trials: its planning key (layout, settings, motion code, ...),
+    the randomisation's digest, N, the seed, the simulation settings and code."""
+    return digest(
+        {
+            "format": TRIALS_FORMAT,
+            "plan": plan_key,
+            "randomisation": spec.digest(),
+            "trials": trials,
+            "seed": seed,
+            "sim": sim,
+            "code": sim_code_digest(),
+        }
+    )
+
+
+@dataclass
+class UnitTrialsResult:
+    measurement: UnitMeasurement
+    outcome: TrialOutcome | None  # None: the unit cannot be planned (W_SR 0.01)
+    cached: bool = False  # the trials came from the cache
+
+
+@dataclass(frozen=True)
+class TrialItem:
+    """One unit's work in a worker: plan it (``timed_doc`` None: its plan is not stored) and,
+    when it can be executed, run its trials."""
+
+    unit: FunctionalUnit
+    timed_doc: Mapping[str, Any] | None
+
+
+@dataclass(frozen=True)
+class PlannedAndTried:
+    result: CachedResult | None  # None: the stored plan was used
+    timed_doc: dict | None  # the unit's one-step TIMED.json, when planned here and valid
+    outcome: TrialOutcome | None  # None: not executable, no trials
+
+
+@dataclass(frozen=True)
+class UnitTrialsJob:
+    """The job of a worker of ``measure --trials`` (picklable, for
+    :func:`foon_drake.runner.run_items`): it builds the planning scenes once (like
+    :class:`~foon_drake.motion.measure.UnitPlanning`); per unit it plans if needed, then runs
+    the trials on the unit's own physics diagram (:func:`run_unit_trials`)."""
+
+    layout: Any
+    config: Any
+    taught: tuple
+    spec: Randomisation
+    trials: int
+    seed: int
+    sim: Any
+
+    def __call__(self) -> Callable[[TrialItem], PlannedAndTried]:
+        from foon_drake.motion.situation import SceneCache
+
+        scenes = SceneCache(self.layout)
+        scenes.get([])
+        return functools.partial(_plan_and_try, self, scenes)
+
+
+def _plan_and_try(job: UnitTrialsJob, scenes: Any, item: TrialItem) -> PlannedAndTried:
+    from foon_drake.motion.timed_json import timed_document
+
+    result, doc = None, item.timed_doc
+    if doc is None:
+        result, timed = plan_unit(
+            item.unit, job.layout, config=job.config, taught=list(job.taught), scenes=scenes
+        )
+        if not result.ok or timed is None:
+            return PlannedAndTried(result, None, None)
+        doc = timed_document(timed)
+    trial = TrialJob(item.unit.label, doc, job.layout, job.spec, job.trials, job.seed, job.sim)
+    outcome = run_unit_trials(trial)
+    return PlannedAndTried(result, doc if result is not None else None, outcome)
+
+
+def measure_with_trials(
+    foon,
+    layout,
+    *,
+    spec: Randomisation,
+    trials: int,
+    seed: int,
+    sim,
+    cache: MeasureCache | None,
+    config=None,
+    taught=None,
+    workers: int = 1,
+    backend: Backend | None = None,
+    progress: bool = False,
+) -> list[UnitTrialsResult]:
+    """Measure every unit of ``foon`` and run ``trials`` physics trials of each executable
+    one.  From the cache: a unit's plan (and its TIMED.json) and its trials under
+    :func:`trial_key`; the rest is the work items of :func:`foon_drake.runner.run_items` on
+    ``backend`` (default: this process for ``workers`` 1, else a local pool), one
+    :class:`TrialItem` per unit, every result stored the moment it arrives."""
+    from tqdm import tqdm
+
+    from foon_drake.motion.config import load_config
+    from foon_drake.motion.taught import load_taught
+
+    config = config or load_config()
+    taught = load_taught() if taught is None else taught
+    if backend is None:
+        backend = Serial() if workers <= 1 else LocalPool(workers)
+    keys = unit_keys(foon, layout, config, taught)
+    units = sorted(foon.units)
+    plans: dict[FunctionalUnit, CachedResult] = {}
+    outcomes: dict[FunctionalUnit, TrialOutcome | None] = {}
+    from_cache: set[FunctionalUnit] = set()  # plans taken from the cache
+    tried_before: set[FunctionalUnit] = set()  # trials taken from the cache
+    todo: list[TrialItem] = []
+    for unit in units:
+        key = keys[unit]
+        plan = cache.get(key) if cache is not None else None
+        if plan is not None and not plan.ok:  # nothing to try
+            plans[unit], outcomes[unit] = plan, None
+            from_cache.add(unit)
+            continue
+        stored = None
+        if plan is not None and cache is not None:
+            stored = TrialOutcome.from_json(
+                cache.get_doc("trials", trial_key(key, spec, trials, seed, sim))
+            )
+            if stored is not None and (stored.unit != unit.label or len(stored.trials) != trials):
+                stored = None
+        if stored is not None:
+            plans[unit], outcomes[unit] = plan, stored
+            from_cache.add(unit)
+            tried_before.add(unit)
+            continue
+        doc = cache.get_timed(key) if plan is not None and cache is not None else None
+        if plan is not None and doc is None:
+            cache.hits -= 1  # planned again below, for its trajectory
+            plan = None
+        if plan is not None:
+            plans[unit] = plan
+            from_cache.add(unit)
+        todo.append(TrialItem(unit, doc))
+    raise_if_interrupted()
+    job = UnitTrialsJob(layout, config, tuple(taught), spec, trials, seed, sim)
+    bar = tqdm(total=len(todo), unit="unit", file=sys.stderr, disable=not progress, desc="trials")
+    try:
+        with contextlib.closing(run_items(job, todo, backend)) as finished:
+            for i, done in finished:
+                unit = todo[i].unit
+                key = keys[unit]
+                if done.result is not None:
+                    plans[unit] = done.result
+                    if cache is not None:  # the plan first: an entry always has its plan
+                        if done.timed_doc is not None:
+                            cache.put_timed(key, done.timed_doc)
+                        cache.put(key, unit.label, done.result)
+                outcomes[unit] = done.outcome
+                if cache is not None and done.outcome is not None:
+                    tkey = trial_key(key, spec, trials, seed, sim)
+                    cache.put_doc("trials", tkey, done.outcome.to_json())
+                bar.update(1)
+    finally:
+        bar.close()
+    return [
+        UnitTrialsResult(
+            UnitMeasurement(
+                unit,
+                plans[unit].ok,
+                plans[unit].duration if plans[unit].ok else None,
+                plans[unit].reason,
+                plans[unit].planning_seconds,
+                plans[unit].chosen,
+                unit in from_cache,
+            ),
+            outcomes[unit],
+            cached=unit in tried_before,
+        )
+        for unit in units
+    ]
+
+
+def trials_table(
+    base: dict, results: list[UnitTrialsResult], mapping: str, spec: Randomisation, seed: int
+) -> tuple[dict[str, Any], float | None]:
+    """The weight table (motion/measure.py's, W_e from the durations) with W_SR from the
+    trials and a ``trials`` record per unit (read back by foon/weights.py)."""
+    from foon_drake.motion.measure import (
+        UNEXECUTABLE_SR,
+        weight_table_yaml,
+        weights_from_measurements,
+    )
+
+    ms = [r.measurement for r in results]
+    t_ref, weights = weights_from_measurements(ms, mapping)
+    for r in results:
+        if r.outcome is not None:
+            _sr, eff = weights[r.measurement.unit.label]
+            weights[r.measurement.unit.label] = (round(r.outcome.estimate.value, 4), eff)
+    doc = weight_table_yaml(base, ms, t_ref, weights, mapping)
+    by_label = {r.measurement.unit.label: r for r in results}
+    for entry in doc["units"]:
+        r = by_label[entry["unit"]]
+        if r.outcome is None:
+            continue
+        e = r.outcome.estimate
+        causes = r.outcome.causes()
+        entry["note"] += (
+            f"; {e.successes}/{e.trials} trials succeeded, 95 % [{e.low:.3f}, {e.high:.3f}]"
+            + (
+                ""
+                if not causes
+                else "; failed: " + ", ".join(f"{c} {k}" for c, k in causes.items())
+            )
+        )
+        first = r.outcome.first_failure()
+        entry["trials"] = {
+            "n": e.trials,
+            "successes": e.successes,
+            "estimator": e.estimator,
+            "interval": e.interval,
+            "low": round(e.low, 4),
+            "high": round(e.high, 4),
+            "failures": causes,
+            "first_failure": None if first is None else f"trial {first.index}: {first.detail}",
+            "seed": seed,
+            "randomisation": spec.digest()[:16],
+        }
+    doc["description"] = (
+        f"{doc['description']}; W_SR from physics trials: (k + 1) / (N + 2) of k successes "
+        f"in N trials, Wilson 95 % interval (units that cannot be planned: {UNEXECUTABLE_SR})"
+    )
+    return doc, t_ref
