@@ -242,17 +242,12 @@ class _Reader:
 _UNITS_START = ',\n "units": [\n'
 _UNITS_END = "\n]}\n"
 _STRINGS = r'(?:"[^"\\]+"(?:, "[^"\\]+")*)?'  # a list's items: strings without escapes
-_UNIT_LINE = re.compile(
-    r'\{"motion": \{"action": "(?P<action>[a-z_]+)", '
-    rf'"parts": \[(?P<parts>{_STRINGS})\], "from": "(?P<source>\w+)", "to": "(?P<target>\w+)", '
-    rf'"onto": \[(?P<onto>{_STRINGS})\], "kind": "[^"\\]*"\}}, '
-    rf'"inputs": \[(?P<inputs>{_STRINGS})\], "outputs": \[(?P<outputs>{_STRINGS})\], '
-    r'"observations": (?P<observations>\[[^\n]*\])\}(?P<comma>,?)$',
-    re.MULTILINE,
+_UNIT_HEAD = re.compile(  # a unit's line up to its observations
+    r'\{"motion": \{"action": "([a-z_]+)", '
+    rf'"parts": \[({_STRINGS})\], "from": "(\w+)", "to": "(\w+)", '
+    rf'"onto": \[({_STRINGS})\], "kind": "[^"\\]*"\}}, '
+    rf'"inputs": \[({_STRINGS})\], "outputs": \[({_STRINGS})\], "observations": \['
 )
-
-
-_FIELDS = ("action", "parts", "source", "target", "onto", "inputs", "outputs", "comma")
 
 
 def _strings(items: str) -> list[str]:
@@ -272,15 +267,15 @@ def _observations_at(reader: _Reader, text: str, span: tuple[int, int], index: i
 
 
 def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | None:
-    """The units of a version-2 file exactly as :func:`dumps` writes it, read with one
-    regular expression per line and the observations left as text; None for anything else
+    """The units of a version-2 file exactly as :func:`dumps` writes it, each line's head
+    read with one regular expression and its observations left as text; None for anything else
     (another layout, a unit listed twice, any value the general path would question), which
     the general path then reads and, where something is wrong, reports.
 
     Why: at 100,000 units most of a load was building the JSON tree of 765,000 observations
     that retrieval never looks at, and per-unit dictionary work (docs/benchmarks.md, "The task
     level at 100,000 units").  The header is still parsed strictly; the observations' JSON is
-    checked when first used, with their content (:func:`_observations_text`).
+    checked when first used, with their content (:func:`_observations_at`).
     """
     start, end = text.find(_UNITS_START), len(text) - len(_UNITS_END)
     if start < 0 or not text.endswith(_UNITS_END) or end <= start + len(_UNITS_START):
@@ -294,15 +289,23 @@ def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | No
     states: dict[str, frozenset[ObjectState]] = {}  # a list's text -> its object states
     stored: dict[FunctionalUnit, Stored] = {}
     node = reader.nodes.get  # interned object states (reader.node parses a new one)
-    at = start + len(_UNITS_START)  # where the next line must start
+    at = start + len(_UNITS_START)  # where the next line starts
+    match_head, newline, index = _UNIT_HEAD.match, text.find, 0
     try:
-        for index, m in enumerate(_UNIT_LINE.finditer(text, at, end), start=1):
-            if m.start() != at or index > MAX_FOON_UNITS:
-                return None  # something between two lines that is not a unit
-            at = m.end() + 1
-            action, moved, source, target, onto, inputs, outputs, comma = m.group(*_FIELDS)
-            if (at > end) != (not comma) or source not in _LOCATIONS or target not in _LOCATIONS:
-                return None  # a comma after every line but the last
+        while at <= end:
+            index += 1
+            m = match_head(text, at)
+            stop = newline("\n", at)
+            if m is None or index > MAX_FOON_UNITS or m.end() > stop:
+                return None
+            # the observations run to the line's end: "]}," (the last line "]}")
+            last = stop == end
+            close = stop - (2 if last else 3)
+            if text[close:stop] != ("]}" if last else "]},"):
+                return None
+            action, moved, source, target, onto, inputs, outputs = m.groups()
+            if source not in _LOCATIONS or target not in _LOCATIONS:
+                return None
             for items in (moved, onto):
                 if items not in parts:
                     parts[items] = reader.parts(_strings(items), "")
@@ -318,10 +321,11 @@ def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | No
             )
             if unit in stored or not is_consistent(unit):
                 return None
-            stored[unit] = partial(_observations_at, reader, text, m.span("observations"), index)
+            stored[unit] = partial(_observations_at, reader, text, (m.end() - 1, close + 1), index)
+            at = stop + 1
     except (KeyError, ValueError, TypeError, AttributeError, InputError):
         return None
-    return stored if at == end + 1 else None
+    return stored
 
 
 def loads(text: str, source: str = "<string>") -> Foon:
