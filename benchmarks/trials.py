@@ -61,7 +61,7 @@ def run(trials: int, seed: int, cache: Path, work: Path) -> str:
     foon = load_and_merge([str(foon_path)])
     units = {u.label: u for u in foon.units}
     spec = load_randomisation()
-    stats = _trial_seconds(cache, set(units), trials, seed, spec.digest())
+    stats = _trial_seconds(cache, foon, trials, seed, spec)
     rows = []
     fragile = []
     for e in doc["units"]:
@@ -127,24 +127,28 @@ def _spec_line(spec) -> str:
     )
 
 
-def _trial_seconds(cache: Path, units: set, trials: int, seed: int, spec: str) -> dict:
-    """Wall and simulated seconds of the stored trials of these units, N, seed and
-    randomisation (each trial records both, measured when it ran)."""
-    import json
+def _trial_seconds(cache: Path, foon, trials: int, seed: int, spec) -> dict:
+    """Wall and simulated seconds of the stored trials of this run's units (found under
+    their trial keys; each trial records both, measured when it ran)."""
+    from foon_drake.execute.config import load_config as sim_config
+    from foon_drake.execute.measure_trials import trial_key
+    from foon_drake.motion.config import load_config
+    from foon_drake.motion.measure import unit_keys
+    from foon_drake.motion.measure_cache import MeasureCache
+    from foon_drake.motion.taught import load_taught
+    from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
 
-    wall = sim = 0.0
+    store, sim = MeasureCache(cache), sim_config()
+    keys = unit_keys(foon, load_layout(DEFAULT_LAYOUT), load_config(), load_taught())
+    wall = simulated = 0.0
     n = 0
-    for path in (cache / "trials").rglob("*.json"):
-        body = json.loads(path.read_text(encoding="utf-8"))["doc"]
-        if (body["unit"], len(body["trials"]), body["seed"], body["randomisation"]) not in {
-            (u, trials, seed, spec) for u in units
-        }:
-            continue
-        for t in body["trials"]:
+    for key in keys.values():
+        body = store.get_doc("trials", trial_key(key, spec, trials, seed, sim))
+        for t in (body or {}).get("trials", []):
             wall += t["wall_seconds"]
-            sim += t["sim_seconds"]
+            simulated += t["sim_seconds"]
             n += 1
-    return {"wall": wall, "sim": sim, "n": n}
+    return {"wall": wall, "sim": simulated, "n": n}
 
 
 def main() -> int:
