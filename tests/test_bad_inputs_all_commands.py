@@ -392,6 +392,20 @@ CASES = [
         {"u.json": json.dumps({"format": "foon-drake", "version": 1, "units": [{"motion": []}]})},
         "unit 1",
     ),
+    Case(
+        "track a folder that is not a camera recording",
+        4,
+        ["track", o("cam"), "-o", o("r.csv")],
+        {"cam/notes.txt": "x"},
+        "not a camera recording",
+    ),
+    Case(
+        "track without its calibration",
+        4,
+        ["track", o("cam"), "-o", o("r.csv")],
+        {"cam/frames.csv": "t,frame\n", "cam/color": FOLDER},
+        "missing camera calibration",
+    ),
     # 5. physics input
     Case(
         "simulate joint at 10 rad",
