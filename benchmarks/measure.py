@@ -138,9 +138,9 @@ def run() -> str:
         SECTION,
         "",
         f"Command: `python benchmarks/measure.py --write` ({cpu}, {os.cpu_count()} cores, "
-        f"{time.strftime('%Y-%m-%d')}; the "
-        "machine shared with two other jobs planning and simulating, so every figure is "
-        "noisy, ratios within this one run less so). The paper's universal FOON (the 6 "
+        f"{time.strftime('%Y-%m-%d')}; a shared machine: the load average at the end of each "
+        "configuration is in the table, and ratios within one run are what to compare). "
+        "The paper's universal FOON (the 6 "
         f"demonstrations of plans/demos, {n} units), `foon_drake.motion.measure.measure_units`, "
         "each configuration from nothing (no cache, new processes), one after another. The "
         "tables of all configurations are byte for byte the serial one (checked by the script).",
@@ -179,9 +179,8 @@ def run() -> str:
         "scene per actor: seconds) and the last units' tail. The driver's share per unit (a "
         f"few ms: the no-op figure, one cache entry written) allows about "
         f"{1000 / max(noop_ray, 0.01):.0f} units a second, far above what 100 machines "
-        "return. These extrapolate this loaded machine's per-unit cost; a quiet or faster core "
-        "plans a unit faster (docs/motion.md: the same 23 units in 91 s and in 222 s on two "
-        "other days).",
+        "return. These extrapolate this machine's serial per-unit cost (the planner of "
+        "this release: exhaustive candidate search and continuous motion, docs/motion.md).",
         "",
     ]
     return "\n".join(lines)
