@@ -22,15 +22,9 @@ import pytest
 import yaml
 
 from foon_drake.runner import LocalPool, RayCluster, Serial, WorkerLost, run_items
+from tests.motion.test_measure_cache import DEMO_A  # the two-unit demonstration
 
 REPO = Path(__file__).resolve().parents[1]
-
-DEMO_A = """task: stacking
-goal: {G5: [O1, O2]}
-steps:
-  - {action: pick_place, part: O1, to: G5}
-  - {action: pick_place, part: O2, to: G5}
-"""
 
 
 @dataclass(frozen=True)
