@@ -34,3 +34,4 @@ continuous:                     # the arm stops only where the gripper opens or 
   corridor_tolerance: 0.002     # m, the largest horizontal distance from that line there
   blend_radius: 0.3             # rad (joint space), the largest corner blend on a free segment
   control_spacing: 0.02         # rad (joint space) between the fused B-spline's control points
+  link_steps: true              # two-arm schedule: from one step's release straight to the next grasp (motion/links.py)

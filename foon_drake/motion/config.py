@@ -69,6 +69,7 @@ class ContinuousConfig:
     corridor_tolerance: float = 0.002  # vertical line within this horizontal distance (m)
     blend_radius: float = 0.3  # rad (joint space), the largest corner blend on a free piece
     control_spacing: float = 0.02  # rad (joint space) between the fused B-spline's control points
+    link_steps: bool = False  # two-arm schedule: an arm goes from step to step without home
 
 
 @dataclass(frozen=True)

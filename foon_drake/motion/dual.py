@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -30,7 +30,7 @@ from foon_drake.motion.evaluate import CandidateResult
 from foon_drake.motion.limits import arm_motion_limits
 from foon_drake.motion.ops import OpKind
 from foon_drake.motion.primitives import Candidate
-from foon_drake.motion.schedule import CellBound, Option, OptionBound
+from foon_drake.motion.schedule import CellBound, Option, OptionBound, base_id, option_id
 from foon_drake.motion.situation import WorldState
 from foon_drake.motion.steps import MotionStep
 from foon_drake.workcell.layout import MAX_LEVEL, Workcell
@@ -128,11 +128,14 @@ def option_from(
     tcp_position,
     arm_indices: Mapping[Arm, np.ndarray],
     hold_times: Sequence[tuple[Arm, float, float, tuple[str, ...]]],
+    windows_from: float = 0.0,
 ) -> PlannedOption:
     """The schedule's view of a planned candidate: duration, arms, slot, cell windows.
 
     ``tcp_position(arm, q)`` is forward kinematics; ``hold_times`` are the candidate's
-    grasps (arm, closed from, open at, parts) in option time.
+    grasps (arm, closed from, open at, parts) in option time; the windows count only the
+    time from ``windows_from`` on (a linked option: the start of its link, still in the
+    previous step's column, belongs to that step's window).
     """
     assert res.duration is not None
     t, q = sample_result(res, TRACK_RATE_HZ)
@@ -147,7 +150,8 @@ def option_from(
         inside = [
             tau
             for k, tau in enumerate(t)
-            if any(_in_column(layout, cell, tcp[arm][k], top) for arm in cand.arms)
+            if tau >= windows_from
+            and any(_in_column(layout, cell, tcp[arm][k], top) for arm in cand.arms)
         ]
         pad = 1.0 / TRACK_RATE_HZ
         windows[cell] = (
@@ -193,25 +197,18 @@ def option_bound(cand: Candidate, layout: Workcell, tcp_position, cells) -> Opti
     fingers = finger_limits()
     tcp = tcp_limits()
     rests: list[tuple[int, float, float]] = []  # (op index, bound until the op, its time)
+    runs: list[float] = []
     total = 0.0
     run_arm, run_q0, q = None, cand.q_start, cand.q_start
 
     def run_bound(arm: Arm, q0: np.ndarray, q1: np.ndarray) -> float:
-        """Rest to rest: each joint's bang-bang time, and the TCP's over the straight line."""
-        lim = arm_motion_limits(arm)
-        joints = segment_lower_bound(
-            q0[lim.indices], q1[lim.indices], lim.velocity, lim.acceleration
-        )
-        d = float(np.linalg.norm(tcp_position(arm, q1) - tcp_position(arm, q0)))
-        line = rest_to_rest_time(
-            np.array([d]), np.array([tcp.max_speed]), np.array([tcp.max_acceleration])
-        )
-        return max(joints, float(line[0]))
+        return rest_run_bound(arm, q0, q1, tcp_position)
 
     for i, op in enumerate(cand.ops):
         if op.kind is OpKind.GRIP or op.arm is not run_arm:
             if run_arm is not None:  # a run of one arm's moves ends at rest
-                total += run_bound(run_arm, run_q0, q)
+                runs.append(run_bound(run_arm, run_q0, q))
+                total += runs[-1]
             run_arm, run_q0 = (None, q) if op.kind is OpKind.GRIP else (op.arm, q)
         if op.kind is OpKind.GRIP:
             d = grip_duration(
@@ -222,7 +219,8 @@ def option_bound(cand: Candidate, layout: Workcell, tcp_position, cells) -> Opti
         else:
             q = op.q_end
     if run_arm is not None:
-        total += run_bound(run_arm, run_q0, q)
+        runs.append(run_bound(run_arm, run_q0, q))
+        total += runs[-1]
     v, a = tcp.max_speed, tcp.max_acceleration
     top = _column_top(layout)
     out = {}
@@ -249,7 +247,63 @@ def option_bound(cand: Candidate, layout: Workcell, tcp_position, cells) -> Opti
             head = max(head, t + d + _from_rest(_column_distance(layout, cell, grasp), v, a))
         tail = _from_rest(_column_distance(layout, cell, end), v, a)
         out[cell] = CellBound(head, inside, tail)
+    if len(cand.arms) == 1 and len(runs) >= 2:  # home -> first grip ... last grip -> home
+        return OptionBound(total, out, head=runs[0], tail=runs[-1], entry=runs[0])
     return OptionBound(total, out)
+
+
+def rest_run_bound(arm: Arm, q0: np.ndarray, q1: np.ndarray, tcp_position) -> float:
+    """Least time for ``arm`` from rest at ``q0`` to rest at ``q1`` on any path: each joint's
+    bang-bang time, and the TCP's over the straight line at ABB's Cartesian limits."""
+    tcp = tcp_limits()
+    lim = arm_motion_limits(arm)
+    joints = segment_lower_bound(q0[lim.indices], q1[lim.indices], lim.velocity, lim.acceleration)
+    d = float(np.linalg.norm(tcp_position(arm, q1) - tcp_position(arm, q0)))
+    line = rest_to_rest_time(
+        np.array([d]), np.array([tcp.max_speed]), np.array([tcp.max_acceleration])
+    )
+    return max(joints, float(line[0]))
+
+
+def grip_configurations(cand: Candidate) -> tuple[np.ndarray, np.ndarray] | None:
+    """Where a one-arm candidate's gripper first closes and last opens (None otherwise)."""
+    grips = [op for op in cand.ops if op.kind is OpKind.GRIP]
+    if len(cand.arms) != 1 or not grips:
+        return None
+    return grips[0].q_end, grips[-1].q_end
+
+
+def with_entries(
+    options: Sequence[Sequence[PlannedOption]], tcp_position
+) -> list[list[PlannedOption]]:
+    """The options with each one-arm option's ``bound.entry`` set: the least bound from home
+    or from any other step's last gripper opening on the same arm to its first gripper event
+    (the lower bound then holds for linked steps, schedule.makespan_lower_bound)."""
+    ends = []  # (step, arm, configuration of the last opening)
+    for opts in options:
+        for p in opts:
+            g = grip_configurations(p.candidate)
+            if g is not None:
+                ends.append((p.option.step, p.candidate.arms[0], g[1]))
+    out = []
+    for opts in options:
+        mine = []
+        for p in opts:
+            b, g = p.option.bound, grip_configurations(p.candidate)
+            if b is None or b.entry is None or g is None:
+                mine.append(p)
+                continue
+            arm = p.candidate.arms[0]
+            from_steps: dict[int, float] = {}
+            for step, a, q_open in ends:
+                if a is arm and step != p.option.step:
+                    t = rest_run_bound(arm, q_open, g[0], tcp_position)
+                    from_steps[step] = min(from_steps.get(step, math.inf), t)
+            entry = min([b.head, *from_steps.values()])
+            bound = replace(b, entry=entry, from_steps=from_steps)
+            mine.append(replace(p, option=replace(p.option, bound=bound)))
+        out.append(mine)
+    return out
 
 
 def _in_column(layout: Workcell, cell: str, p: np.ndarray, top: float) -> bool:
@@ -283,3 +337,55 @@ def sample_result(res: CandidateResult, rate_hz: float) -> tuple[np.ndarray, np.
         q[t > t0 + seg.duration + 1e-12] = last
         t0 += seg.duration
     return t, q
+
+
+def linked_option(
+    step: MotionStep,
+    prev: PlannedOption,
+    nxt: PlannedOption,
+    link,
+    layout: Workcell,
+    tcp_position,
+    arm_indices: Mapping[Arm, np.ndarray],
+    holds_of,
+) -> PlannedOption:
+    """``nxt`` continuing ``prev`` on the same arm through ``link`` (motion/links.py), as an
+    option of the schedule: it starts where ``prev``'s gripper opened, ``lead`` s before
+    ``prev``'s end.  Where the link leaves ``prev``'s cell columns later than ``prev``'s own
+    way home did, ``extends`` says when (the schedule then holds ``prev``'s window open).
+    ``holds_of(result)``: the grasps of ``nxt``'s candidate in a result (option_from)."""
+    from foon_drake.motion.links import linked_result, without_way_home
+
+    arm = prev.candidate.arms[0]
+    _, lead = without_way_home(prev.candidate, prev.result)
+    opened = prev.option.duration - lead  # prev time of its last gripper opening
+    ts = np.append(np.arange(0.0, link.duration, 1.0 / TRACK_RATE_HZ), link.duration)
+    qs = link.positions(ts)
+    top = _column_top(layout)
+    out_at = 0.0  # link time from which the TCP is outside prev's columns
+    extends: dict[str, float] = {}  # prev's cells the link leaves later than prev's way home
+    tcp = [tcp_position(arm, q) for q in qs]
+    for cell, (_, leave) in prev.option.windows.items():
+        inside = [_in_column(layout, cell, p, top) for p in tcp]
+        k = next((i for i, flag in enumerate(inside) if not flag), len(inside))
+        if k == 0:
+            continue  # the link starts outside this column
+        # the first visit (from the start while the TCP stays in the column) is prev's
+        last_inside = ts[k - 1] + 1.0 / TRACK_RATE_HZ
+        if opened + last_inside > leave + 1e-9:
+            extends[cell] = opened + last_inside
+        out_at = max(out_at, last_inside)
+    res = linked_result(nxt.candidate, nxt.result, link)
+    planned = option_from(
+        step, nxt.candidate, res, layout, tcp_position, arm_indices, holds_of(res), out_at
+    )
+    option = replace(
+        planned.option,
+        key=f"{nxt.option.key} after {option_id(prev.option)}",
+        after=base_id(prev.option),
+        lead=lead,
+        base=option_id(nxt.option),
+        bound=None,
+        extends=extends,
+    )
+    return replace(planned, option=option)

@@ -10,11 +10,12 @@ own scenes.  The data flow and its types are drawn in docs/motion.md.
 from __future__ import annotations
 
 import enum
+import itertools
 import sys
 import time
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -27,8 +28,10 @@ from foon_drake.motion.continuous import fuse_chosen, fuse_in_worker, fuse_resul
 from foon_drake.motion.dual import (
     PlannedOption,
     conservative_states,
+    linked_option,
     option_from,
     plan_order_constraints,
+    with_entries,
 )
 from foon_drake.motion.evaluate import (
     CandidatePlanner,
@@ -40,6 +43,7 @@ from foon_drake.motion.evaluate import (
     warm_up,
 )
 from foon_drake.motion.failure import Failure, FailureKind, explain
+from foon_drake.motion.links import link_in_worker, linkable, plan_link, without_way_home
 from foon_drake.motion.primitives import (
     Candidate,
     IkSolver,
@@ -50,7 +54,9 @@ from foon_drake.motion.primitives import (
 from foon_drake.motion.schedule import (
     Forbidden,
     Schedule,
+    base_id,
     forbid,
+    linked_successors,
     makespan_lower_bound,
     option_id,
     sequential_schedule,
@@ -132,6 +138,8 @@ class ScheduleInfo:
     delays: list[dict] = field(default_factory=list)  # the arm-arm delays added
     options: int = 0  # options planned (steps x arms x stock slots)
     arm_arm_queries: int = 0
+    links_planned: int = 0  # links between an arm's consecutive steps planned (motion/links.py)
+    linked: int = 0  # steps of the schedule that continue their arm's previous step
 
     def to_json(self) -> dict:
         return {
@@ -144,6 +152,8 @@ class ScheduleInfo:
             "delays": self.delays,
             "options": self.options,
             "arm_arm_queries": self.arm_arm_queries,
+            "links_planned": self.links_planned,
+            "linked": self.linked,
         }
 
 
@@ -383,6 +393,10 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
     rounds = 0
     plain = [[p.option for p in opts] for opts in options]
     fused: set[str] = set()  # options whose continuous version was tried
+    rest: dict[str, CandidateResult] = {}  # rest-to-rest results of fused options
+    tried_links: set[tuple[str, str]] = set()
+    links_planned = 0
+    link_steps = ctx.config.continuous.enabled and ctx.config.continuous.link_steps
     while True:
         raise_if_interrupted()
         rounds += 1
@@ -390,7 +404,7 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
             found = sequential_schedule(plain)
             break
         found = schedule_steps(plain, before, forbidden=forbidden)
-        conflict = _first_arm_arm_conflict(found, by_id, checker)
+        conflict = _first_arm_arm_conflict(found, _as_run(found, by_id), checker)
         if conflict is None:
             todo = [
                 option_id(s.option)
@@ -398,13 +412,39 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
                 if ctx.config.continuous.enabled and option_id(s.option) not in fused
             ]
             if not todo:
-                break
+                pairs = _pairs_to_link(found, by_id, tried_links) if link_steps else []
+                if not pairs:
+                    break
+                # link the arms' consecutive steps of this schedule, then search again
+                tried_links.update(pairs)
+                links_planned += len(pairs)
+                for (pid, oid), seg in zip(pairs, _link_all(ctx, pairs, by_id, rest), strict=True):
+                    if isinstance(seg, Failure):
+                        continue
+                    nxt = by_id[oid]
+                    step = steps[nxt.option.step]
+                    new = linked_option(
+                        step,
+                        by_id[pid],
+                        nxt,
+                        seg,
+                        ctx.layout,
+                        tcp,
+                        indices,
+                        lambda res, step=step, cand=nxt.candidate: _holds(step, cand, res),
+                    )
+                    by_id[option_id(new.option)] = new
+                    fused.add(option_id(new.option))
+                    options[nxt.option.step].append(new)
+                plain = [[p.option for p in opts] for opts in options]
+                continue
             # continuous motion for the chosen options, then search again with them
             fused.update(todo)
             for oid, res in zip(todo, _fuse_all(ctx, [by_id[i] for i in todo]), strict=True):
                 old = by_id[oid]
                 if res is old.result or not res.valid or res.duration >= old.result.duration:
                     continue
+                rest[oid] = old.result
                 new = option_from(
                     steps[old.option.step],
                     old.candidate,
@@ -435,21 +475,30 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
             }
         )
     results_out = []
+    successors = linked_successors(found.steps)
     for s, opts_results, secs in zip(found.steps, everything, seconds, strict=True):
         p = by_id[option_id(s.option)]
         step = steps[s.option.step]
-        grasps = grasp_events(step.index, p.candidate, p.result, s.start)
-        results_out.append(StepResult(step, s.start, p.result, opts_results, grasps, secs, None))
+        result = p.result
+        if s.option.step in successors:  # the next step goes on from where this one opens
+            result, _ = without_way_home(p.candidate, p.result)
+        grasps = grasp_events(step.index, p.candidate, result, s.start)
+        results_out.append(StepResult(step, s.start, result, opts_results, grasps, secs, None))
+    base = [[p for p in opts if p.option.after is None] for opts in options]
     info = ScheduleInfo(
         ScheduleKind.DUAL,
-        sequential_duration=sum(s.option.duration for s in found.steps),
-        lower_bound=makespan_lower_bound(plain),
+        sequential_duration=sum(by_id[base_id(s.option)].option.duration for s in found.steps),
+        lower_bound=makespan_lower_bound(
+            [[p.option for p in opts] for opts in with_entries(base, tcp)]
+        ),
         optimal=found.optimal,
         nodes=found.nodes,
         rounds=rounds,
         delays=delays,
-        options=sum(len(o) for o in options),
+        options=sum(len(o) for o in base),
         arm_arm_queries=checker.queries,
+        links_planned=links_planned,
+        linked=len(successors),
     )
     return results_out, info
 
@@ -468,6 +517,52 @@ def _fuse_all(ctx: _Planning, planned: Sequence[PlannedOption]) -> list[Candidat
         return [fuse_result(ctx.planner, p.candidate, p.result) for p in planned]
     futures = [ctx.pool.submit(fuse_in_worker, p.candidate, p.result) for p in planned]
     return [f.result() for f in futures]
+
+
+def _pairs_to_link(found: Schedule, by_id, tried: set[tuple[str, str]]) -> list[tuple[str, str]]:
+    """(earlier, later) home-to-home option ids of every two consecutive steps of one arm in
+    ``found`` that could be linked and were not tried yet."""
+    by_arm: dict[Arm, list] = {}
+    for s in found.steps:
+        if len(s.option.arms) == 1:
+            by_arm.setdefault(s.option.arms[0], []).append(s)
+    pairs = []
+    for mine in by_arm.values():
+        mine.sort(key=lambda s: s.start)
+        for a, b in itertools.pairwise(mine):
+            prev, nxt = base_id(a.option), base_id(b.option)
+            key = (prev, nxt)
+            if key in tried or key in pairs:
+                continue
+            if linkable(by_id[prev].candidate, by_id[nxt].candidate) is None:
+                pairs.append(key)
+    return pairs
+
+
+def _link_all(ctx: _Planning, pairs, by_id, rest) -> list:
+    """The links of ``pairs`` (motion/links.py), in the pool's workers when there is one."""
+    jobs = []
+    for pid, oid in pairs:
+        prev, nxt = by_id[pid], by_id[oid]
+        jobs.append(
+            (prev.candidate, rest.get(pid, prev.result), nxt.candidate, rest.get(oid, nxt.result))
+        )
+    if ctx.pool is None:
+        return [plan_link(ctx.planner, *job) for job in jobs]
+    futures = [ctx.pool.submit(link_in_worker, *job) for job in jobs]
+    return [f.result() for f in futures]
+
+
+def _as_run(found: Schedule, by_id) -> dict[str, PlannedOption]:
+    """The options as the schedule runs them: one continued by a linked step ends where its
+    gripper opens (its way home is not run)."""
+    out = dict(by_id)
+    for step, nxt in linked_successors(found.steps).items():
+        s = next(x for x in found.steps if x.option.step == step)
+        p = by_id[option_id(s.option)]
+        option = replace(p.option, duration=p.option.duration - nxt.option.lead)
+        out[option_id(s.option)] = replace(p, option=option)
+    return out
 
 
 def _first_arm_arm_conflict(found: Schedule, by_id, checker: ArmArmChecker):

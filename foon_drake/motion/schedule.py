@@ -30,6 +30,7 @@ arms' busy time plus the shortest work left.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -57,6 +58,22 @@ class OptionBound:
 
     total: float
     cells: Mapping[str, CellBound] = field(default_factory=dict)
+    # For a one-arm option: the parts of ``total`` from home to its first gripper event and
+    # from its last one back home, and ``entry``, the least bound from wherever the arm may
+    # come from to its first gripper event (home, or where another step's gripper opened:
+    # a linked step, docs/motion.md "Lower bound").  None: not relaxed (a two-arm switch).
+    head: float = 0.0
+    tail: float = 0.0
+    entry: float | None = None
+    from_steps: Mapping[int, float] = field(default_factory=dict)  # step -> least bound
+    # from that step's last gripper opening (same arm) to this option's first gripper event
+
+    @property
+    def linked_total(self) -> float:
+        """The bound of the option without its way home, entered from anywhere."""
+        if self.entry is None:
+            return self.total
+        return self.total - self.head - self.tail + self.entry
 
 
 @dataclass(frozen=True)
@@ -70,6 +87,16 @@ class Option:
     windows: Mapping[str, tuple[float, float]] = field(default_factory=dict)  # cell -> times
     slot: int | None = None
     bound: OptionBound | None = None
+    # A *linked* option (docs/motion.md, "Linked steps") continues the arm's previous step
+    # without returning home: it may only directly follow, on its arm, an option derived
+    # from ``after`` (an option id), and starts exactly ``lead`` s before that option's end
+    # (where its gripper has opened: the option's way home is not run).
+    after: str | None = None
+    lead: float = 0.0
+    base: str | None = None  # the id of the home-to-home option it was derived from
+    # cell -> when, in the time of the option it follows, the link leaves that option's
+    # columns (later than that option's own way home would: its window grows to there)
+    extends: Mapping[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -133,12 +160,15 @@ class NoSchedule(NoPlanError):
     """No option of some step can be scheduled (e.g. the stock slots run out)."""
 
 
-def _lag(a: Option, b: Option) -> float:
+def _lag(a: Option, b: Option, extends: Mapping[str, float] | None = None) -> float:
     """``start_b - start_a`` needed for b (later in plan order) to enter every shared cell
-    after a has left it."""
+    after a has left it (``extends``: when the linked option continuing a on its arm leaves
+    a's columns, if later than a's own way home)."""
     lag = -math.inf
     for cell, (_, leave) in a.windows.items():
         if cell in b.windows:
+            if extends and cell in extends:
+                leave = max(leave, extends[cell])
             lag = max(lag, leave - b.windows[cell][0])
     return lag
 
@@ -161,7 +191,9 @@ def schedule(
         missing = next(j for j, o in enumerate(options) if not o)
         raise NoSchedule(f"step {missing + 1} has no option")
     offsets = {k: list(v) for k, v in (forbidden or {}).items()}
-    least = [min(o.duration for o in opts) for opts in options]
+    # the arm time an option takes at least (a linked one starts ``lead`` before the end of
+    # the option it follows)
+    least = [min(o.duration - o.lead for o in opts) for opts in options]
     # work that only this arm can do: steps whose every option uses it
     needs = {
         arm: [least[j] if all(arm in o.arms for o in options[j]) else 0.0 for j in range(n)]
@@ -173,6 +205,16 @@ def schedule(
     stopped = False
     chosen: dict[int, Scheduled] = {}
     free = {arm: 0.0 for arm in ARMS}
+    last: dict[Arm, Scheduled | None] = {arm: None for arm in ARMS}
+    linked_next: dict[int, Option] = {}  # step -> the linked option continuing it
+    # base option id -> the latest cell exits of the linked options that may continue it
+    may_extend: dict[str, dict[str, float]] = {}
+    for opts in options:
+        for o in opts:
+            if o.after is not None:
+                mine = may_extend.setdefault(o.after, {})
+                for cell, t in o.extends.items():
+                    mine[cell] = max(mine.get(cell, -math.inf), t)
     used_slots: set[int] = set()
 
     def bound(last_start: float, makespan: float) -> float:
@@ -185,11 +227,34 @@ def schedule(
             b = max(b, last_start + min(least[j] for j in left))
         return b
 
-    def earliest(o: Option, last_start: float) -> float:
-        t = max([last_start] + [free[arm] for arm in o.arms])
+    def linkable(o: Option) -> bool:
+        """A linked option only directly after the option it continues, on its arm."""
+        if o.after is None:
+            return True
+        prev = last[o.arms[0]]
+        return prev is not None and len(prev.option.arms) == 1 and base_id(prev.option) == o.after
+
+    def earliest(o: Option, last_start: float, extended: bool = False) -> float | None:
+        """The earliest start of ``o``; None when a linked option cannot start exactly at
+        its predecessor's gripper opening (the arm must not wait there).  ``extended``:
+        leave room for a link that may still continue a predecessor in a shared cell and
+        leave it later (a second branch of the search)."""
+        if o.after is not None:
+            prev = last[o.arms[0]]
+            assert prev is not None
+            exact = prev.end - o.lead
+            t = max(last_start, exact)
+        else:
+            exact = None
+            t = max([last_start] + [free[arm] for arm in o.arms])
         for i in before.get(o.step, ()):
             prev = chosen[i]
-            t = max(t, prev.start + _lag(prev.option, o))
+            nxt = linked_next.get(i)
+            if nxt is not None:
+                ext = nxt.extends
+            else:
+                ext = may_extend.get(base_id(prev.option)) if extended else None
+            t = max(t, prev.start + _lag(prev.option, o, ext))
         for _ in range(4 * len(chosen) + 1):  # pushing past one may hit another
             pushed = t
             for prev in chosen.values():
@@ -199,6 +264,20 @@ def schedule(
             if pushed == t:
                 break
             t = pushed
+        if exact is not None:
+            if t > exact + 1e-9:
+                return None
+            # steps already placed after the one it continues must still find its cells
+            # left when they enter them (the link may leave later than the way home)
+            prev = last[o.arms[0]]
+            assert prev is not None
+            i = prev.option.step
+            for j, later in chosen.items():
+                if (
+                    i in before.get(j, ())
+                    and later.start < prev.start + _lag(prev.option, later.option, o.extends) - 1e-9
+                ):
+                    return None
         return t
 
     def visit(last_start: float, makespan: float) -> None:
@@ -219,20 +298,31 @@ def schedule(
             if j in chosen or not before.get(j, frozenset()) <= chosen.keys():
                 continue
             for o in options[j]:
-                if o.slot is not None and o.slot in used_slots:
+                if (o.slot is not None and o.slot in used_slots) or not linkable(o):
                     continue
                 start = earliest(o, last_start)
-                branches.append((start + o.duration, start, j, o))
+                if start is not None:
+                    branches.append((start + o.duration, start, j, o))
+                if may_extend and not o.after:
+                    later = earliest(o, last_start, extended=True)
+                    if later is not None and start is not None and later > start + 1e-9:
+                        branches.append((later + o.duration, later, j, o))
         for _end, start, j, o in sorted(branches, key=lambda b: (b[0], b[1], b[2])):
-            saved = dict(free)
+            saved, saved_last = dict(free), dict(last)
             chosen[j] = Scheduled(o, start)
             for arm in o.arms:
                 free[arm] = start + o.duration
+                if o.after is not None:
+                    linked_next[last[arm].option.step] = o
+                last[arm] = chosen[j]
             if o.slot is not None:
                 used_slots.add(o.slot)
             visit(start, max(makespan, start + o.duration))
             del chosen[j]
             free.update(saved)
+            if o.after is not None:
+                del linked_next[saved_last[o.arms[0]].option.step]
+            last.update(saved_last)
             if o.slot is not None:
                 used_slots.discard(o.slot)
             if stopped:
@@ -241,7 +331,20 @@ def schedule(
     visit(0.0, 0.0)
     if best is None:
         raise NoSchedule("no assignment of arms and stock slots does every step")
-    return Schedule(best, best_makespan, optimal=not stopped, nodes=nodes)
+    return Schedule(best, run_makespan(best), optimal=not stopped, nodes=nodes)
+
+
+def run_end(s: Scheduled, successors: Mapping[int, Scheduled]) -> float:
+    """When the step's arms are done with it: its end, or where its gripper opened when a
+    linked step continues from there."""
+    nxt = successors.get(s.option.step)
+    return s.end - nxt.option.lead if nxt is not None else s.end
+
+
+def run_makespan(steps: Sequence[Scheduled]) -> float:
+    """The makespan of scheduled steps (a step continued by a linked one ends early)."""
+    successors = linked_successors(steps)
+    return max((run_end(s, successors) for s in steps), default=0.0)
 
 
 def _min_arms(opts: Sequence[Option]) -> tuple[Arm, ...]:
@@ -253,6 +356,27 @@ def option_id(o: Option) -> str:
     return f"{o.step}:{o.key}"
 
 
+def base_id(o: Option) -> str:
+    """The id of the home-to-home option ``o`` is (or was derived from)."""
+    return o.base or option_id(o)
+
+
+def linked_successors(steps: Sequence[Scheduled]) -> dict[int, Scheduled]:
+    """For every step whose option's way home is not run, the linked step after it (by
+    step index of the earlier step)."""
+    by_arm: dict[Arm, list[Scheduled]] = {}
+    for s in steps:
+        for arm in s.option.arms:
+            by_arm.setdefault(arm, []).append(s)
+    out = {}
+    for mine in by_arm.values():
+        mine.sort(key=lambda s: s.start)
+        for prev, nxt in itertools.pairwise(mine):
+            if nxt.option.after is not None and nxt.option.after == base_id(prev.option):
+                out[prev.option.step] = nxt
+    return out
+
+
 def sequential_schedule(options: Sequence[Sequence[Option]]) -> Schedule:
     """One step at a time in plan order, each with its fastest option (slots permitting):
     the baseline every two-arm schedule of the same options is at least as fast as."""
@@ -260,7 +384,7 @@ def sequential_schedule(options: Sequence[Sequence[Option]]) -> Schedule:
     out = []
     used: set[int] = set()
     for opts in options:
-        usable = [o for o in opts if o.slot is None or o.slot not in used]
+        usable = [o for o in opts if (o.slot is None or o.slot not in used) and o.after is None]
         if not usable:
             raise NoSchedule("the stock slots run out")
         o = min(usable, key=lambda o: o.duration)
@@ -274,18 +398,27 @@ def sequential_schedule(options: Sequence[Sequence[Option]]) -> Schedule:
 MAX_SPLIT_STEPS = 16
 
 
-def _split_bound(options: Sequence[Sequence[Option]], total) -> float:
+def _split_bound(
+    options: Sequence[Sequence[Option]], total, home: Mapping[Arm, float] | None = None
+) -> float:
     """The least, over the ways of giving each step to an arm (or both), of the larger arm
-    load, each step counted with its least bound on that arm."""
+    load, each step counted with its least bound on that arm, plus ``home[arm]`` for an arm
+    that does any step (its way home after the last one)."""
+    home = home or {}
     per_arm = []  # per step: {arms: least bound}
     for opts in options:
         best: dict[tuple[Arm, ...], float] = {}
         for o in opts:
             best[o.arms] = min(best.get(o.arms, math.inf), total(o))
         per_arm.append(best)
+
+    def finished(load: float, arm: Arm) -> float:
+        return load + home.get(arm, 0.0) if load > 0 else load
+
     if len(per_arm) > MAX_SPLIT_STEPS:
         return max(
-            sum(min(b.values()) for b in per_arm if all(arm in a for a in b)) for arm in ARMS
+            finished(sum(min(b.values()) for b in per_arm if all(arm in a for a in b)), arm)
+            for arm in ARMS
         )
     loads = {(0.0, 0.0)}
     for best in per_arm:
@@ -305,7 +438,85 @@ def _split_bound(options: Sequence[Sequence[Option]], total) -> float:
             if left < low - 1e-12:
                 loads.add((right, left))
                 low = left
-    return min(max(right, left) for right, left in loads)
+    return min(max(finished(right, Arm.RIGHT), finished(left, Arm.LEFT)) for right, left in loads)
+
+
+MAX_ASSIGNMENTS = 20_000
+
+
+@dataclass
+class _ArmBounds:
+    """The least bounds of a step's one-arm options on one arm (each least on its own)."""
+
+    core: float  # between its first and last gripper event
+    head: float  # from home
+    tail: float  # to home
+    from_steps: dict[int, float]
+
+
+def _arm_bounds(opts: Sequence[Option], arm: Arm) -> _ArmBounds | None:
+    mine = [o.bound for o in opts if o.arms == (arm,) and o.bound and o.bound.entry is not None]
+    if not mine:
+        return None
+    steps = set.intersection(*(set(b.from_steps) for b in mine))
+    return _ArmBounds(
+        min(b.total - b.head - b.tail for b in mine),
+        min(b.head for b in mine),
+        min(b.tail for b in mine),
+        {j: min(b.from_steps[j] for b in mine) for j in steps},
+    )
+
+
+def _arm_load(mine: Sequence[tuple[int, _ArmBounds]], whole: float) -> float:
+    """Least time one arm needs for one-arm steps ``mine`` (step, bounds) plus ``whole``
+    (two-arm steps, home to home): every step's core, its way in from home or from another
+    of its steps (at least one from home: the first), and one way home (after the last)."""
+    if not mine:
+        return whole
+    entries = []
+    for j, b in mine:
+        e = b.head
+        for i, _ in mine:
+            if i != j:
+                e = min(e, b.from_steps.get(i, b.head))
+        entries.append((e, b))
+    load = whole + sum(b.core + e for e, b in entries)
+    load += min(b.head - e for e, b in entries)  # the first comes from home
+    return load + min(b.tail for _, b in mine)
+
+
+def _linked_split_bound(options: Sequence[Sequence[Option]]) -> float | None:
+    """The least, over every assignment of the steps to arms, of the larger arm load
+    (:func:`_arm_load`, which knows each arm's own steps: a step can only be entered from
+    a step of its own arm); None when there are more than ``MAX_ASSIGNMENTS``."""
+    choices = []  # per step: [(arms, {arm: _ArmBounds} or the two-arm total)]
+    count = 1
+    for opts in options:
+        mine = []
+        for arm in ARMS:
+            b = _arm_bounds(opts, arm)
+            if b is not None:
+                mine.append(((arm,), b))
+            elif any(o.arms == (arm,) for o in opts):
+                return None  # a one-arm option without the linked bounds
+        both = [o.bound.total if o.bound else 0.0 for o in opts if len(o.arms) > 1]
+        if both:
+            mine.append((tuple(ARMS), min(both)))
+        if not mine:
+            return None
+        choices.append(mine)
+        count *= len(mine)
+        if count > MAX_ASSIGNMENTS:
+            return None
+    best = math.inf
+    for pick in itertools.product(*choices):
+        loads = []
+        for arm in ARMS:
+            one = [(j, b) for j, (arms, b) in enumerate(pick) if arms == (arm,)]
+            whole = sum(b for arms, b in pick if len(arms) > 1)
+            loads.append(_arm_load(one, whole))
+        best = min(best, max(loads))
+    return best
 
 
 def makespan_lower_bound(options: Sequence[Sequence[Option]]) -> float:
@@ -315,19 +526,43 @@ def makespan_lower_bound(options: Sequence[Sequence[Option]]) -> float:
     * the work: every step's least bound times the arms it needs, shared by two arms;
     * the arms' loads: each arm does its steps one at a time, so the makespan is at least
       the larger load of the best split of the steps between the arms (every split is
-      tried up to ``MAX_SPLIT_STEPS`` steps; beyond, each arm's steps only it can do);
+      tried up to ``MAX_ASSIGNMENTS`` splits, each arm entering a step from home or from
+      one of its own steps; beyond, the Pareto front of loads with each step entered from
+      anywhere up to ``MAX_SPLIT_STEPS`` steps; beyond, each arm's steps only it can do);
     * each cell: the steps touching it serve it one after another, so the first one's
-      way in, every step's time inside and the last one's way out add up.
+      way in, every step's time in the column and the last one's way out add up.
+
+    A step's bound counts its way in from anywhere its arm may come from (home or another
+    step's last gripper opening: steps may be linked) and not its way home; every arm that
+    does a step goes home once, after its last one (at least its least way home).  Linked
+    options (``after`` set) are not counted: their steps' home-to-home options bound them.
     """
+    options = [[o for o in opts if o.after is None] for opts in options]
 
     def least(opts: Sequence[Option], value) -> float:
         return min(value(o) for o in opts)
 
     def total(o: Option) -> float:
-        return o.bound.total if o.bound else 0.0
+        return o.bound.linked_total if o.bound else 0.0
 
+    home = {
+        arm: min(
+            (
+                o.bound.tail
+                for opts in options
+                for o in opts
+                if o.bound and o.bound.entry is not None and o.arms == (arm,)
+            ),
+            default=0.0,
+        )
+        for arm in ARMS
+    }
     work = sum(least(opts, lambda o: total(o) * len(o.arms)) for opts in options)
-    bound = max(work / len(ARMS), _split_bound(options, total))
+    work += min(home.values()) if options else 0.0  # at least one arm goes home
+    split = _linked_split_bound(options)
+    if split is None:
+        split = _split_bound(options, total, home)
+    bound = max(work / len(ARMS), split)
     cells: dict[str, list[int]] = {}
     for j, opts in enumerate(options):
         for cell in set.intersection(*(set(o.windows) for o in opts)):

@@ -103,6 +103,34 @@ def test_the_schedule_rules_hold_in_the_file(dual, task):
 
 
 @pytest.mark.parametrize("task", ["stacking", "shape"])
+def test_an_arm_goes_from_step_to_step_without_home_or_a_stop(dual, task):
+    """Two consecutive steps of one arm are linked (docs/motion.md, "Linked steps"): from
+    where its gripper opens in the first to where it closes in the second the arm moves all
+    the time (no stop) and never comes back to home; the second starts as the first ends."""
+    doc, timed = dual[task]
+    layout = load_layout()
+    dt = float(np.mean(np.diff(timed.t)))
+    linked = 0
+    for arm in ARMS:
+        q = timed.arm_q(arm)
+        speed = np.linalg.norm(np.gradient(q, timed.t, axis=0), axis=1)
+        home = np.asarray(layout.robot.home[arm])
+        mine = sorted((s for s in timed.steps if s.arms == (arm,)), key=lambda s: s.start_time)
+        for a, b in itertools.pairwise(mine):
+            opened = max(g.t_opened for g in a.grasps)
+            closes = min(g.t_close for g in b.grasps)
+            assert b.start_time == pytest.approx(a.end_time, abs=1e-3)
+            assert a.end_time == pytest.approx(opened, abs=1e-3), "the first step went home"
+            between = (timed.t > opened + 2 * dt) & (timed.t < closes - 2 * dt)
+            assert between.sum() > 10
+            assert speed[between].min() > 1e-3, f"{task}: the {arm.word} arm stops"
+            assert np.linalg.norm(q[between] - home, axis=1).min() > 0.1, "back at home"
+            linked += 1
+    assert linked >= 1
+    assert doc["schedule"]["linked"] == linked
+
+
+@pytest.mark.parametrize("task", ["stacking", "shape"])
 def test_no_sample_collides_recomputed_from_the_file(dual, task):
     from foon_drake.execute.clearance import check_clearance
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from dataclasses import replace
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -16,7 +17,9 @@ from foon_drake.motion.schedule import (
     OptionBound,
     Schedule,
     forbid,
+    linked_successors,
     makespan_lower_bound,
+    option_id,
     schedule,
     sequential_schedule,
 )
@@ -177,3 +180,162 @@ def test_a_single_stack_overlaps_only_outside_the_cell():
     assert sorted(s.start for s in result.steps) == [0.0, 1.0, 3.0]
     assert math.isclose(result.makespan, 6.0)
     assert result.makespan < sequential_schedule(opts).makespan
+
+
+# Linked options (docs/motion.md, "Linked steps"): a step that continues its arm's previous
+# step from where that one's gripper opened, without the way home.
+
+
+def _linked(o: Option, after: Option, lead: float, duration: float, **kw) -> Option:
+    return Option(
+        o.step,
+        f"{o.key} after {option_id(after)}",
+        o.arms,
+        duration,
+        kw.pop("windows", o.windows),
+        o.slot,
+        None,
+        after=option_id(after),
+        lead=lead,
+        base=option_id(o),
+        **kw,
+    )
+
+
+def assert_runs(result: Schedule, before) -> None:
+    """The constraints with links: an arm's next step starts at its previous one's end, or
+    (linked) exactly ``lead`` before it; cells are left (extended by links) before entered."""
+    successors = linked_successors(result.steps)
+    by_step = {s.option.step: s for s in result.steps}
+    for arm in ARMS:
+        mine = sorted((s for s in result.steps if arm in s.option.arms), key=lambda s: s.start)
+        for a, b in itertools.pairwise(mine):
+            if successors.get(a.option.step) is b:
+                assert math.isclose(b.start, a.end - b.option.lead, abs_tol=1e-9)
+            else:
+                assert b.option.after is None or b.option.after != option_id(a.option)
+                assert b.start >= a.end - 1e-9
+    for j, earlier in before.items():
+        for i in earlier:
+            a, b = by_step[i], by_step[j]
+            nxt = successors.get(i)
+            for cell in set(a.option.windows) & set(b.option.windows):
+                leave = a.option.windows[cell][1]
+                if nxt is not None and nxt is not b and cell in nxt.option.extends:
+                    leave = max(leave, nxt.option.extends[cell])  # (the link itself has left)
+                assert b.start + b.option.windows[cell][0] >= a.start + leave - 1e-9
+
+
+def test_a_linked_step_starts_where_the_arm_let_go():
+    """One arm, two steps: linked, the second starts 1 s before the first's end (its way
+    home) and takes 2.5 s instead of 3 (its way out of home is the link)."""
+    first = Option(0, "right", (Arm.RIGHT,), 3.0, {"G1": (1.0, 1.8)}, 1)
+    second = Option(1, "right", (Arm.RIGHT,), 3.0, {"G2": (1.2, 2.0)}, 2)
+    link = _linked(second, first, 1.0, 2.5, windows={"G2": (0.8, 1.6)})
+    before = {0: frozenset(), 1: frozenset()}
+    result = schedule([[first], [second, link]], before)
+    assert_runs(result, before)
+    assert [s.option.key for s in result.steps] == ["right", link.key]
+    assert result.steps[1].start == 2.0
+    assert math.isclose(result.makespan, 4.5)
+    assert linked_successors(result.steps)[0] is result.steps[1]
+    # the link goes only from the option it continues: from another one it is not used
+    other = Option(0, "right, slot 3", (Arm.RIGHT,), 2.0, {"G1": (0.5, 1.5)}, 3)
+    result = schedule([[other], [second, link]], before)
+    assert [s.option.key for s in result.steps] == ["right, slot 3", "right"]
+    assert math.isclose(result.makespan, 5.0)
+    assert sequential_schedule([[first], [second, link]]).makespan == 6.0  # never linked
+
+
+def test_a_linked_step_never_waits_where_the_gripper_opened():
+    """The linked option would enter G5 before the left arm's step has left it; starting it
+    later would leave the arm waiting at its last place, so the plain option is used."""
+    first = Option(0, "right", (Arm.RIGHT,), 3.0, {"G1": (1.0, 1.8)}, 1)
+    left = Option(1, "left", (Arm.LEFT,), 4.0, {"G5": (0.5, 3.5)}, 7)
+    second = Option(2, "right", (Arm.RIGHT,), 3.0, {"G5": (1.0, 2.0)}, 2)
+    link = _linked(second, first, 1.0, 2.5, windows={"G5": (0.5, 1.5)})
+    before = {0: frozenset(), 1: frozenset(), 2: frozenset({1})}
+    result = schedule([[first], [left], [second, link]], before)
+    assert_runs(result, before)
+    assert result.steps[2].option.after is None
+    assert result.steps[2].start == 3.0
+
+
+def test_a_link_that_leaves_the_cell_late_holds_the_cell():
+    """A single stack on G5: the link of the right arm's two steps leaves G5 0.3 s later
+    than the first step's way home would; the left arm's step enters after that."""
+    opts = [
+        [Option(j, arm.word, (arm,), 3.0, {"G5": (1.5, 2.5)}, 10 * j + k) for k, arm in
+         enumerate(ARMS)]
+        for j in range(3)
+    ]  # fmt: skip
+    link = _linked(opts[2][0], opts[0][0], 0.5, 2.4, windows={"G5": (1.4, 2.0)})
+    link = replace(link, extends={"G5": 2.8})
+    opts[2].append(link)
+    before = {0: frozenset(), 1: frozenset({0}), 2: frozenset({0, 1})}
+    result = schedule(opts, before)
+    assert_runs(result, before)
+    by_step = {s.option.step: s for s in result.steps}
+    assert by_step[2].option is link
+    assert math.isclose(by_step[1].start, by_step[0].start + 2.8 - 1.5)
+    assert math.isclose(result.makespan, by_step[2].start + 2.4)
+    assert result.makespan < schedule([o[:2] for o in opts], before).makespan
+
+
+def test_the_lower_bound_lets_an_arm_go_from_step_to_step():
+    """Two one-arm steps: home to home each needs 3 s (0.8 s from home, 0.7 s back); from
+    one's opening to the other's closing 0.3 s.  Linked, the arm needs at least
+    0.8 + 1.5 + 0.3 + 1.5 + 0.7 = 4.8 s (one way from home, one way back), not 6 s."""
+    opts = []
+    for j in range(2):
+        bound = OptionBound(3.0, {}, head=0.8, tail=0.7, entry=0.3, from_steps={1 - j: 0.3})
+        opts.append([Option(j, "right", (Arm.RIGHT,), 3.5, {}, j + 1, bound)])
+    assert math.isclose(makespan_lower_bound(opts), 4.8)
+    plain = [[replace(o, bound=OptionBound(3.0)) for o in x] for x in opts]
+    assert math.isclose(makespan_lower_bound(plain), 6.0)
+    # a linked option is not counted: its step's home-to-home options bound it
+    link = _linked(opts[1][0], opts[0][0], 0.9, 3.0)
+    assert math.isclose(makespan_lower_bound([opts[0], [*opts[1], link]]), 4.8)
+
+
+@st.composite
+def linked_instances(draw):
+    """Random instances with links between one-arm options of different steps on one arm
+    (random lead, duration, windows and late cell exits)."""
+    options, before = draw(instances())
+    extra: list[list[Option]] = [[] for _ in options]
+    for j, opts in enumerate(options):
+        for o in opts:
+            if len(o.arms) != 1:
+                continue
+            for i, prev_opts in enumerate(options):
+                for p in prev_opts:
+                    if i == j or p.arms != o.arms or not draw(st.booleans()):
+                        continue
+                    lead = draw(st.floats(0.1, 0.5)) * p.duration
+                    d = draw(st.floats(0.5, 1.0)) * o.duration
+                    windows = {c: (a * d / o.duration, b * d / o.duration) for c, (a, b) in
+                               o.windows.items()}  # fmt: skip
+                    extends = {}
+                    for c, (_, leave) in p.windows.items():
+                        if draw(st.booleans()):
+                            extends[c] = leave + draw(st.floats(0.0, 0.5))
+                    extra[j].append(_linked(o, p, lead, d, windows=windows, extends=extends))
+    return [opts + more for opts, more in zip(options, extra, strict=True)], before
+
+
+@settings(max_examples=60, deadline=None)
+@given(linked_instances())
+def test_links_keep_every_rule_and_never_slow_the_schedule_down(instance):
+    options, before = instance
+    plain = [[o for o in opts if o.after is None] for opts in options]
+    try:
+        without = schedule(plain, before)
+    except Exception:
+        return
+    result = schedule(options, before)
+    assert_runs(result, before)
+    slots = [s.option.slot for s in result.steps if s.option.slot is not None]
+    assert len(slots) == len(set(slots))
+    if without.optimal and result.optimal:
+        assert result.makespan <= without.makespan + 1e-9
