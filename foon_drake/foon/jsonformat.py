@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Iterator
 from functools import partial
 from typing import Any
 
@@ -47,12 +48,15 @@ from foon_drake.foon.model import (
     CELLS,
     LOCATIONS,
     PARTS,
+    STOCK,
     Action,
     AssemblyState,
     FunctionalUnit,
     Motion,
     ObjectState,
     Observation,
+    make_motion,
+    make_unit,
 )
 from foon_drake.foon.world import is_consistent
 from foon_drake.limits import MAX_FOON_UNITS
@@ -242,12 +246,20 @@ class _Reader:
 _UNITS_START = ',\n "units": [\n'
 _UNITS_END = "\n]}\n"
 _STRINGS = r'(?:"[^"\\]+"(?:, "[^"\\]+")*)?'  # a list's items: strings without escapes
-_UNIT_HEAD = re.compile(  # a unit's line up to its observations
-    r'\{"motion": \{"action": "([a-z_]+)", '
-    rf'"parts": \[({_STRINGS})\], "from": "(\w+)", "to": "(\w+)", '
+_ACTION = "(" + "|".join(re.escape(a.value) for a in Action) + ")"
+_LOCATION = "(" + "|".join(re.escape(loc) for loc in LOCATIONS) + ")"
+_HEAD = (  # a unit's line up to its observations
+    rf'\{{"motion": \{{"action": "{_ACTION}", '
+    rf'"parts": \[({_STRINGS})\], "from": "{_LOCATION}", "to": "{_LOCATION}", '
     rf'"onto": \[({_STRINGS})\], "kind": "[^"\\]*"\}}, '
     rf'"inputs": \[({_STRINGS})\], "outputs": \[({_STRINGS})\], "observations": \['
 )
+_UNIT_HEAD = re.compile(_HEAD)
+# Whole lines, each from a line's start to its newline: ``]},`` ends every unit's line but
+# the last, which ends ``]}``.
+_UNIT_LINE = re.compile("^" + _HEAD + r"[^\n]*\]\},\n", re.MULTILINE)
+_LAST_LINE = re.compile("^" + _HEAD + r"[^\n]*\]\}\n", re.MULTILINE)
+_CHUNK = 1 << 20  # characters of lines matched at once (bounds the rows held at a time)
 
 
 def _strings(items: str) -> list[str]:
@@ -255,15 +267,37 @@ def _strings(items: str) -> list[str]:
     return items[1:-1].split('", "') if items else []
 
 
-def _observations_at(reader: _Reader, text: str, span: tuple[int, int], index: int) -> Observations:
-    """The observations of unit ``index`` left in the file's ``text`` by the fast path (at
-    ``span``): parsed strictly, then checked as the general path checks them."""
-    where = f"unit {index}"
-    try:
-        raw = parse_json(text[span[0] : span[1]], reader.source, bulk=True)
-    except InputError as exc:
-        raise reader.fail(exc.message, where) from None
-    return reader.observations_v2(raw, where)
+class _LazyObservations:
+    """The observations of a fast-path file's units, left in its text until first used:
+    then parsed strictly and checked as the general path checks them.  Where each unit's
+    line starts is found on the first use (loading does not need it)."""
+
+    def __init__(self, reader: _Reader, text: str, first: int, end: int):
+        self.reader, self.text, self.first, self.end = reader, text, first, end
+        self.starts: list[int] | None = None
+
+    def at(self, index: int) -> Observations:
+        """The observations of unit ``index`` (1-based, the file's order)."""
+        text, reader, where = self.text, self.reader, f"unit {index}"
+        if self.starts is None:
+            find, at, starts = text.find, self.first, []
+            while at <= self.end:
+                starts.append(at)
+                at = find("\n", at) + 1
+            self.starts = starts
+        start = self.starts[index - 1]
+        stop = text.find("\n", start)  # the line's newline: "]}," before it ("]}" at the end)
+        head = _UNIT_HEAD.match(text, start)
+        assert head is not None  # the line matched when the file was read
+        try:
+            raw = parse_json(
+                text[head.end() - 1 : stop - (1 if stop == self.end else 2)],
+                reader.source,
+                bulk=True,
+            )
+        except InputError as exc:
+            raise reader.fail(exc.message, where) from None
+        return reader.observations_v2(raw, where)
 
 
 def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | None:
@@ -275,57 +309,144 @@ def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | No
     Why: at 100,000 units most of a load was building the JSON tree of 765,000 observations
     that retrieval never looks at, and per-unit dictionary work (docs/benchmarks.md, "The task
     level at 100,000 units").  The header is still parsed strictly; the observations' JSON is
-    checked when first used, with their content (:func:`_observations_at`).
+    checked when first used, with their content (:class:`_LazyObservations`).  The lines are
+    matched a chunk at a time (``findall``: one tuple of strings per line, built in C); a
+    chunk's matches are its whole lines exactly when there are as many as its newlines (each
+    match is one line, from its start through its newline).
     """
     start, end = text.find(_UNITS_START), len(text) - len(_UNITS_END)
-    if start < 0 or not text.endswith(_UNITS_END) or end <= start + len(_UNITS_START):
+    first = start + len(_UNITS_START)  # where the first unit's line starts
+    if start < 0 or not text.endswith(_UNITS_END) or end <= first:
         return None
     head = parse_json(text[:start] + "}", reader.source)
     if not isinstance(head, dict) or head.get("format") != FORMAT_NAME or "units" in head:
         return None
     if head.get("version") != 2 or type(head.get("version")) is not int:
         return None
-    parts: dict[str, tuple[str, ...]] = {}  # a list's text -> its parts, checked once
+    lines = text.count("\n", first, end + 1)  # the last unit's line ends at text[end]
+    if lines > MAX_FOON_UNITS:
+        return None
+    last = text.rfind("\n", first, end) + 1 or first  # where the last unit's line starts
+    parts: dict[str, tuple[tuple[str, ...], str]] = {}  # a list's text -> parts, label
     states: dict[str, frozenset[ObjectState]] = {}  # a list's text -> its object states
     stored: dict[FunctionalUnit, Stored] = {}
     node = reader.nodes.get  # interned object states (reader.node parses a new one)
-    at = start + len(_UNITS_START)  # where the next line starts
-    match_head, newline, index = _UNIT_HEAD.match, text.find, 0
+    observations = _LazyObservations(reader, text, first, end).at
+    actions, index = _ACTIONS, 0
     try:
-        while at <= end:
-            index += 1
-            m = match_head(text, at)
-            stop = newline("\n", at)
-            if m is None or index > MAX_FOON_UNITS or m.end() > stop:
+        for rows in _line_chunks(text, first, last, end):
+            if rows is None:
                 return None
-            # the observations run to the line's end: "]}," (the last line "]}")
-            last = stop == end
-            close = stop - (2 if last else 3)
-            if text[close:stop] != ("]}" if last else "]},"):
-                return None
-            action, moved, source, target, onto, inputs, outputs = m.groups()
-            if source not in _LOCATIONS or target not in _LOCATIONS:
-                return None
-            for items in (moved, onto):
-                if items not in parts:
-                    parts[items] = reader.parts(_strings(items), "")
-            for items in (inputs, outputs):
-                if items not in states:
-                    states[items] = frozenset(
-                        [node(t) or reader.node(t, "") for t in _strings(items)]
+            for action, moved, source, target, onto, inputs, outputs in rows:
+                index += 1
+                if moved not in parts:
+                    parts[moved] = _parts_and_label(reader, moved)
+                if onto not in parts:
+                    parts[onto] = _parts_and_label(reader, onto)
+                ins = states.get(inputs)
+                if ins is None:
+                    ins = states[inputs] = frozenset(
+                        [node(t) or reader.node(t, "") for t in _strings(inputs)]
                     )
-            unit = FunctionalUnit(
-                states[inputs],
-                Motion(_ACTIONS[action], parts[moved], source, target, parts[onto]),
-                states[outputs],
-            )
-            if unit in stored or not is_consistent(unit):
-                return None
-            stored[unit] = partial(_observations_at, reader, text, (m.end() - 1, close + 1), index)
-            at = stop + 1
+                outs = states.get(outputs)
+                if outs is None:
+                    outs = states[outputs] = frozenset(
+                        [node(t) or reader.node(t, "") for t in _strings(outputs)]
+                    )
+                act, (moved_parts, moved_label), (onto_parts, onto_label) = (
+                    actions[action],
+                    parts[moved],
+                    parts[onto],
+                )
+                motion = make_motion(act, moved_parts, source, target, onto_parts)
+                unit = make_unit(ins, motion, outs)
+                written = _consistent_text(
+                    act, moved_parts, moved_label, onto_parts, onto_label, source, target, ins
+                )
+                if written != (inputs, outputs) and not is_consistent(unit):
+                    return None
+                stored[unit] = partial(observations, index)
     except (KeyError, ValueError, TypeError, AttributeError, InputError):
         return None
+    if len(stored) != lines:  # a unit listed twice
+        return None
     return stored
+
+
+def _parts_and_label(reader: _Reader, items: str) -> tuple[tuple[str, ...], str]:
+    """A list of parts matched by ``_STRINGS``, checked, with its label (``O1,O2``)."""
+    value = reader.parts(_strings(items), "")
+    return value, ",".join(value)
+
+
+def _consistent_text(
+    action: Action,
+    moved: tuple[str, ...],
+    moved_label: str,
+    onto: tuple[str, ...],
+    onto_label: str,
+    source: str,
+    target: str,
+    inputs: frozenset[ObjectState],
+) -> tuple[str, str] | None:
+    """The text of the inputs and the outputs :func:`dumps` writes for the consistent unit of
+    this motion (``inputs`` only give the rest of a stack a ``move_top`` leaves behind); None
+    for a motion this does not cover (a move to the stock, or no unit is consistent).
+
+    A unit whose lists are exactly this text is consistent (the same rules as
+    :func:`~foon_drake.foon.world.is_consistent`, property-tested to imply it), so the fast
+    path checks most units by comparing two strings instead of running the general test.
+    """
+    if source == target:
+        if action is not Action.SWITCH or source == STOCK or len(moved) != 2:
+            return None
+        stack = f"{onto_label},{moved_label}" if onto else moved_label
+        swapped = f"{onto_label},{moved[1]},{moved[0]}" if onto else f"{moved[1]},{moved[0]}"
+        return f'"{stack}@{source}"', f'"{swapped}@{source}"'
+    if target == STOCK:
+        return None
+    rest: tuple[str, ...] = ()
+    if action is Action.PICK_PLACE:
+        if source != STOCK or len(moved) != 1:
+            return None
+        held = (moved, STOCK)
+    elif source == STOCK or not moved:
+        return None
+    elif action is Action.MOVE:
+        held = (moved, source)
+    elif action is Action.MOVE_TOP:
+        stack = next((n.component for n in inputs if n.location == source), ())
+        rest = stack[:-1]
+        if len(moved) != 1 or not rest or stack[-1:] != moved:
+            return None
+        held = (stack, source)
+    else:
+        return None
+    ins = [held, (onto, target)] if onto else [held]
+    outs = [((*onto, *moved), target), (rest, source)] if rest else [((*onto, *moved), target)]
+    return _labels(ins), _labels(outs)
+
+
+def _labels(states: list[tuple[tuple[str, ...], str]]) -> str:
+    """Object states ``(component, location)`` as :func:`dumps` writes them: sorted labels."""
+    states.sort()
+    return ", ".join([f'"{",".join(comp)}@{loc}"' for comp, loc in states])
+
+
+def _line_chunks(
+    text: str, first: int, last: int, end: int
+) -> Iterator[list[tuple[str, ...]] | None]:
+    """The fast path's lines from ``first``, a chunk of whole lines at a time, as rows of
+    ``_UNIT_LINE``'s groups, the line at ``last`` (ending at ``end``) the last; None for a
+    chunk where a line does not match."""
+    at = first
+    while at < last:
+        stop = min(text.find("\n", at + _CHUNK) + 1 or last, last)
+        rows = _UNIT_LINE.findall(text, at, stop)
+        yield rows if len(rows) == text.count("\n", at, stop) else None
+        at = stop
+    rows = _LAST_LINE.findall(text, last, end + 1)
+    yield rows if len(rows) == 1 else None
 
 
 def loads(text: str, source: str = "<string>") -> Foon:

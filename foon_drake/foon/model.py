@@ -222,6 +222,47 @@ class FunctionalUnit:
         return tuple(n for n in sorted(self.inputs) if not n.in_stock)
 
 
+# -- building many values at once ---------------------------------------------------------------
+# The JSON reader's fast path builds one Motion and one FunctionalUnit per unit of a file
+# (100,000 for a large universal FOON). A frozen dataclass's __init__ sets each field through
+# ``object.__setattr__``, which looks the slot up by name every time; these set the slots
+# through their descriptors, found once. Same values as the constructors (tested).
+_new = object.__new__
+_MOTION_SLOTS = tuple(Motion.__dict__[f].__set__ for f in Motion.__slots__)
+_UNIT_SLOTS = tuple(
+    FunctionalUnit.__dict__[f].__set__ for f in ("inputs", "motion", "outputs", "_hash", "_key")
+)
+
+
+def make_motion(
+    action: Action, parts: Component, source: str, target: str, onto: Component
+) -> Motion:
+    """``Motion(action, parts, source, target, onto)``, built faster (see above)."""
+    set_action, set_parts, set_source, set_target, set_onto = _MOTION_SLOTS
+    motion = _new(Motion)
+    set_action(motion, action)
+    set_parts(motion, parts)
+    set_source(motion, source)
+    set_target(motion, target)
+    set_onto(motion, onto)
+    return motion
+
+
+def make_unit(
+    inputs: frozenset[ObjectState], motion: Motion, outputs: frozenset[ObjectState]
+) -> FunctionalUnit:
+    """``FunctionalUnit(inputs, motion, outputs)``, built faster (see above): the same hash,
+    the sort key not yet built."""
+    set_inputs, set_motion, set_outputs, set_hash, set_key = _UNIT_SLOTS
+    unit = _new(FunctionalUnit)
+    set_inputs(unit, inputs)
+    set_motion(unit, motion)
+    set_outputs(unit, outputs)
+    set_hash(unit, hash((inputs, motion, outputs)))
+    set_key(unit, None)
+    return unit
+
+
 @dataclass(frozen=True, order=True, slots=True)
 class Observation:
     """Where a unit was seen: a demonstration, the step number (1-based) and the grid around it."""
