@@ -259,6 +259,8 @@ _UNIT_HEAD = re.compile(_HEAD)
 # the last, which ends ``]}``.
 _UNIT_LINE = re.compile("^" + _HEAD + r"[^\n]*\]\},\n", re.MULTILINE)
 _LAST_LINE = re.compile("^" + _HEAD + r"[^\n]*\]\}\n", re.MULTILINE)
+# An object state's label as ObjectState.parse reads it (given no newline, as in a line)
+_STATE = re.compile(rf"(O[1-9][0-9]*(?:,O[1-9][0-9]*)*)@{_LOCATION}")
 _CHUNK = 1 << 20  # characters of lines matched at once (bounds the rows held at a time)
 
 
@@ -323,19 +325,26 @@ def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | No
         return None
     if head.get("version") != 2 or type(head.get("version")) is not int:
         return None
-    lines = text.count("\n", first, end + 1)  # the last unit's line ends at text[end]
-    if lines > MAX_FOON_UNITS:
-        return None
     last = text.rfind("\n", first, end) + 1 or first  # where the last unit's line starts
     parts: dict[str, tuple[tuple[str, ...], str]] = {}  # a list's text -> parts, label
     states: dict[str, frozenset[ObjectState]] = {}  # a list's text -> its object states
     stored: dict[FunctionalUnit, Stored] = {}
-    node = reader.nodes.get  # interned object states (reader.node parses a new one)
+    nodes = reader.nodes  # interned object states, by label
+    node = nodes.get
+
+    def new_node(label: str) -> ObjectState:
+        """A label not seen before: ``ObjectState.parse`` (the same, for a line's text)."""
+        m = _STATE.fullmatch(label)
+        if m is None:
+            raise ValueError(label)
+        state = nodes[label] = ObjectState(tuple(m[1].split(",")), m[2])
+        return state
+
     observations = _LazyObservations(reader, text, first, end).at
     actions, index = _ACTIONS, 0
     try:
         for rows in _line_chunks(text, first, last, end):
-            if rows is None:
+            if rows is None or index + len(rows) > MAX_FOON_UNITS:
                 return None
             for action, moved, source, target, onto, inputs, outputs in rows:
                 index += 1
@@ -343,15 +352,16 @@ def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | No
                     parts[moved] = _parts_and_label(reader, moved)
                 if onto not in parts:
                     parts[onto] = _parts_and_label(reader, onto)
+                # (an empty list gives [""], a bad object state: the general path reports it)
                 ins = states.get(inputs)
                 if ins is None:
                     ins = states[inputs] = frozenset(
-                        [node(t) or reader.node(t, "") for t in _strings(inputs)]
+                        [node(t) or new_node(t) for t in inputs[1:-1].split('", "')]
                     )
                 outs = states.get(outputs)
                 if outs is None:
                     outs = states[outputs] = frozenset(
-                        [node(t) or reader.node(t, "") for t in _strings(outputs)]
+                        [node(t) or new_node(t) for t in outputs[1:-1].split('", "')]
                     )
                 act, (moved_parts, moved_label), (onto_parts, onto_label) = (
                     actions[action],
@@ -368,7 +378,7 @@ def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | No
                 stored[unit] = partial(observations, index)
     except (KeyError, ValueError, TypeError, AttributeError, InputError):
         return None
-    if len(stored) != lines:  # a unit listed twice
+    if len(stored) != index:  # a unit listed twice
         return None
     return stored
 
@@ -400,37 +410,48 @@ def _consistent_text(
     if source == target:
         if action is not Action.SWITCH or source == STOCK or len(moved) != 2:
             return None
-        stack = f"{onto_label},{moved_label}" if onto else moved_label
-        swapped = f"{onto_label},{moved[1]},{moved[0]}" if onto else f"{moved[1]},{moved[0]}"
-        return f'"{stack}@{source}"', f'"{swapped}@{source}"'
+        lower, upper = moved
+        if onto:
+            return (
+                f'"{onto_label},{moved_label}@{source}"',
+                f'"{onto_label},{upper},{lower}@{source}"',
+            )
+        return f'"{moved_label}@{source}"', f'"{upper},{lower}@{source}"'
     if target == STOCK:
         return None
-    rest: tuple[str, ...] = ()
     if action is Action.PICK_PLACE:
         if source != STOCK or len(moved) != 1:
             return None
-        held = (moved, STOCK)
+        held, held_at, held_label = moved, STOCK, moved_label
     elif source == STOCK or not moved:
         return None
     elif action is Action.MOVE:
-        held = (moved, source)
+        held, held_at, held_label = moved, source, moved_label
     elif action is Action.MOVE_TOP:
-        stack = next((n.component for n in inputs if n.location == source), ())
-        rest = stack[:-1]
-        if len(moved) != 1 or not rest or stack[-1:] != moved:
+        held = next((n.component for n in inputs if n.location == source), ())
+        if len(moved) != 1 or len(held) < 2 or held[-1] != moved[0]:
             return None
-        held = (stack, source)
+        held_at, held_label = source, ",".join(held)
     else:
         return None
-    ins = [held, (onto, target)] if onto else [held]
-    outs = [((*onto, *moved), target), (rest, source)] if rest else [((*onto, *moved), target)]
-    return _labels(ins), _labels(outs)
-
-
-def _labels(states: list[tuple[tuple[str, ...], str]]) -> str:
-    """Object states ``(component, location)`` as :func:`dumps` writes them: sorted labels."""
-    states.sort()
-    return ", ".join([f'"{",".join(comp)}@{loc}"' for comp, loc in states])
+    # the lists as dumps() writes them: labels of the states in sorted order
+    held_text = f'"{held_label}@{held_at}"'
+    if onto:
+        below = f'"{onto_label}@{target}"'
+        ins = (
+            f"{held_text}, {below}" if (held, held_at) < (onto, target) else f"{below}, {held_text}"
+        )
+        placed = f'"{onto_label},{moved_label}@{target}"'
+    else:
+        ins, placed = held_text, f'"{moved_label}@{target}"'
+    if action is not Action.MOVE_TOP:
+        return ins, placed
+    rest = held[:-1]
+    left = f'"{",".join(rest)}@{source}"'
+    return ins, f"{placed}, {left}" if (onto + moved, target) < (
+        rest,
+        source,
+    ) else f"{left}, {placed}"
 
 
 def _line_chunks(
