@@ -348,10 +348,8 @@ def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | No
                 return None
             for action, moved, source, target, onto, inputs, outputs in rows:
                 index += 1
-                if moved not in parts:
-                    parts[moved] = _parts_and_label(reader, moved)
-                if onto not in parts:
-                    parts[onto] = _parts_and_label(reader, onto)
+                held = parts.get(moved) or parts.setdefault(moved, _parts(reader, moved))
+                below = parts.get(onto) or parts.setdefault(onto, _parts(reader, onto))
                 # (an empty list gives [""], a bad object state: the general path reports it)
                 ins = states.get(inputs)
                 if ins is None:
@@ -363,17 +361,11 @@ def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | No
                     outs = states[outputs] = frozenset(
                         [node(t) or new_node(t) for t in outputs[1:-1].split('", "')]
                     )
-                act, (moved_parts, moved_label), (onto_parts, onto_label) = (
-                    actions[action],
-                    parts[moved],
-                    parts[onto],
-                )
-                motion = make_motion(act, moved_parts, source, target, onto_parts)
-                unit = make_unit(ins, motion, outs)
-                written = _consistent_text(
-                    act, moved_parts, moved_label, onto_parts, onto_label, source, target, ins
-                )
-                if written != (inputs, outputs) and not is_consistent(unit):
+                act = actions[action]
+                unit = make_unit(ins, make_motion(act, held[0], source, target, below[0]), outs)
+                if not _written_consistent(
+                    act, held, below, source, target, ins, inputs, outputs
+                ) and not is_consistent(unit):
                     return None
                 stored[unit] = partial(observations, index)
     except (KeyError, ValueError, TypeError, AttributeError, InputError):
@@ -383,75 +375,83 @@ def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | No
     return stored
 
 
-def _parts_and_label(reader: _Reader, items: str) -> tuple[tuple[str, ...], str]:
+def _parts(reader: _Reader, items: str) -> tuple[tuple[str, ...], str]:
     """A list of parts matched by ``_STRINGS``, checked, with its label (``O1,O2``)."""
     value = reader.parts(_strings(items), "")
     return value, ",".join(value)
 
 
-def _consistent_text(
+def _written_consistent(
     action: Action,
-    moved: tuple[str, ...],
-    moved_label: str,
-    onto: tuple[str, ...],
-    onto_label: str,
+    moved: tuple[tuple[str, ...], str],
+    onto: tuple[tuple[str, ...], str],
     source: str,
     target: str,
     inputs: frozenset[ObjectState],
-) -> tuple[str, str] | None:
-    """The text of the inputs and the outputs :func:`dumps` writes for the consistent unit of
-    this motion (``inputs`` only give the rest of a stack a ``move_top`` leaves behind); None
-    for a motion this does not cover (a move to the stock, or no unit is consistent).
+    inputs_text: str,
+    outputs_text: str,
+) -> bool:
+    """Whether a unit's lists of inputs and outputs are exactly the text :func:`dumps`
+    writes for the consistent unit of this motion (``moved``, ``onto``: parts and label;
+    ``inputs``, the parsed ``inputs_text``, give the rest of a stack a ``move_top`` leaves).
 
-    A unit whose lists are exactly this text is consistent (the same rules as
-    :func:`~foon_drake.foon.world.is_consistent`, property-tested to imply it), so the fast
-    path checks most units by comparing two strings instead of running the general test.
+    True implies the unit is consistent (the rules of
+    :func:`~foon_drake.foon.world.is_consistent`; property-tested), so the fast path checks
+    most units by comparing two strings; False (a move to the stock, another order, an
+    inconsistent unit) leaves it to ``is_consistent``.
     """
+    (parts, label), (under, under_label) = moved, onto
     if source == target:
-        if action is not Action.SWITCH or source == STOCK or len(moved) != 2:
-            return None
-        lower, upper = moved
-        if onto:
+        if action is not Action.SWITCH or source == STOCK or len(parts) != 2:
+            return False
+        lower, upper = parts
+        if under:
             return (
-                f'"{onto_label},{moved_label}@{source}"',
-                f'"{onto_label},{upper},{lower}@{source}"',
+                inputs_text == f'"{under_label},{label}@{source}"'
+                and outputs_text == f'"{under_label},{upper},{lower}@{source}"'
             )
-        return f'"{moved_label}@{source}"', f'"{upper},{lower}@{source}"'
+        return (
+            inputs_text == f'"{label}@{source}"' and outputs_text == f'"{upper},{lower}@{source}"'
+        )
     if target == STOCK:
-        return None
+        return False
     if action is Action.PICK_PLACE:
-        if source != STOCK or len(moved) != 1:
-            return None
-        held, held_at, held_label = moved, STOCK, moved_label
-    elif source == STOCK or not moved:
-        return None
+        if source != STOCK or len(parts) != 1:
+            return False
+        held, held_at, held_label = parts, STOCK, label
+    elif source == STOCK or not parts:
+        return False
     elif action is Action.MOVE:
-        held, held_at, held_label = moved, source, moved_label
+        held, held_at, held_label = parts, source, label
     elif action is Action.MOVE_TOP:
         held = next((n.component for n in inputs if n.location == source), ())
-        if len(moved) != 1 or len(held) < 2 or held[-1] != moved[0]:
-            return None
+        if len(parts) != 1 or len(held) < 2 or held[-1] != parts[0]:
+            return False
         held_at, held_label = source, ",".join(held)
     else:
-        return None
-    # the lists as dumps() writes them: labels of the states in sorted order
+        return False
+    # the lists as dumps() writes them: the states' labels in sorted order
     held_text = f'"{held_label}@{held_at}"'
-    if onto:
-        below = f'"{onto_label}@{target}"'
-        ins = (
-            f"{held_text}, {below}" if (held, held_at) < (onto, target) else f"{below}, {held_text}"
-        )
-        placed = f'"{onto_label},{moved_label}@{target}"'
+    if under:
+        below = f'"{under_label}@{target}"'
+        if inputs_text != (
+            f"{held_text}, {below}"
+            if (held, held_at) < (under, target)
+            else f"{below}, {held_text}"
+        ):
+            return False
+        placed = f'"{under_label},{label}@{target}"'
+    elif inputs_text != held_text:
+        return False
     else:
-        ins, placed = held_text, f'"{moved_label}@{target}"'
+        placed = f'"{label}@{target}"'
     if action is not Action.MOVE_TOP:
-        return ins, placed
+        return outputs_text == placed
     rest = held[:-1]
     left = f'"{",".join(rest)}@{source}"'
-    return ins, f"{placed}, {left}" if (onto + moved, target) < (
-        rest,
-        source,
-    ) else f"{left}, {placed}"
+    return outputs_text == (
+        f"{placed}, {left}" if (under + parts, target) < (rest, source) else f"{left}, {placed}"
+    )
 
 
 def _line_chunks(
