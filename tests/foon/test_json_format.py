@@ -4,12 +4,13 @@ consistency check equal to the reference, corrupt large files rejected in one li
 from __future__ import annotations
 
 import json
+import pickle
 import random
 from dataclasses import replace
 from pathlib import Path
 
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from foon_drake.cli import main
@@ -18,7 +19,17 @@ from foon_drake.foon import jsonformat
 from foon_drake.foon.demo import subgraph
 from foon_drake.foon.graph import Foon, merge
 from foon_drake.foon.io import load_and_merge, load_foon
-from foon_drake.foon.model import CELLS, PARTS, STOCK, Action, FunctionalUnit, ObjectState
+from foon_drake.foon.model import (
+    CELLS,
+    PARTS,
+    STOCK,
+    Action,
+    FunctionalUnit,
+    Motion,
+    ObjectState,
+    make_motion,
+    make_unit,
+)
 from foon_drake.foon.synthetic import random_walk_demonstration
 from foon_drake.foon.world import is_consistent, rebuild_unit
 
@@ -163,6 +174,85 @@ def test_fast_consistency_check_equals_rebuilding_the_unit(unit):
     assert is_consistent(unit) == (rebuild_unit(unit) == unit)
 
 
+def _checked_by_its_text(unit: FunctionalUnit) -> bool:
+    """The fast path's check of ``unit`` as the writer writes it."""
+    entry = jsonformat.unit_to_json(unit)
+    inputs, outputs = (", ".join(json.dumps(s) for s in entry[k]) for k in ("inputs", "outputs"))
+    m = unit.motion
+    moved, onto = (m.parts, ",".join(m.parts)), (m.onto, ",".join(m.onto))
+    return jsonformat._written_consistent(
+        m.action, moved, onto, m.source, m.target, unit.inputs, inputs, outputs
+    )
+
+
+@settings(max_examples=400, deadline=None)
+@given(corrupted_units())
+def test_the_check_by_text_is_the_consistency_check_but_for_moves_to_the_stock(unit):
+    """A unit passes the fast path's text check iff it is consistent (implied: the check
+    alone lets a unit in), except that a move to the stock is left to ``is_consistent``."""
+    if unit.motion.target == STOCK:
+        assert not _checked_by_its_text(unit)
+    else:
+        assert _checked_by_its_text(unit) == is_consistent(unit)
+
+
+_locations = st.sampled_from((STOCK, *CELLS[:3]))
+_stacks = st.lists(st.sampled_from(PARTS[:3]), max_size=3).map(tuple)
+
+
+@st.composite
+def units_shaped_as_the_check_expects(draw) -> FunctionalUnit:
+    """Any motion (valid or not), with the inputs and outputs the text check would want
+    for it: a unit that passes the check must be consistent, whatever rule it bends."""
+    action = draw(st.sampled_from(list(Action)))
+    parts, onto, rest = draw(_stacks), draw(_stacks), draw(_stacks)
+    source, target = draw(_locations), draw(_locations)
+    if source == target:
+        inputs = {(onto + parts, source)}
+        outputs = {(onto + parts[::-1], source)}
+    else:
+        held_at = STOCK if action is Action.PICK_PLACE else source
+        held = rest + parts[:1] if action is Action.MOVE_TOP else parts  # the check's view
+        inputs = {(held, held_at), (onto, target)} if onto else {(held, held_at)}
+        outputs = {(onto + parts, target), (rest, source)} if rest else {(onto + parts, target)}
+    assume(all(comp for comp, _ in inputs | outputs))
+    return FunctionalUnit(
+        frozenset(ObjectState(*n) for n in inputs),
+        Motion(action, parts, source, target, onto),
+        frozenset(ObjectState(*n) for n in outputs),
+    )
+
+
+@settings(max_examples=600, deadline=None)
+@given(units_shaped_as_the_check_expects())
+def test_a_unit_let_in_by_the_check_by_text_is_consistent(unit):
+    assert not _checked_by_its_text(unit) or is_consistent(unit)
+
+
+def test_a_consistent_move_to_the_stock_takes_the_fast_path():
+    unit = FunctionalUnit(
+        frozenset([ObjectState(("O1",), "G1")]),
+        Motion(Action.MOVE, ("O1",), "G1", STOCK),
+        frozenset([ObjectState(("O1",), STOCK)]),
+    )
+    assert is_consistent(unit) and not _checked_by_its_text(unit)
+    text = jsonformat.dumps(Foon.from_units([unit]))
+    assert jsonformat._fast_units(text, jsonformat._Reader("<test>")) is not None
+    assert jsonformat.loads(text) == _general(text) == Foon.from_units([unit])
+
+
+@settings(max_examples=60, deadline=None)
+@given(foons(max_demos=3))
+def test_units_built_through_their_slots_equal_the_constructed_ones(foon):
+    for unit in foon.units:
+        m = unit.motion
+        motion = make_motion(m.action, m.parts, m.source, m.target, m.onto)
+        built = make_unit(unit.inputs, motion, unit.outputs)
+        assert motion == m and hash(motion) == hash(m) and repr(motion) == repr(m)
+        assert built == unit and hash(built) == hash(unit) and repr(built) == repr(unit)
+        assert built.key == unit.key and pickle.loads(pickle.dumps(built)) == unit
+
+
 # -- corrupt large files ---------------------------------------------------------------------
 
 
@@ -182,6 +272,13 @@ def _edit_unit(text: str, index: int, edit) -> str:
     edit(entry)
     lines[at] = json.dumps(entry) + ("," if comma else "")
     return "\n".join(lines)
+
+
+def test_every_unit_of_random_walks_passes_the_check_by_text(large_text):
+    """The writer's own units (all four actions, stacks left behind) need no other check."""
+    units = _general(large_text).units
+    assert {u.motion.action for u in units} == set(Action)
+    assert all(_checked_by_its_text(u) for u in units)
 
 
 def _wrong_output(entry):
