@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import json
 import re
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from functools import partial
 from typing import Any
 
@@ -245,20 +245,22 @@ class _Reader:
 # The writer's own layout of version 2 (:func:`dumps`): the fast path of :func:`loads`.
 _UNITS_START = ',\n "units": [\n'
 _UNITS_END = "\n]}\n"
-_STRINGS = r'(?:"[^"\\]+"(?:, "[^"\\]+")*)?'  # a list's items: strings without escapes
+# a list's items: strings without escapes or newlines (so a line's head is on the line)
+_STRINGS = r'(?:"[^"\\\n]+"(?:, "[^"\\\n]+")*)?'
 _ACTION = "(" + "|".join(re.escape(a.value) for a in Action) + ")"
 _LOCATION = "(" + "|".join(re.escape(loc) for loc in LOCATIONS) + ")"
 _HEAD = (  # a unit's line up to its observations
     rf'\{{"motion": \{{"action": "{_ACTION}", '
     rf'"parts": \[({_STRINGS})\], "from": "{_LOCATION}", "to": "{_LOCATION}", '
-    rf'"onto": \[({_STRINGS})\], "kind": "[^"\\]*"\}}, '
+    rf'"onto": \[({_STRINGS})\], "kind": "[^"\\\n]*"\}}, '
     rf'"inputs": \[({_STRINGS})\], "outputs": \[({_STRINGS})\], "observations": \['
 )
 _UNIT_HEAD = re.compile(_HEAD)
-# Whole lines, each from a line's start to its newline: ``]},`` ends every unit's line but
-# the last, which ends ``]}``.
-_UNIT_LINE = re.compile("^" + _HEAD + r"[^\n]*\]\},\n", re.MULTILINE)
-_LAST_LINE = re.compile("^" + _HEAD + r"[^\n]*\]\}\n", re.MULTILINE)
+# Whole lines, each from a line's start through its newline: ``]},`` ends every unit's line
+# but the last, which ends ``]}``; any other line is matched by the alternative, its text
+# the last group (so every line is one match, and a row with that group is a line to refuse).
+_UNIT_LINE = re.compile("^(?:" + _HEAD + r"[^\n]*\]\},\n|([^\n]*\n))", re.MULTILINE)
+_LAST_LINE = re.compile("^(?:" + _HEAD + r"[^\n]*\]\}\n|([^\n]*\n))", re.MULTILINE)
 # An object state's label as ObjectState.parse reads it (given no newline, as in a line)
 _STATE = re.compile(rf"(O[1-9][0-9]*(?:,O[1-9][0-9]*)*)@{_LOCATION}")
 _CHUNK = 1 << 20  # characters of lines matched at once (bounds the rows held at a time)
@@ -311,10 +313,15 @@ def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | No
     Why: at 100,000 units most of a load was building the JSON tree of 765,000 observations
     that retrieval never looks at, and per-unit dictionary work (docs/benchmarks.md, "The task
     level at 100,000 units").  The header is still parsed strictly; the observations' JSON is
-    checked when first used, with their content (:class:`_LazyObservations`).  The lines are
-    matched a chunk at a time (``findall``: one tuple of strings per line, built in C); a
-    chunk's matches are its whole lines exactly when there are as many as its newlines (each
-    match is one line, from its start through its newline).
+    checked when first used, with their content (:class:`_LazyObservations`).
+
+    At 100,000 units what remained was per-unit Python (docs/benchmarks.md, "The reader's fast
+    path"), so: the lines are matched a chunk at a time (``findall``: a tuple of strings per
+    line, built in C); lists of object states and parts are read once per distinct text
+    (:class:`_Interned`); motions and units are built through their slots
+    (:func:`~foon_drake.foon.model.make_unit`); and a unit is checked consistent by comparing
+    its lists' text with what the writer writes for its motion (:func:`_written_consistent`),
+    ``is_consistent`` deciding only where that does not show it.
     """
     start, end = text.find(_UNITS_START), len(text) - len(_UNITS_END)
     first = start + len(_UNITS_START)  # where the first unit's line starts
@@ -326,41 +333,21 @@ def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | No
     if head.get("version") != 2 or type(head.get("version")) is not int:
         return None
     last = text.rfind("\n", first, end) + 1 or first  # where the last unit's line starts
-    parts: dict[str, tuple[tuple[str, ...], str]] = {}  # a list's text -> parts, label
-    states: dict[str, frozenset[ObjectState]] = {}  # a list's text -> its object states
+    nodes = _Interned(_state)  # a label -> its object state
+    lists = _Interned(lambda items: frozenset(map(nodes.__getitem__, items[1:-1].split('", "'))))
+    parts = _Interned(partial(_parts, reader))  # a list's text -> its parts, their label
     stored: dict[FunctionalUnit, Stored] = {}
-    nodes = reader.nodes  # interned object states, by label
-    node = nodes.get
-
-    def new_node(label: str) -> ObjectState:
-        """A label not seen before: ``ObjectState.parse`` (the same, for a line's text)."""
-        m = _STATE.fullmatch(label)
-        if m is None:
-            raise ValueError(label)
-        state = nodes[label] = ObjectState(tuple(m[1].split(",")), m[2])
-        return state
-
     observations = _LazyObservations(reader, text, first, end).at
     actions, index = _ACTIONS, 0
     try:
         for rows in _line_chunks(text, first, last, end):
-            if rows is None or index + len(rows) > MAX_FOON_UNITS:
+            if index + len(rows) > MAX_FOON_UNITS:
                 return None
-            for action, moved, source, target, onto, inputs, outputs in rows:
+            for action, moved, source, target, onto, inputs, outputs, other in rows:
                 index += 1
-                held = parts.get(moved) or parts.setdefault(moved, _parts(reader, moved))
-                below = parts.get(onto) or parts.setdefault(onto, _parts(reader, onto))
-                # (an empty list gives [""], a bad object state: the general path reports it)
-                ins = states.get(inputs)
-                if ins is None:
-                    ins = states[inputs] = frozenset(
-                        [node(t) or new_node(t) for t in inputs[1:-1].split('", "')]
-                    )
-                outs = states.get(outputs)
-                if outs is None:
-                    outs = states[outputs] = frozenset(
-                        [node(t) or new_node(t) for t in outputs[1:-1].split('", "')]
-                    )
+                if other:  # not a unit's line as dumps() writes it
+                    return None
+                held, below, ins, outs = parts[moved], parts[onto], lists[inputs], lists[outputs]
                 act = actions[action]
                 unit = make_unit(ins, make_motion(act, held[0], source, target, below[0]), outs)
                 if not _written_consistent(
@@ -373,6 +360,28 @@ def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | No
     if len(stored) != index:  # a unit listed twice
         return None
     return stored
+
+
+class _Interned(dict):
+    """A cache of values read from text: ``cache[text]`` builds the value on first use
+    (``build(text)``, which may raise) and returns the same object after."""
+
+    def __init__(self, build: Callable[[str], Any]):
+        super().__init__()
+        self.build = build
+
+    def __missing__(self, text: str) -> Any:
+        value = self[text] = self.build(text)
+        return value
+
+
+def _state(label: str) -> ObjectState:
+    """An object state's label as ``ObjectState.parse`` reads it (for a line's text, which
+    holds no newline); ValueError if it is not one."""
+    m = _STATE.fullmatch(label)
+    if m is None:
+        raise ValueError(label)
+    return ObjectState(tuple(m[1].split(",")), m[2])
 
 
 def _parts(reader: _Reader, items: str) -> tuple[tuple[str, ...], str]:
@@ -454,20 +463,15 @@ def _written_consistent(
     )
 
 
-def _line_chunks(
-    text: str, first: int, last: int, end: int
-) -> Iterator[list[tuple[str, ...]] | None]:
+def _line_chunks(text: str, first: int, last: int, end: int) -> Iterator[list[tuple[str, ...]]]:
     """The fast path's lines from ``first``, a chunk of whole lines at a time, as rows of
-    ``_UNIT_LINE``'s groups, the line at ``last`` (ending at ``end``) the last; None for a
-    chunk where a line does not match."""
+    ``_UNIT_LINE``'s groups, the line at ``last`` (ending at ``end``) the last."""
     at = first
     while at < last:
         stop = min(text.find("\n", at + _CHUNK) + 1 or last, last)
-        rows = _UNIT_LINE.findall(text, at, stop)
-        yield rows if len(rows) == text.count("\n", at, stop) else None
+        yield _UNIT_LINE.findall(text, at, stop)
         at = stop
-    rows = _LAST_LINE.findall(text, last, end + 1)
-    yield rows if len(rows) == 1 else None
+    yield _LAST_LINE.findall(text, last, end + 1)
 
 
 def loads(text: str, source: str = "<string>") -> Foon:

@@ -104,6 +104,14 @@ def test_other_layouts_of_version_2_take_the_general_path(foon):
         assert jsonformat.loads(other) == foon
 
 
+def test_a_newline_in_a_units_head_takes_the_general_path_and_is_refused(foon):
+    """A line's head is read on its line: a raw newline inside a string is bad JSON."""
+    text = jsonformat.dumps(foon).replace('"kind": "single-arm-', '"kind": "single-arm-\n', 1)
+    assert jsonformat._fast_units(text, jsonformat._Reader("<test>")) is None
+    with pytest.raises(InputError, match="malformed JSON"):
+        jsonformat.loads(text)
+
+
 def test_a_unit_listed_twice_is_merged_by_the_general_path(foon):
     lines = jsonformat.dumps(foon).split("\n")
     first = next(i for i, line in enumerate(lines) if line.startswith('{"motion"'))
