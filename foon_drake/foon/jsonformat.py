@@ -66,6 +66,9 @@ FORMAT_NAME = "foon-drake"
 FORMAT_VERSION = 2
 READ_VERSIONS = (1, 2)
 
+# A FOON file at least this long (characters; about 20,000 units) is loaded as long-lived:
+# its objects are left out of later garbage collections (foon_drake.foon.gcpause).
+LONG_LIVED_TEXT = 20_000_000
 _ACTIONS = {a.value: a for a in Action}
 _PARTS = frozenset(PARTS)
 _LOCATIONS = frozenset(LOCATIONS)
@@ -477,7 +480,7 @@ def _line_chunks(text: str, first: int, last: int, end: int) -> Iterator[list[tu
 def loads(text: str, source: str = "<string>") -> Foon:
     """Read a FOON file's text (version 1 or 2); ``source`` names it in errors."""
     reader = _Reader(source)
-    with paused_gc():
+    with paused_gc(long_lived=len(text) >= LONG_LIVED_TEXT):
         stored = _fast_units(text, reader)
         if stored is None:
             stored = _general_units(text, reader)

@@ -3,6 +3,7 @@ consistency check equal to the reference, corrupt large files rejected in one li
 
 from __future__ import annotations
 
+import gc
 import json
 import pickle
 import random
@@ -287,6 +288,23 @@ def test_every_unit_of_random_walks_passes_the_check_by_text(large_text):
     units = _general(large_text).units
     assert {u.motion.action for u in units} == set(Action)
     assert all(_checked_by_its_text(u) for u in units)
+
+
+def test_a_large_file_is_loaded_long_lived_a_small_or_bad_one_not(monkeypatch, large_text):
+    """At LONG_LIVED_TEXT characters the loaded objects are frozen out of later collections
+    (foon_drake.foon.gcpause); below it, or when the file is refused, nothing is."""
+    monkeypatch.setattr(jsonformat, "LONG_LIVED_TEXT", len(large_text))
+    before = gc.get_freeze_count()
+    try:
+        jsonformat.loads(large_text.replace('", "', '","', 1))  # one character shorter
+        assert gc.get_freeze_count() == before
+        with pytest.raises(InputError):
+            jsonformat.loads(large_text + "x")
+        assert gc.get_freeze_count() == before
+        foon = jsonformat.loads(large_text)
+        assert gc.get_freeze_count() >= before + 3 * len(foon)  # units, motions, decoders
+    finally:
+        gc.unfreeze()
 
 
 def _wrong_output(entry):
