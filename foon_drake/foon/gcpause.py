@@ -20,7 +20,7 @@ def paused_gc(long_lived: bool = False) -> Iterator[None]:
     being loaded to plan with). Garbage is collected before the block, and when the block
     ends without an error every object the collector tracks is moved to its permanent
     generation (``gc.freeze``): otherwise the next collections traverse the FOON's half a
-    million objects again - the first one at the end of the load, 0.1-0.2 s at 100,000 units
+    million objects again - the first one at the end of the load, inside it
     (docs/benchmarks.md, "The reader's fast path"). What is frozen is still freed by
     reference counting, but never collected as a cycle: an object alive then that later
     becomes part of cyclic garbage stays in memory, which is why only large loads ask for it.
