@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Callable, Iterator
 from functools import partial
 from typing import Any
 
@@ -47,12 +48,15 @@ from foon_drake.foon.model import (
     CELLS,
     LOCATIONS,
     PARTS,
+    STOCK,
     Action,
     AssemblyState,
     FunctionalUnit,
     Motion,
     ObjectState,
     Observation,
+    make_motion,
+    make_unit,
 )
 from foon_drake.foon.world import is_consistent
 from foon_drake.limits import MAX_FOON_UNITS
@@ -62,6 +66,9 @@ FORMAT_NAME = "foon-drake"
 FORMAT_VERSION = 2
 READ_VERSIONS = (1, 2)
 
+# A FOON file at least this long (characters; about 20,000 units) is loaded as long-lived:
+# its objects are left out of later garbage collections (foon_drake.foon.gcpause).
+LONG_LIVED_TEXT = 20_000_000
 _ACTIONS = {a.value: a for a in Action}
 _PARTS = frozenset(PARTS)
 _LOCATIONS = frozenset(LOCATIONS)
@@ -241,13 +248,25 @@ class _Reader:
 # The writer's own layout of version 2 (:func:`dumps`): the fast path of :func:`loads`.
 _UNITS_START = ',\n "units": [\n'
 _UNITS_END = "\n]}\n"
-_STRINGS = r'(?:"[^"\\]+"(?:, "[^"\\]+")*)?'  # a list's items: strings without escapes
-_UNIT_HEAD = re.compile(  # a unit's line up to its observations
-    r'\{"motion": \{"action": "([a-z_]+)", '
-    rf'"parts": \[({_STRINGS})\], "from": "(\w+)", "to": "(\w+)", '
-    rf'"onto": \[({_STRINGS})\], "kind": "[^"\\]*"\}}, '
+# a list's items: strings without escapes or newlines (so a line's head is on the line)
+_STRINGS = r'(?:"[^"\\\n]+"(?:, "[^"\\\n]+")*)?'
+_ACTION = "(" + "|".join(re.escape(a.value) for a in Action) + ")"
+_LOCATION = "(" + "|".join(re.escape(loc) for loc in LOCATIONS) + ")"
+_HEAD = (  # a unit's line up to its observations
+    rf'\{{"motion": \{{"action": "{_ACTION}", '
+    rf'"parts": \[({_STRINGS})\], "from": "{_LOCATION}", "to": "{_LOCATION}", '
+    rf'"onto": \[({_STRINGS})\], "kind": "[^"\\\n]*"\}}, '
     rf'"inputs": \[({_STRINGS})\], "outputs": \[({_STRINGS})\], "observations": \['
 )
+_UNIT_HEAD = re.compile(_HEAD)
+# Whole lines, each from a line's start through its newline: ``]},`` ends every unit's line
+# but the last, which ends ``]}``; any other line is matched by the alternative, its text
+# the last group (so every line is one match, and a row with that group is a line to refuse).
+_UNIT_LINE = re.compile("^(?:" + _HEAD + r"[^\n]*\]\},\n|([^\n]*\n))", re.MULTILINE)
+_LAST_LINE = re.compile("^(?:" + _HEAD + r"[^\n]*\]\}\n|([^\n]*\n))", re.MULTILINE)
+# An object state's label as ObjectState.parse reads it (given no newline, as in a line)
+_STATE = re.compile(rf"(O[1-9][0-9]*(?:,O[1-9][0-9]*)*)@{_LOCATION}")
+_CHUNK = 1 << 20  # characters of lines matched at once (bounds the rows held at a time)
 
 
 def _strings(items: str) -> list[str]:
@@ -255,15 +274,37 @@ def _strings(items: str) -> list[str]:
     return items[1:-1].split('", "') if items else []
 
 
-def _observations_at(reader: _Reader, text: str, span: tuple[int, int], index: int) -> Observations:
-    """The observations of unit ``index`` left in the file's ``text`` by the fast path (at
-    ``span``): parsed strictly, then checked as the general path checks them."""
-    where = f"unit {index}"
-    try:
-        raw = parse_json(text[span[0] : span[1]], reader.source, bulk=True)
-    except InputError as exc:
-        raise reader.fail(exc.message, where) from None
-    return reader.observations_v2(raw, where)
+class _LazyObservations:
+    """The observations of a fast-path file's units, left in its text until first used:
+    then parsed strictly and checked as the general path checks them.  Where each unit's
+    line starts is found on the first use (loading does not need it)."""
+
+    def __init__(self, reader: _Reader, text: str, first: int, end: int):
+        self.reader, self.text, self.first, self.end = reader, text, first, end
+        self.starts: list[int] | None = None
+
+    def at(self, index: int) -> Observations:
+        """The observations of unit ``index`` (1-based, the file's order)."""
+        text, reader, where = self.text, self.reader, f"unit {index}"
+        if self.starts is None:
+            find, at, starts = text.find, self.first, []
+            while at <= self.end:
+                starts.append(at)
+                at = find("\n", at) + 1
+            self.starts = starts
+        start = self.starts[index - 1]
+        stop = text.find("\n", start)  # the line's newline: "]}," before it ("]}" at the end)
+        head = _UNIT_HEAD.match(text, start)
+        assert head is not None  # the line matched when the file was read
+        try:
+            raw = parse_json(
+                text[head.end() - 1 : stop - (1 if stop == self.end else 2)],
+                reader.source,
+                bulk=True,
+            )
+        except InputError as exc:
+            raise reader.fail(exc.message, where) from None
+        return reader.observations_v2(raw, where)
 
 
 def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | None:
@@ -275,63 +316,171 @@ def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | No
     Why: at 100,000 units most of a load was building the JSON tree of 765,000 observations
     that retrieval never looks at, and per-unit dictionary work (docs/benchmarks.md, "The task
     level at 100,000 units").  The header is still parsed strictly; the observations' JSON is
-    checked when first used, with their content (:func:`_observations_at`).
+    checked when first used, with their content (:class:`_LazyObservations`).
+
+    At 100,000 units what remained was per-unit Python (docs/benchmarks.md, "The reader's fast
+    path"), so: the lines are matched a chunk at a time (``findall``: a tuple of strings per
+    line, built in C); lists of object states and parts are read once per distinct text
+    (:class:`_Interned`); motions and units are built through their slots
+    (:func:`~foon_drake.foon.model.make_unit`); and a unit is checked consistent by comparing
+    its lists' text with what the writer writes for its motion (:func:`_written_consistent`),
+    ``is_consistent`` deciding only where that does not show it.
     """
     start, end = text.find(_UNITS_START), len(text) - len(_UNITS_END)
-    if start < 0 or not text.endswith(_UNITS_END) or end <= start + len(_UNITS_START):
+    first = start + len(_UNITS_START)  # where the first unit's line starts
+    if start < 0 or not text.endswith(_UNITS_END) or end <= first:
         return None
     head = parse_json(text[:start] + "}", reader.source)
     if not isinstance(head, dict) or head.get("format") != FORMAT_NAME or "units" in head:
         return None
     if head.get("version") != 2 or type(head.get("version")) is not int:
         return None
-    parts: dict[str, tuple[str, ...]] = {}  # a list's text -> its parts, checked once
-    states: dict[str, frozenset[ObjectState]] = {}  # a list's text -> its object states
+    last = text.rfind("\n", first, end) + 1 or first  # where the last unit's line starts
+    nodes = _Interned(_state)  # a label -> its object state
+    lists = _Interned(lambda items: frozenset(map(nodes.__getitem__, items[1:-1].split('", "'))))
+    parts = _Interned(partial(_parts, reader))  # a list's text -> its parts, their label
     stored: dict[FunctionalUnit, Stored] = {}
-    node = reader.nodes.get  # interned object states (reader.node parses a new one)
-    at = start + len(_UNITS_START)  # where the next line starts
-    match_head, newline, index = _UNIT_HEAD.match, text.find, 0
+    observations = _LazyObservations(reader, text, first, end).at
+    actions, index = _ACTIONS, 0
     try:
-        while at <= end:
-            index += 1
-            m = match_head(text, at)
-            stop = newline("\n", at)
-            if m is None or index > MAX_FOON_UNITS or m.end() > stop:
+        for rows in _line_chunks(text, first, last, end):
+            if index + len(rows) > MAX_FOON_UNITS:
                 return None
-            # the observations run to the line's end: "]}," (the last line "]}")
-            last = stop == end
-            close = stop - (2 if last else 3)
-            if text[close:stop] != ("]}" if last else "]},"):
-                return None
-            action, moved, source, target, onto, inputs, outputs = m.groups()
-            if source not in _LOCATIONS or target not in _LOCATIONS:
-                return None
-            for items in (moved, onto):
-                if items not in parts:
-                    parts[items] = reader.parts(_strings(items), "")
-            for items in (inputs, outputs):
-                if items not in states:
-                    states[items] = frozenset(
-                        [node(t) or reader.node(t, "") for t in _strings(items)]
-                    )
-            unit = FunctionalUnit(
-                states[inputs],
-                Motion(_ACTIONS[action], parts[moved], source, target, parts[onto]),
-                states[outputs],
-            )
-            if unit in stored or not is_consistent(unit):
-                return None
-            stored[unit] = partial(_observations_at, reader, text, (m.end() - 1, close + 1), index)
-            at = stop + 1
+            for action, moved, source, target, onto, inputs, outputs, other in rows:
+                index += 1
+                if other:  # not a unit's line as dumps() writes it
+                    return None
+                held, below, ins, outs = parts[moved], parts[onto], lists[inputs], lists[outputs]
+                act = actions[action]
+                unit = make_unit(ins, make_motion(act, held[0], source, target, below[0]), outs)
+                if not _written_consistent(
+                    act, held, below, source, target, ins, inputs, outputs
+                ) and not is_consistent(unit):
+                    return None
+                stored[unit] = partial(observations, index)
     except (KeyError, ValueError, TypeError, AttributeError, InputError):
         return None
+    if len(stored) != index:  # a unit listed twice
+        return None
     return stored
+
+
+class _Interned(dict):
+    """A cache of values read from text: ``cache[text]`` builds the value on first use
+    (``build(text)``, which may raise) and returns the same object after."""
+
+    def __init__(self, build: Callable[[str], Any]):
+        super().__init__()
+        self.build = build
+
+    def __missing__(self, text: str) -> Any:
+        value = self[text] = self.build(text)
+        return value
+
+
+def _state(label: str) -> ObjectState:
+    """An object state's label as ``ObjectState.parse`` reads it (for a line's text, which
+    holds no newline); ValueError if it is not one."""
+    m = _STATE.fullmatch(label)
+    if m is None:
+        raise ValueError(label)
+    return ObjectState(tuple(m[1].split(",")), m[2])
+
+
+def _parts(reader: _Reader, items: str) -> tuple[tuple[str, ...], str]:
+    """A list of parts matched by ``_STRINGS``, checked, with its label (``O1,O2``)."""
+    value = reader.parts(_strings(items), "")
+    return value, ",".join(value)
+
+
+def _written_consistent(
+    action: Action,
+    moved: tuple[tuple[str, ...], str],
+    onto: tuple[tuple[str, ...], str],
+    source: str,
+    target: str,
+    inputs: frozenset[ObjectState],
+    inputs_text: str,
+    outputs_text: str,
+) -> bool:
+    """Whether a unit's lists of inputs and outputs are exactly the text :func:`dumps`
+    writes for the consistent unit of this motion (``moved``, ``onto``: parts and label;
+    ``inputs``, the parsed ``inputs_text``, give the rest of a stack a ``move_top`` leaves).
+
+    True implies the unit is consistent (the rules of
+    :func:`~foon_drake.foon.world.is_consistent`; property-tested), so the fast path checks
+    most units by comparing two strings; False (a move to the stock, another order, an
+    inconsistent unit) leaves it to ``is_consistent``.
+    """
+    (parts, label), (under, under_label) = moved, onto
+    if source == target:
+        if action is not Action.SWITCH or source == STOCK or len(parts) != 2:
+            return False
+        lower, upper = parts
+        if under:
+            return (
+                inputs_text == f'"{under_label},{label}@{source}"'
+                and outputs_text == f'"{under_label},{upper},{lower}@{source}"'
+            )
+        return (
+            inputs_text == f'"{label}@{source}"' and outputs_text == f'"{upper},{lower}@{source}"'
+        )
+    if target == STOCK:
+        return False
+    if action is Action.PICK_PLACE:
+        if source != STOCK or len(parts) != 1:
+            return False
+        held, held_at, held_label = parts, STOCK, label
+    elif source == STOCK or not parts:
+        return False
+    elif action is Action.MOVE:
+        held, held_at, held_label = parts, source, label
+    elif action is Action.MOVE_TOP:
+        held = next((n.component for n in inputs if n.location == source), ())
+        if len(parts) != 1 or len(held) < 2 or held[-1] != parts[0]:
+            return False
+        held_at, held_label = source, ",".join(held)
+    else:
+        return False
+    # the lists as dumps() writes them: the states' labels in sorted order
+    held_text = f'"{held_label}@{held_at}"'
+    if under:
+        below = f'"{under_label}@{target}"'
+        if inputs_text != (
+            f"{held_text}, {below}"
+            if (held, held_at) < (under, target)
+            else f"{below}, {held_text}"
+        ):
+            return False
+        placed = f'"{under_label},{label}@{target}"'
+    elif inputs_text != held_text:
+        return False
+    else:
+        placed = f'"{label}@{target}"'
+    if action is not Action.MOVE_TOP:
+        return outputs_text == placed
+    rest = held[:-1]
+    left = f'"{",".join(rest)}@{source}"'
+    return outputs_text == (
+        f"{placed}, {left}" if (under + parts, target) < (rest, source) else f"{left}, {placed}"
+    )
+
+
+def _line_chunks(text: str, first: int, last: int, end: int) -> Iterator[list[tuple[str, ...]]]:
+    """The fast path's lines from ``first``, a chunk of whole lines at a time, as rows of
+    ``_UNIT_LINE``'s groups, the line at ``last`` (ending at ``end``) the last."""
+    at = first
+    while at < last:
+        stop = min(text.find("\n", at + _CHUNK) + 1 or last, last)
+        yield _UNIT_LINE.findall(text, at, stop)
+        at = stop
+    yield _LAST_LINE.findall(text, last, end + 1)
 
 
 def loads(text: str, source: str = "<string>") -> Foon:
     """Read a FOON file's text (version 1 or 2); ``source`` names it in errors."""
     reader = _Reader(source)
-    with paused_gc():
+    with paused_gc(long_lived=len(text) >= LONG_LIVED_TEXT):
         stored = _fast_units(text, reader)
         if stored is None:
             stored = _general_units(text, reader)
