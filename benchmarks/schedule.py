@@ -35,6 +35,7 @@ def run(workers: int) -> str:
 
     layout = load_layout()
     rows, weights = [], []
+    moves: dict[str, list[float]] = {}  # kind of move -> [duration, joint bang-bang bound]
     for task in TASKS:
         goal, steps = task_plan(task)
         plans = {}
@@ -54,11 +55,18 @@ def run(workers: int) -> str:
             f"{s.step.index + 1}:{s.arm_label[0]}@{s.start_time:.2f}" for s in dual.steps
         )
         weights.append(_weights_row(task, seq, dual))
+        for step in dual.steps:
+            for seg in step.chosen.segments:
+                if seg.lower_bound > 0:
+                    acc = moves.setdefault(_move_kind(seg.label), [0.0, 0.0])
+                    acc[0] += seg.duration
+                    acc[1] += seg.lower_bound
         rows.append(
             f"| {task} | {seq.total_duration:.3f} | {dual.total_duration:.3f} | "
             f"{ratio:.3f} (target <= {TARGETS[task]}) | {info.lower_bound:.3f} | "
             f"{gap:.3f} (target <= 1.3) | {seq_wall:.1f} | {dual_wall:.1f} | "
-            f"{info.options} | {len(info.delays)} | {info.nodes} | {arms} |"
+            f"{info.options} | {len(info.delays)} | {info.linked} of {info.links_planned} | "
+            f"{info.nodes} | {arms} |"
         )
     lines = [
         SECTION,
@@ -69,15 +77,28 @@ def run(workers: int) -> str:
         "",
         "| task | sequential [s] | dual makespan [s] | dual / sequential | lower bound [s] | "
         "dual / bound | planning seq. [s] | planning dual [s] | options | arm-arm delays | "
-        "search nodes | step:arm@start |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+        "linked steps (of links planned) | search nodes | step:arm@start |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
         *rows,
         "",
         "*sequential*: `--schedule sequential`, one step at a time in plan order, each step's "
         "fastest candidate in the world the plan leaves (the behaviour before the two-arm "
         'schedule). *dual*: `--schedule dual` (docs/motion.md, "Two-arm schedule"). *lower '
         "bound*: on the makespan of any schedule of the same step primitives (docs/motion.md, "
-        '"Lower bound"). *options*: (step, arm, stock slot) planned.',
+        '"Lower bound"; valid for linked steps). *options*: (step, arm, stock slot) planned. '
+        "*linked steps*: steps that go on from their arm's previous step without home "
+        '(docs/motion.md, "Linked steps").',
+        "",
+        "How far the dual plans' moves are from their bounds (sum of the durations over the "
+        "sum of each segment's joint bang-bang bound, rest to rest, both plans): the bound "
+        "of the makespan is built from such bounds, so its gap follows these ratios.",
+        "",
+        "| move | segments' time [s] | their bang-bang bounds [s] | ratio |",
+        "|---|---:|---:|---:|",
+        *(
+            f"| {kind} | {d:.3f} | {b:.3f} | {d / b:.2f} |"
+            for kind, (d, b) in sorted(moves.items())
+        ),
         "",
         'Weights and time (docs/motion.md, "Weights and a two-arm schedule"): the product '
         "of the plan's efficiency weights, from the paper's table and from the measured one "
@@ -93,6 +114,19 @@ def run(workers: int) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _move_kind(label: str) -> str:
+    """What a segment does, from its label."""
+    if "link" in label:
+        return "from one step's release to the next grasp (link)"
+    if label.startswith("approach"):
+        return "from home to the first grasp"
+    if "return" in label:
+        return "from the last release back home"
+    if "transfer" in label:
+        return "from grasp to place, carrying"
+    return label
 
 
 T_REF = 2.978  # s, plans/weights/measured.yaml: the fastest single-part pick-and-place
