@@ -140,6 +140,7 @@ class ScheduleSummary:
     kind: str  # "dual" | "sequential"
     sequential_duration: float  # the same steps one after another
     lower_bound: float | None = None  # on the makespan (two-arm schedules)
+    linked: int = 0  # steps that go on from their arm's previous step without home
 
 
 @dataclass
@@ -462,7 +463,10 @@ def _schedule(data: Mapping, source: str) -> ScheduleSummary | None:
     for name, value in (("sequential_duration", seq), ("lower_bound", bound)):
         if value is not None and not 0 <= value <= MAX_TIMED_DURATION:
             raise _fail(source, f"schedule.{name}", f"must be in [0, {MAX_TIMED_DURATION:g}] s")
-    return ScheduleSummary(kind, seq, bound)
+    linked = node.get("linked", 0)
+    if isinstance(linked, bool) or not isinstance(linked, int) or linked < 0:
+        raise _fail(source, "schedule.linked", f"expected a count, got {linked!r}")
+    return ScheduleSummary(kind, seq, bound, linked)
 
 
 def _known_joints() -> dict[str, tuple[float, float, float]]:

@@ -5,6 +5,7 @@ independent clearance check), joint and TCP limits hold, and both plans build th
 
 from __future__ import annotations
 
+import copy
 import itertools
 import json
 import subprocess
@@ -13,6 +14,7 @@ import sys
 import numpy as np
 import pytest
 
+from foon_drake.errors import InputError
 from foon_drake.execute.clearance import ARM_ARM
 from foon_drake.foon.order import cells_touched
 from foon_drake.motion.timed_json import parse_timed
@@ -127,7 +129,11 @@ def test_an_arm_goes_from_step_to_step_without_home_or_a_stop(dual, task):
             assert np.linalg.norm(q[between] - home, axis=1).min() > 0.1, "back at home"
             linked += 1
     assert linked >= 1
-    assert doc["schedule"]["linked"] == linked
+    assert doc["schedule"]["linked"] == linked == timed.schedule.linked
+    bad = copy.deepcopy(doc)
+    bad["schedule"]["linked"] = "two"
+    with pytest.raises(InputError, match=r"schedule\.linked: expected a count"):
+        parse_timed(bad, "bad.json")
 
 
 @pytest.mark.parametrize("task", ["stacking", "shape"])
