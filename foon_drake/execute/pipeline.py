@@ -202,7 +202,7 @@ def schedule_sentence(timed) -> str:
     if info is None or info.kind != "dual":
         return f"{timed.total_duration:.2f} s, one step at a time"
     bound = f"; lower bound {info.lower_bound:.2f} s" if info.lower_bound is not None else ""
-    linked = getattr(info, "linked", 0)
+    linked = info.linked
     if linked:
         bound += f"; {linked} step{'s' if linked > 1 else ''} without a return home before it"
     return (

@@ -28,6 +28,7 @@ from foon_drake.foon.order import cells_touched
 from foon_drake.motion.bounds import grip_duration, rest_to_rest_time, segment_lower_bound
 from foon_drake.motion.evaluate import CandidateResult
 from foon_drake.motion.limits import arm_motion_limits
+from foon_drake.motion.links import linked_result, without_way_home
 from foon_drake.motion.ops import OpKind
 from foon_drake.motion.primitives import Candidate
 from foon_drake.motion.schedule import CellBound, Option, OptionBound, base_id, option_id
@@ -248,7 +249,7 @@ def option_bound(cand: Candidate, layout: Workcell, tcp_position, cells) -> Opti
         tail = _from_rest(_column_distance(layout, cell, end), v, a)
         out[cell] = CellBound(head, inside, tail)
     if len(cand.arms) == 1 and len(runs) >= 2:  # home -> first grip ... last grip -> home
-        return OptionBound(total, out, head=runs[0], tail=runs[-1], entry=runs[0])
+        return OptionBound(total, out, one_arm=True, head=runs[0], tail=runs[-1])
     return OptionBound(total, out)
 
 
@@ -276,8 +277,8 @@ def grip_configurations(cand: Candidate) -> tuple[np.ndarray, np.ndarray] | None
 def with_entries(
     options: Sequence[Sequence[PlannedOption]], tcp_position
 ) -> list[list[PlannedOption]]:
-    """The options with each one-arm option's ``bound.entry`` set: the least bound from home
-    or from any other step's last gripper opening on the same arm to its first gripper event
+    """The options with each one-arm option's ``bound.from_steps`` set: the least bound
+    from any other step's last gripper opening on the same arm to its first gripper event
     (the lower bound then holds for linked steps, schedule.makespan_lower_bound)."""
     ends = []  # (step, arm, configuration of the last opening)
     for opts in options:
@@ -290,7 +291,7 @@ def with_entries(
         mine = []
         for p in opts:
             b, g = p.option.bound, grip_configurations(p.candidate)
-            if b is None or b.entry is None or g is None:
+            if b is None or not b.one_arm or g is None:
                 mine.append(p)
                 continue
             arm = p.candidate.arms[0]
@@ -299,8 +300,7 @@ def with_entries(
                 if a is arm and step != p.option.step:
                     t = rest_run_bound(arm, q_open, g[0], tcp_position)
                     from_steps[step] = min(from_steps.get(step, math.inf), t)
-            entry = min([b.head, *from_steps.values()])
-            bound = replace(b, entry=entry, from_steps=from_steps)
+            bound = replace(b, from_steps=from_steps)
             mine.append(replace(p, option=replace(p.option, bound=bound)))
         out.append(mine)
     return out
@@ -354,8 +354,6 @@ def linked_option(
     ``prev``'s end.  Where the link leaves ``prev``'s cell columns later than ``prev``'s own
     way home did, ``extends`` says when (the schedule then holds ``prev``'s window open).
     ``holds_of(result)``: the grasps of ``nxt``'s candidate in a result (option_from)."""
-    from foon_drake.motion.links import linked_result, without_way_home
-
     arm = prev.candidate.arms[0]
     _, lead = without_way_home(prev.candidate, prev.result)
     opened = prev.option.duration - lead  # prev time of its last gripper opening

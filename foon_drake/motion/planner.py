@@ -54,6 +54,7 @@ from foon_drake.motion.primitives import (
 from foon_drake.motion.schedule import (
     Forbidden,
     Schedule,
+    arm_sequences,
     base_id,
     forbid,
     linked_successors,
@@ -521,14 +522,9 @@ def _fuse_all(ctx: _Planning, planned: Sequence[PlannedOption]) -> list[Candidat
 
 def _pairs_to_link(found: Schedule, by_id, tried: set[tuple[str, str]]) -> list[tuple[str, str]]:
     """(earlier, later) home-to-home option ids of every two consecutive steps of one arm in
-    ``found`` that could be linked and were not tried yet."""
-    by_arm: dict[Arm, list] = {}
-    for s in found.steps:
-        if len(s.option.arms) == 1:
-            by_arm.setdefault(s.option.arms[0], []).append(s)
+    ``found`` that could be linked (both one-arm, nothing in between) and were not tried."""
     pairs = []
-    for mine in by_arm.values():
-        mine.sort(key=lambda s: s.start)
+    for mine in arm_sequences(found.steps).values():
         for a, b in itertools.pairwise(mine):
             prev, nxt = base_id(a.option), base_id(b.option)
             key = (prev, nxt)
@@ -557,8 +553,9 @@ def _as_run(found: Schedule, by_id) -> dict[str, PlannedOption]:
     """The options as the schedule runs them: one continued by a linked step ends where its
     gripper opens (its way home is not run)."""
     out = dict(by_id)
+    by_step = {s.option.step: s for s in found.steps}
     for step, nxt in linked_successors(found.steps).items():
-        s = next(x for x in found.steps if x.option.step == step)
+        s = by_step[step]
         p = by_id[option_id(s.option)]
         option = replace(p.option, duration=p.option.duration - nxt.option.lead)
         out[option_id(s.option)] = replace(p, option=option)

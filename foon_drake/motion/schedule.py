@@ -59,19 +59,23 @@ class OptionBound:
     total: float
     cells: Mapping[str, CellBound] = field(default_factory=dict)
     # For a one-arm option: the parts of ``total`` from home to its first gripper event and
-    # from its last one back home, and ``entry``, the least bound from wherever the arm may
-    # come from to its first gripper event (home, or where another step's gripper opened:
-    # a linked step, docs/motion.md "Lower bound").  None: not relaxed (a two-arm switch).
+    # from its last one back home, and the bounds from where other steps' grippers opened
+    # (a linked step, docs/motion.md "Lower bound"); ``entry`` is the least way in.
+    one_arm: bool = False  # head, tail and from_steps hold (else: not relaxed, a switch)
     head: float = 0.0
     tail: float = 0.0
-    entry: float | None = None
     from_steps: Mapping[int, float] = field(default_factory=dict)  # step -> least bound
     # from that step's last gripper opening (same arm) to this option's first gripper event
 
     @property
+    def entry(self) -> float:
+        """The least bound of the way in: from home or from any other step."""
+        return min([self.head, *self.from_steps.values()])
+
+    @property
     def linked_total(self) -> float:
         """The bound of the option without its way home, entered from anywhere."""
-        if self.entry is None:
+        if not self.one_arm:
             return self.total
         return self.total - self.head - self.tail + self.entry
 
@@ -239,10 +243,9 @@ def schedule(
         its predecessor's gripper opening (the arm must not wait there).  ``extended``:
         leave room for a link that may still continue a predecessor in a shared cell and
         leave it later (a second branch of the search)."""
-        if o.after is not None:
-            prev = last[o.arms[0]]
-            assert prev is not None
-            exact = prev.end - o.lead
+        continued = last[o.arms[0]] if o.after is not None else None
+        if continued is not None:
+            exact = continued.end - o.lead
             t = max(last_start, exact)
         else:
             exact = None
@@ -264,18 +267,17 @@ def schedule(
             if pushed == t:
                 break
             t = pushed
-        if exact is not None:
+        if continued is not None:
             if t > exact + 1e-9:
                 return None
             # steps already placed after the one it continues must still find its cells
             # left when they enter them (the link may leave later than the way home)
-            prev = last[o.arms[0]]
-            assert prev is not None
-            i = prev.option.step
+            i = continued.option.step
             for j, later in chosen.items():
                 if (
                     i in before.get(j, ())
-                    and later.start < prev.start + _lag(prev.option, later.option, o.extends) - 1e-9
+                    and later.start
+                    < continued.start + _lag(continued.option, later.option, o.extends) - 1e-9
                 ):
                     return None
         return t
@@ -361,16 +363,20 @@ def base_id(o: Option) -> str:
     return o.base or option_id(o)
 
 
+def arm_sequences(steps: Sequence[Scheduled]) -> dict[Arm, list[Scheduled]]:
+    """Each arm's steps (a switch on both) in the order of their start times."""
+    by_arm: dict[Arm, list[Scheduled]] = {}
+    for s in sorted(steps, key=lambda s: s.start):
+        for arm in s.option.arms:
+            by_arm.setdefault(arm, []).append(s)
+    return by_arm
+
+
 def linked_successors(steps: Sequence[Scheduled]) -> dict[int, Scheduled]:
     """For every step whose option's way home is not run, the linked step after it (by
     step index of the earlier step)."""
-    by_arm: dict[Arm, list[Scheduled]] = {}
-    for s in steps:
-        for arm in s.option.arms:
-            by_arm.setdefault(arm, []).append(s)
     out = {}
-    for mine in by_arm.values():
-        mine.sort(key=lambda s: s.start)
+    for mine in arm_sequences(steps).values():
         for prev, nxt in itertools.pairwise(mine):
             if nxt.option.after is not None and nxt.option.after == base_id(prev.option):
                 out[prev.option.step] = nxt
@@ -455,7 +461,7 @@ class _ArmBounds:
 
 
 def _arm_bounds(opts: Sequence[Option], arm: Arm) -> _ArmBounds | None:
-    mine = [o.bound for o in opts if o.arms == (arm,) and o.bound and o.bound.entry is not None]
+    mine = [o.bound for o in opts if o.arms == (arm,) and o.bound and o.bound.one_arm]
     if not mine:
         return None
     steps = set.intersection(*(set(b.from_steps) for b in mine))
@@ -551,7 +557,7 @@ def makespan_lower_bound(options: Sequence[Sequence[Option]]) -> float:
                 o.bound.tail
                 for opts in options
                 for o in opts
-                if o.bound and o.bound.entry is not None and o.arms == (arm,)
+                if o.bound and o.bound.one_arm and o.arms == (arm,)
             ),
             default=0.0,
         )

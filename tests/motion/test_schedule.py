@@ -288,7 +288,7 @@ def test_the_lower_bound_lets_an_arm_go_from_step_to_step():
     0.8 + 1.5 + 0.3 + 1.5 + 0.7 = 4.8 s (one way from home, one way back), not 6 s."""
     opts = []
     for j in range(2):
-        bound = OptionBound(3.0, {}, head=0.8, tail=0.7, entry=0.3, from_steps={1 - j: 0.3})
+        bound = OptionBound(3.0, {}, one_arm=True, head=0.8, tail=0.7, from_steps={1 - j: 0.3})
         opts.append([Option(j, "right", (Arm.RIGHT,), 3.5, {}, j + 1, bound)])
     assert math.isclose(makespan_lower_bound(opts), 4.8)
     plain = [[replace(o, bound=OptionBound(3.0)) for o in x] for x in opts]
