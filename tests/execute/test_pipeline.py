@@ -175,3 +175,23 @@ def test_report_markdown_lists_outcome_and_links(tmp_path):
     md = report_markdown(Report([run], 30.0, tables="TABLES"))
     assert "**NOT reached**: step 2 (pick_place O2 stock->G5)" in md
     assert "[stacking.html](stacking.html)" in md and "TABLES" in md
+
+
+def test_the_report_says_how_many_steps_had_no_return_home():
+    """schedule_sentence: the makespan beside the same steps one after another, the bound,
+    and the linked steps (only when there are any)."""
+    from types import SimpleNamespace
+
+    from foon_drake.execute.pipeline import schedule_sentence
+    from foon_drake.motion.timed_json import ScheduleSummary
+
+    def sentence(linked: int) -> str:
+        summary = ScheduleSummary("dual", 8.95, 3.79, linked)
+        return schedule_sentence(SimpleNamespace(schedule=summary, total_duration=5.162))
+
+    assert sentence(0) == (
+        "5.16 s with both arms at once (the same steps one after another: 8.95 s; "
+        "lower bound 3.79 s)"
+    )
+    assert sentence(1).endswith("; 1 step without a return home before it)")
+    assert sentence(2).endswith("; 2 steps without a return home before it)")
