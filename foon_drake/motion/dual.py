@@ -110,6 +110,14 @@ class ArmTrack:
                 return parts
         return ()
 
+    def until(self, tau: float) -> ArmTrack:
+        """The track up to ``tau``, the arm resting where it is then (``at`` holds the last
+        sample): an option whose way home is not run, its arm waiting where it opened."""
+        k = int(np.floor(tau * self.rate_hz))
+        q = np.vstack([self.q[: k + 1], self.at(tau)[None]])
+        held = [(t0, min(t1, tau), parts) for t0, t1, parts in self.held if t0 < tau]
+        return ArmTrack(self.arm, q, held, self.rate_hz)
+
 
 @dataclass
 class PlannedOption:
@@ -351,8 +359,9 @@ def linked_option(
 ) -> PlannedOption:
     """``nxt`` continuing ``prev`` on the same arm through ``link`` (motion/links.py), as an
     option of the schedule: it starts where ``prev``'s gripper opened, ``lead`` s before
-    ``prev``'s end.  Where the link leaves ``prev``'s cell columns later than ``prev``'s own
-    way home did, ``extends`` says when (the schedule then holds ``prev``'s window open).
+    ``prev``'s end (or later, the arm waiting there).  Where the link leaves ``prev``'s cell
+    columns later than ``prev``'s own way home did, ``extends`` says when (the schedule then
+    holds ``prev``'s window open); ``exits``, when it leaves each of them (a wait moves it).
     ``holds_of(result)``: the grasps of ``nxt``'s candidate in a result (option_from)."""
     arm = prev.candidate.arms[0]
     _, lead = without_way_home(prev.candidate, prev.result)
@@ -362,6 +371,7 @@ def linked_option(
     top = _column_top(layout)
     out_at = 0.0  # link time from which the TCP is outside prev's columns
     extends: dict[str, float] = {}  # prev's cells the link leaves later than prev's way home
+    exits: dict[str, float] = {}  # every cell of prev's the link starts in: when it leaves
     tcp = [tcp_position(arm, q) for q in qs]
     for cell, (_, leave) in prev.option.windows.items():
         inside = [_in_column(layout, cell, p, top) for p in tcp]
@@ -370,6 +380,7 @@ def linked_option(
             continue  # the link starts outside this column
         # the first visit (from the start while the TCP stays in the column) is prev's
         last_inside = ts[k - 1] + 1.0 / TRACK_RATE_HZ
+        exits[cell] = opened + last_inside
         if opened + last_inside > leave + 1e-9:
             extends[cell] = opened + last_inside
         out_at = max(out_at, last_inside)
@@ -385,5 +396,6 @@ def linked_option(
         base=option_id(nxt.option),
         bound=None,
         extends=extends,
+        exits=exits,
     )
     return replace(planned, option=option)

@@ -405,7 +405,8 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
             found = sequential_schedule(plain)
             break
         found = schedule_steps(plain, before, forbidden=forbidden)
-        conflict = _first_arm_arm_conflict(found, _as_run(found, by_id), checker)
+        as_run = _as_run(found, by_id)
+        conflict = _first_arm_arm_conflict(found, as_run, checker)
         if conflict is None:
             todo = [
                 option_id(s.option)
@@ -463,7 +464,7 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
             plain = [[p.option for p in opts] for opts in options]
             continue
         first, second, offset, hit = conflict
-        least = checker.least_offset(by_id[first], by_id[second], offset + OFFSET_STEP)
+        least = checker.least_offset(as_run[first], as_run[second], offset + OFFSET_STEP)
         forbid(forbidden, by_id[first].option, by_id[second].option, offset, least)
         delays.append(
             {
@@ -550,15 +551,18 @@ def _link_all(ctx: _Planning, pairs, by_id, rest) -> list:
 
 
 def _as_run(found: Schedule, by_id) -> dict[str, PlannedOption]:
-    """The options as the schedule runs them: one continued by a linked step ends where its
-    gripper opens (its way home is not run)."""
+    """The options as the schedule runs them: one continued by a linked step runs until its
+    gripper opens (its way home is not run), then its arm rests there until the linked
+    step starts (a wait where the other arm's path conflicts)."""
     out = dict(by_id)
     by_step = {s.option.step: s for s in found.steps}
     for step, nxt in linked_successors(found.steps).items():
         s = by_step[step]
         p = by_id[option_id(s.option)]
-        option = replace(p.option, duration=p.option.duration - nxt.option.lead)
-        out[option_id(s.option)] = replace(p, option=option)
+        opened = p.option.duration - nxt.option.lead
+        tracks = {arm: track.until(opened) for arm, track in p.tracks.items()}
+        option = replace(p.option, duration=max(nxt.start - s.start, opened))
+        out[option_id(s.option)] = replace(p, option=option, tracks=tracks)
     return out
 
 

@@ -93,14 +93,18 @@ class Option:
     bound: OptionBound | None = None
     # A *linked* option (docs/motion.md, "Linked steps") continues the arm's previous step
     # without returning home: it may only directly follow, on its arm, an option derived
-    # from ``after`` (an option id), and starts exactly ``lead`` s before that option's end
-    # (where its gripper has opened: the option's way home is not run).
+    # from ``after`` (an option id), and starts ``lead`` s before that option's end (where
+    # its gripper has opened: the option's way home is not run) or later: then the arm
+    # waits there, at rest with its gripper open, and holds that cell meanwhile.
     after: str | None = None
     lead: float = 0.0
     base: str | None = None  # the id of the home-to-home option it was derived from
     # cell -> when, in the time of the option it follows, the link leaves that option's
     # columns (later than that option's own way home would: its window grows to there)
     extends: Mapping[str, float] = field(default_factory=dict)
+    # cell -> when, in the same time, the link leaves each column of that option it starts
+    # in, if it starts at the opening (a wait there moves these later by the wait)
+    exits: Mapping[str, float] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -210,7 +214,8 @@ def schedule(
     chosen: dict[int, Scheduled] = {}
     free = {arm: 0.0 for arm in ARMS}
     last: dict[Arm, Scheduled | None] = {arm: None for arm in ARMS}
-    linked_next: dict[int, Option] = {}  # step -> the linked option continuing it
+    # step -> when the linked option continuing it leaves its cells (waited_extends)
+    linked_ext: dict[int, Mapping[str, float]] = {}
     # base option id -> the latest cell exits of the linked options that may continue it
     may_extend: dict[str, dict[str, float]] = {}
     for opts in options:
@@ -239,22 +244,19 @@ def schedule(
         return prev is not None and len(prev.option.arms) == 1 and base_id(prev.option) == o.after
 
     def earliest(o: Option, last_start: float, extended: bool = False) -> float | None:
-        """The earliest start of ``o``; None when a linked option cannot start exactly at
-        its predecessor's gripper opening (the arm must not wait there).  ``extended``:
-        leave room for a link that may still continue a predecessor in a shared cell and
-        leave it later (a second branch of the search)."""
+        """The earliest start of ``o``; None when a linked option cannot start then: it
+        would leave its predecessor's cells later than steps placed already enter them.
+        ``extended``: leave room for a link that may still continue a predecessor in a
+        shared cell and leave it later (a second branch of the search)."""
         continued = last[o.arms[0]] if o.after is not None else None
         if continued is not None:
-            exact = continued.end - o.lead
-            t = max(last_start, exact)
+            t = max(last_start, continued.end - o.lead)
         else:
-            exact = None
             t = max([last_start] + [free[arm] for arm in o.arms])
         for i in before.get(o.step, ()):
             prev = chosen[i]
-            nxt = linked_next.get(i)
-            if nxt is not None:
-                ext = nxt.extends
+            if i in linked_ext:
+                ext = linked_ext[i]
             else:
                 ext = may_extend.get(base_id(prev.option)) if extended else None
             t = max(t, prev.start + _lag(prev.option, o, ext))
@@ -268,19 +270,30 @@ def schedule(
                 break
             t = pushed
         if continued is not None:
-            if t > exact + 1e-9:
-                return None
             # steps already placed after the one it continues must still find its cells
-            # left when they enter them (the link may leave later than the way home)
+            # left when they enter them (the link, and a wait before it, may leave later
+            # than the way home)
             i = continued.option.step
+            ext = waited_extends(o, continued, t)
             for j, later in chosen.items():
                 if (
                     i in before.get(j, ())
                     and later.start
-                    < continued.start + _lag(continued.option, later.option, o.extends) - 1e-9
+                    < continued.start + _lag(continued.option, later.option, ext) - 1e-9
                 ):
                     return None
         return t
+
+    def waited_extends(o: Option, continued: Scheduled, start: float) -> Mapping[str, float]:
+        """When the linked option ``o`` started at ``start`` leaves the cells of the option
+        it continues (in that option's time): a wait at the opening holds them longer."""
+        wait = max(start - (continued.end - o.lead), 0.0)
+        if not o.exits:
+            return o.extends
+        out = dict(o.extends)
+        for cell, leave in o.exits.items():
+            out[cell] = max(out.get(cell, -math.inf), leave + wait)
+        return out
 
     def visit(last_start: float, makespan: float) -> None:
         nonlocal best, best_makespan, nodes, stopped
@@ -315,7 +328,7 @@ def schedule(
             for arm in o.arms:
                 free[arm] = start + o.duration
                 if o.after is not None:
-                    linked_next[last[arm].option.step] = o
+                    linked_ext[last[arm].option.step] = waited_extends(o, last[arm], start)
                 last[arm] = chosen[j]
             if o.slot is not None:
                 used_slots.add(o.slot)
@@ -323,7 +336,7 @@ def schedule(
             del chosen[j]
             free.update(saved)
             if o.after is not None:
-                del linked_next[saved_last[o.arms[0]].option.step]
+                del linked_ext[saved_last[o.arms[0]].option.step]
             last.update(saved_last)
             if o.slot is not None:
                 used_slots.discard(o.slot)

@@ -106,9 +106,10 @@ def test_the_schedule_rules_hold_in_the_file(dual, task):
 
 @pytest.mark.parametrize("task", ["stacking", "shape"])
 def test_an_arm_goes_from_step_to_step_without_home_or_a_stop(dual, task):
-    """Two consecutive steps of one arm are linked (docs/motion.md, "Linked steps"): from
-    where its gripper opens in the first to where it closes in the second the arm moves all
-    the time (no stop) and never comes back to home; the second starts as the first ends."""
+    """Two consecutive steps of one arm are linked (docs/motion.md, "Linked steps"): the
+    first ends where its gripper opens; the second starts then or later - meanwhile the arm
+    rests where it opened (a wait for the other arm) - and from its start to where the
+    gripper closes the arm moves all the time (no stop) and never comes back to home."""
     doc, timed = dual[task]
     layout = load_layout()
     dt = float(np.mean(np.diff(timed.t)))
@@ -121,9 +122,11 @@ def test_an_arm_goes_from_step_to_step_without_home_or_a_stop(dual, task):
         for a, b in itertools.pairwise(mine):
             opened = max(g.t_opened for g in a.grasps)
             closes = min(g.t_close for g in b.grasps)
-            assert b.start_time == pytest.approx(a.end_time, abs=1e-3)
+            assert b.start_time >= a.end_time - 1e-3
             assert a.end_time == pytest.approx(opened, abs=1e-3), "the first step went home"
-            between = (timed.t > opened + 2 * dt) & (timed.t < closes - 2 * dt)
+            waiting = (timed.t >= opened) & (timed.t <= b.start_time)
+            assert np.abs(q[waiting] - q[waiting][0]).max() < 1e-9, "moves while it waits"
+            between = (timed.t > b.start_time + 2 * dt) & (timed.t < closes - 2 * dt)
             assert between.sum() > 10
             assert speed[between].min() > 1e-3, f"{task}: the {arm.word} arm stops"
             assert np.linalg.norm(q[between] - home, axis=1).min() > 0.1, "back at home"

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 from foon_drake.motion.schedule import (
     CellBound,
+    Forbidden,
     Option,
     OptionBound,
     Schedule,
@@ -204,14 +205,15 @@ def _linked(o: Option, after: Option, lead: float, duration: float, **kw) -> Opt
 
 def assert_runs(result: Schedule, before) -> None:
     """The constraints with links: an arm's next step starts at its previous one's end, or
-    (linked) exactly ``lead`` before it; cells are left (extended by links) before entered."""
+    (linked) ``lead`` before it or later (waiting where the gripper opened); cells are left
+    (extended by links and by their waits) before entered."""
     successors = linked_successors(result.steps)
     by_step = {s.option.step: s for s in result.steps}
     for arm in ARMS:
         mine = sorted((s for s in result.steps if arm in s.option.arms), key=lambda s: s.start)
         for a, b in itertools.pairwise(mine):
             if successors.get(a.option.step) is b:
-                assert math.isclose(b.start, a.end - b.option.lead, abs_tol=1e-9)
+                assert b.start >= a.end - b.option.lead - 1e-9
             else:
                 assert b.option.after is None or b.option.after != option_id(a.option)
                 assert b.start >= a.end - 1e-9
@@ -221,8 +223,13 @@ def assert_runs(result: Schedule, before) -> None:
             nxt = successors.get(i)
             for cell in set(a.option.windows) & set(b.option.windows):
                 leave = a.option.windows[cell][1]
-                if nxt is not None and nxt is not b and cell in nxt.option.extends:
-                    leave = max(leave, nxt.option.extends[cell])  # (the link itself has left)
+                if nxt is not None and nxt is not b:  # (the link itself has left)
+                    wait = nxt.start - (a.end - nxt.option.lead)
+                    leave = max(
+                        leave,
+                        nxt.option.extends.get(cell, -math.inf),
+                        nxt.option.exits.get(cell, -math.inf) + wait,
+                    )
                 assert b.start + b.option.windows[cell][0] >= a.start + leave - 1e-9
 
 
@@ -247,18 +254,46 @@ def test_a_linked_step_starts_where_the_arm_let_go():
     assert sequential_schedule([[first], [second, link]]).makespan == 6.0  # never linked
 
 
-def test_a_linked_step_never_waits_where_the_gripper_opened():
-    """The linked option would enter G5 before the left arm's step has left it; starting it
-    later would leave the arm waiting at its last place, so the plain option is used."""
-    first = Option(0, "right", (Arm.RIGHT,), 3.0, {"G1": (1.0, 1.8)}, 1)
+def test_a_linked_step_waits_where_the_gripper_opened_and_holds_the_cell():
+    """The linked option would enter G5 before the left arm's step has left it: its arm
+    waits 1 s at rest where its gripper opened (2.0 s), and the link still ends before the
+    plain option would (5.5 s against 6.0 s)."""
+    first = Option(0, "right", (Arm.RIGHT,), 3.0, {"G1": (1.0, 2.2)}, 1)
     left = Option(1, "left", (Arm.LEFT,), 4.0, {"G5": (0.5, 3.5)}, 7)
     second = Option(2, "right", (Arm.RIGHT,), 3.0, {"G5": (1.0, 2.0)}, 2)
-    link = _linked(second, first, 1.0, 2.5, windows={"G5": (0.5, 1.5)})
+    link = _linked(second, first, 1.0, 2.5, windows={"G5": (0.5, 1.5)}, exits={"G1": 2.1})
     before = {0: frozenset(), 1: frozenset(), 2: frozenset({1})}
     result = schedule([[first], [left], [second, link]], before)
     assert_runs(result, before)
-    assert result.steps[2].option.after is None
+    assert result.steps[2].option is link
     assert result.steps[2].start == 3.0
+    assert math.isclose(result.makespan, 5.5)
+
+
+def test_a_wait_where_the_gripper_opened_holds_that_cell():
+    """The link must not overlap the left arm's first 3 s (an arm-arm conflict): it waits
+    1 s where its gripper opened in G1, leaving G1 at 3.1 s instead of 2.1 s; the left arm's
+    next step in G1 (free from 2.5 s) enters only then."""
+    first = Option(0, "right", (Arm.RIGHT,), 3.0, {"G1": (1.0, 2.2)}, 1)
+    other = Option(1, "left", (Arm.LEFT,), 2.5, {"G5": (0.2, 0.4)}, 7)
+    second = Option(2, "right", (Arm.RIGHT,), 3.0, {"G5": (1.0, 2.0)}, 2)
+    link = _linked(second, first, 1.0, 2.5, windows={"G5": (0.5, 1.5)}, exits={"G1": 2.1})
+    later = Option(3, "left", (Arm.LEFT,), 1.0, {"G1": (0.0, 0.5)}, 8)
+    before = {0: frozenset(), 1: frozenset(), 2: frozenset({1}), 3: frozenset({0})}
+    forbidden = {(option_id(other), option_id(link)): [Forbidden(-10.0, 3.0)]}
+    result = schedule([[first], [other], [second, link], [later]], before, forbidden=forbidden)
+    assert_runs(result, before)
+    by_step = {s.option.step: s for s in result.steps}
+    assert by_step[2].option is link and by_step[2].start == 3.0
+    assert math.isclose(by_step[3].start, 3.1)  # not 2.5: G1 is held by the waiting arm
+    assert math.isclose(result.makespan, 5.5)
+    without_hold = replace(link, exits={})
+    result = schedule(
+        [[first], [other], [second, without_hold], [later]],
+        before,
+        forbidden={(option_id(other), option_id(without_hold)): [Forbidden(-10.0, 3.0)]},
+    )
+    assert math.isclose({s.option.step: s for s in result.steps}[3].start, 2.5)
 
 
 def test_a_link_that_leaves_the_cell_late_holds_the_cell():
@@ -301,7 +336,7 @@ def test_the_lower_bound_lets_an_arm_go_from_step_to_step():
 @st.composite
 def linked_instances(draw):
     """Random instances with links between one-arm options of different steps on one arm
-    (random lead, duration, windows and late cell exits)."""
+    (random lead, duration, windows, late cell exits and the cells a wait holds)."""
     options, before = draw(instances())
     extra: list[list[Option]] = [[] for _ in options]
     for j, opts in enumerate(options):
@@ -316,11 +351,15 @@ def linked_instances(draw):
                     d = draw(st.floats(0.5, 1.0)) * o.duration
                     windows = {c: (a * d / o.duration, b * d / o.duration) for c, (a, b) in
                                o.windows.items()}  # fmt: skip
-                    extends = {}
+                    extends, exits = {}, {}
                     for c, (_, leave) in p.windows.items():
                         if draw(st.booleans()):
                             extends[c] = leave + draw(st.floats(0.0, 0.5))
-                    extra[j].append(_linked(o, p, lead, d, windows=windows, extends=extends))
+                        if draw(st.booleans()):
+                            exits[c] = p.duration - lead + draw(st.floats(0.0, 0.3))
+                    extra[j].append(
+                        _linked(o, p, lead, d, windows=windows, extends=extends, exits=exits)
+                    )
     return [opts + more for opts, more in zip(options, extra, strict=True)], before
 
 
