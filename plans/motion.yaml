@@ -35,3 +35,6 @@ continuous:                     # the arm stops only where the gripper opens or 
   blend_radius: 0.3             # rad (joint space), the largest corner blend on a free segment
   control_spacing: 0.02         # rad (joint space) between the fused B-spline's control points
   link_steps: true              # two-arm schedule: from one step's release straight to the next grasp (motion/links.py)
+  optimise_runs: true           # each fused run re-shaped by one min-time trajectory optimisation (motion/whole_run.py)
+  run_control_points: 16        # its B-spline's control points (order 4)
+  run_collision_samples: 24     # its clearance constraints, between the corridors

@@ -70,6 +70,9 @@ class ContinuousConfig:
     blend_radius: float = 0.3  # rad (joint space), the largest corner blend on a free piece
     control_spacing: float = 0.02  # rad (joint space) between the fused B-spline's control points
     link_steps: bool = False  # two-arm schedule: an arm goes from step to step without home
+    optimise_runs: bool = False  # one trajectory optimisation over each fused run (whole_run.py)
+    run_control_points: int = 16  # its B-spline's control points
+    run_collision_samples: int = 24  # its clearance constraints between the corridors
 
 
 @dataclass(frozen=True)
@@ -101,6 +104,8 @@ _AT_MOST = {
     "corridor_tolerance": 0.05,
     "blend_radius": 3.0,
     "control_spacing": 0.5,
+    "run_control_points": 100,
+    "run_collision_samples": 1000,
 }
 
 

@@ -187,7 +187,7 @@ def _straighten(world, arm, dense: _Dense, point: np.ndarray, indices) -> _Dense
     return _Dense(q, arc)
 
 
-def _block_end(world, piece: Piece) -> tuple[int, np.ndarray]:
+def block_end(world, piece: Piece) -> tuple[int, np.ndarray]:
     """For a LINE piece: which end (0 start, 1 end) is at the block (the lower TCP), and the
     TCP there."""
     seg = piece.segment
@@ -199,7 +199,7 @@ def _block_end(world, piece: Piece) -> tuple[int, np.ndarray]:
 def _line_blend_room(world, piece: Piece, dense: _Dense, height: float) -> tuple[int, float]:
     """(block end, arc length of the LINE piece above ``height`` over the block), measured
     from the end away from the block."""
-    end, point = _block_end(world, piece)
+    end, point = block_end(world, piece)
     arm = piece.op.arm
     lo, hi = 0.0, dense.length  # arc from the block end
     q_at = (lambda x: dense.at(x)) if end == 0 else (lambda x: dense.at(dense.length - x))
@@ -245,7 +245,7 @@ def fused_path(
     indices = arm_motion_limits(pieces[0].op.arm).indices
     for i, p in enumerate(pieces):
         if p.op.kind is OpKind.LINE:
-            _, point = _block_end(world, p)
+            _, point = block_end(world, p)
             dense[i] = d = _straighten(world, p.op.arm, dense[i], point, indices)
             height = cfg.corridor_height if blend_above is None else blend_above
             end, above = _line_blend_room(world, p, d, height)
@@ -335,25 +335,34 @@ def blend_grid(fp: FusedPath, n: int) -> np.ndarray:
     return grid[np.concatenate([[True], np.diff(grid) > 1e-9])]
 
 
-def fuse(planner: CandidatePlanner, pieces: Sequence[Piece]) -> Segment | Failure:
-    """One checked segment through ``pieces`` (consecutive FREE / LINE ops of one arm, each
-    planned rest to rest), stopping only at the first start and the last end; or the
-    failure of the last attempt (the blends shrink on every failure)."""
-    if len(pieces) < 2:
-        return Failure(FailureKind.TIMING, "nothing to fuse")
+@dataclass(frozen=True)
+class RunLimits:
+    """What every path of one run is timed and checked under: the run's endpoints (rest),
+    joint limits, ABB's Cartesian limits, the friction limit where it carries loose parts."""
+
+    q0: np.ndarray
+    q1: np.ndarray
+    v: np.ndarray  # (14,) joint velocity limits
+    a: np.ndarray  # (14,) joint acceleration limits
+    lower: np.ndarray  # joint position limits
+    upper: np.ndarray
+    cartesian: object  # timing.CartesianLimit
+    tcp_limit: TcpAccelerationLimit | None
+    config: object  # MotionConfig with TOPPRA's grid scaled to the number of pieces
+
+
+def run_limits(planner: CandidatePlanner, pieces: Sequence[Piece]) -> RunLimits:
+    """The limits of the run ``pieces`` (consecutive FREE / LINE ops of one arm)."""
     arm = pieces[0].op.arm
     if any(p.op.arm != arm or p.op.kind is OpKind.GRIP for p in pieces):
         raise ValueError("fuse: pieces must be arm ops of one arm")
     held = [tuple(p.op.world.held.get(arm, ())) for p in pieces]
     if len(set(held)) != 1:
         raise ValueError("fuse: the arm's load changes between the pieces")
-    start = time.perf_counter()
     cfg = planner.config
     lim = arm_motion_limits(arm)
-    v, a = lim.full_velocity, lim.full_acceleration
     first = pieces[0]
     world0 = planner.cache.get(first.op.world.obstacles, first.op.world.held)
-    cartesian = planner.cartesian_limit(world0, first.op)
     carry = next((p.op for p in pieces if p.op.carry), None)
     tcp_limit = None
     if carry is not None and cfg.timing.carry_friction_limit:
@@ -367,62 +376,104 @@ def fuse(planner: CandidatePlanner, pieces: Sequence[Piece]) -> Segment | Failur
             cfg.timing.gravity,
             cfg.timing.friction_polygon_sides,
         )
-    q0, q1 = first.segment.q_start, pieces[-1].segment.q_end
-    lower = world0.plant.GetPositionLowerLimits()
-    upper = world0.plant.GetPositionUpperLimits()
-    timing_cfg = replace(
-        cfg, timing=replace(cfg.timing, gridpoints=cfg.timing.gridpoints * len(pieces))
+    return RunLimits(
+        first.segment.q_start,
+        pieces[-1].segment.q_end,
+        lim.full_velocity,
+        lim.full_acceleration,
+        world0.plant.GetPositionLowerLimits(),
+        world0.plant.GetPositionUpperLimits(),
+        planner.cartesian_limit(world0, first.op),
+        tcp_limit,
+        replace(cfg, timing=replace(cfg.timing, gridpoints=cfg.timing.gridpoints * len(pieces))),
     )
+
+
+def time_run(
+    planner: CandidatePlanner,
+    pieces: Sequence[Piece],
+    fp: FusedPath,
+    limits: RunLimits,
+    grid_for,
+    **stats,
+) -> tuple[Segment | Failure, list[float]]:
+    """``fp`` timed by TOPPRA under ``limits`` and densely checked (:func:`check_fused`):
+    the run as one segment, or the failure and the path parameters (of ``fp.path``) where
+    a sample collided."""
+    lim = limits
+
+    def check(timing) -> CheckResult:
+        return check_fused(
+            planner, pieces, fp, timing.trajectory, lim.q0, lim.q1, lim.lower, lim.upper,
+            lim.v, lim.a, lim.tcp_limit, lim.cartesian,
+        )  # fmt: skip
+
+    timed = time_and_check(
+        fp.path, lim.v, lim.a, lim.config, lim.tcp_limit, lim.cartesian, check, grid_for=grid_for
+    )
+    if isinstance(timed, Failure):
+        return timed, []
+    timing, grid, checked = timed
+    scaling = timing.trajectory.time_scaling()
+    if not checked.ok:
+        return checked.failure, [float(scaling.value(t)[0, 0]) for t in checked.colliding_t]
+    ts = np.asarray(scaling.get_segment_times())
+    sd = np.array([scaling.EvalDerivative(t, 1)[0, 0] for t in ts])
+    idx = arm_motion_limits(pieces[0].op.arm).indices
+    seg = segment_from_timing(
+        pieces[0].op.arm,
+        OpKind.FREE,
+        fp.path,
+        (ts, grid, sd),
+        label=" + ".join(p.op.label for p in pieces),
+        path_kind=PathKind.FUSED,
+        ops=len(pieces),
+        # a true bound for any motion from rest at q0 to rest at q1
+        lower_bound=segment_lower_bound(lim.q0[idx], lim.q1[idx], lim.v[idx], lim.a[idx]),
+        trapezoid=sum(p.segment.trapezoid for p in pieces),
+        checks=checked.checks,
+        **stats,
+    )
+    return seg, []
+
+
+def fuse(planner: CandidatePlanner, pieces: Sequence[Piece]) -> Segment | Failure:
+    """One checked segment through ``pieces`` (consecutive FREE / LINE ops of one arm, each
+    planned rest to rest), stopping only at the first start and the last end; or the
+    failure of the last attempt (the blends shrink on every failure).  With
+    ``continuous.optimise_runs`` the blended path is the warm start of one trajectory
+    optimisation over the whole run (:mod:`foon_drake.motion.whole_run`), kept where it is
+    valid and faster."""
+    if len(pieces) < 2:
+        return Failure(FailureKind.TIMING, "nothing to fuse")
+    start = time.perf_counter()
+    limits = run_limits(planner, pieces)
     failure: Failure = Failure(FailureKind.TIMING, "not fused")
     for scale in BLEND_SCALES:
         fp = fused_path(planner, pieces, scale)
         if isinstance(fp, Failure):
             return fp
-        deviation = [0.0]
-
-        def check(timing, fp=fp, deviation=deviation) -> CheckResult:
-            return check_fused(
-                planner, pieces, fp, timing.trajectory, q0, q1, lower, upper, v, a,
-                tcp_limit, cartesian, deviation,
-            )  # fmt: skip
-
-        timed = time_and_check(
-            fp.path,
-            v,
-            a,
-            timing_cfg,
-            tcp_limit,
-            cartesian,
-            check,
-            grid_for=lambda _path, n, fp=fp: blend_grid(fp, n),
-        )
-        if isinstance(timed, Failure):
-            failure = timed
-            continue
-        timing, grid, checked = timed
-        if not checked.ok:
-            failure = checked.failure
-            continue
-        scaling = timing.trajectory.time_scaling()
-        ts = np.asarray(scaling.get_segment_times())
-        sd = np.array([scaling.EvalDerivative(t, 1)[0, 0] for t in ts])
-        idx = lim.indices
-        return segment_from_timing(
-            arm,
-            OpKind.FREE,
-            fp.path,
-            (ts, grid, sd),
-            label=" + ".join(p.op.label for p in pieces),
-            path_kind=PathKind.FUSED,
-            ops=len(pieces),
-            # a true bound for any motion from rest at q0 to rest at q1
-            lower_bound=segment_lower_bound(q0[idx], q1[idx], v[idx], a[idx]),
-            trapezoid=sum(p.segment.trapezoid for p in pieces),
+        seg, _ = time_run(
+            planner,
+            pieces,
+            fp,
+            limits,
+            lambda _path, n, fp=fp: blend_grid(fp, n),
             optimiser_duration=None,
             toppra_seconds=time.perf_counter() - start,
             trajopt_seconds=sum(p.segment.trajopt_seconds for p in pieces),
-            checks=checked.checks,
         )
+        if isinstance(seg, Failure):
+            failure = seg
+            continue
+        if planner.config.continuous.optimise_runs:
+            # imported here: whole_run builds on this module's paths and checks
+            from foon_drake.motion.whole_run import optimise_run
+
+            better = optimise_run(planner, pieces, seg, limits)
+            if isinstance(better, Segment) and better.duration < seg.duration:
+                return better
+        return seg
     return failure
 
 

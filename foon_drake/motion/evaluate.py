@@ -309,13 +309,21 @@ def time_and_check(
     path, v, a, cfg: MotionConfig, tcp_limit, cartesian, check: Callable, grid_for=gridpoints_for
 ):
     """TOPPRA then the dense check; a curvy path can overshoot between grid points, so on a
-    TOPPRA or limit failure re-time on a 4x finer grid, and last, with 10 % lower limits (a
-    cusp in the path defeats collocation).  Returns (timing, grid, check result), or the
-    TIMING failure when the last TOPPRA attempt failed.  ``grid_for(path, n)``: the grid
-    points (default uniform)."""
+    TOPPRA or limit failure re-time on a 4x finer grid, then with the limits lowered by the
+    overshoot measured there (accelerations scale with the margin), and last with 10 %
+    lower limits (a cusp in the path defeats collocation).  Returns (timing, grid, check
+    result), or the TIMING failure when the last TOPPRA attempt failed.
+    ``grid_for(path, n)``: the grid points (default uniform)."""
     n0, m0 = cfg.timing.gridpoints, cfg.timing.limit_margin
     checked = None
-    for n_grid, margin in ((n0, m0), (4 * n0, m0), (4 * n0, 0.9 * m0)):
+    for n_grid, margin in ((n0, m0), (4 * n0, m0), (4 * n0, None), (4 * n0, 0.9 * m0)):
+        if margin is None:  # the overshoot of the finer grid taken off the limits
+            if checked is None:
+                continue
+            over = _overshoot(checked[2].checks, cartesian)
+            margin = checked[3] * (1.0 + 0.5 * cfg.checks.limit_tolerance) / over
+            if not 0.9 * m0 < margin < checked[3]:
+                continue
         grid = grid_for(path, n_grid)
         tcfg = replace(cfg.timing, limit_margin=margin)
         timing = parameterize(
@@ -323,12 +331,26 @@ def time_and_check(
         )
         if isinstance(timing, Failure):
             continue
-        checked = (timing, grid, check(timing))
+        checked = (timing, grid, check(timing), margin)
         if checked[2].ok or not checked[2].failure.kind.is_limit:
             break
     if isinstance(timing, Failure) or checked is None:
         return timing
-    return checked
+    return checked[:3]
+
+
+def _overshoot(checks: Checks | None, cartesian) -> float:
+    """The largest measured ratio of a limit (joint velocity and acceleration, and with
+    ``cartesian`` the TCP's speed and acceleration) to the limit itself."""
+    if checks is None:
+        return 1.0
+    ratios = [checks.max_velocity_ratio, checks.max_acceleration_ratio]
+    if cartesian is not None:
+        ratios += [
+            checks.max_tcp_speed_m_s / cartesian.max_speed,
+            checks.max_tcp_acceleration_m_s2 / cartesian.max_acceleration,
+        ]
+    return max(1.0, *ratios)
 
 
 # Worker processes: one planner each, built on first use.

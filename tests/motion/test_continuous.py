@@ -235,3 +235,65 @@ def test_corridor_deviation_counts_the_path_from_the_pose_until_it_leaves_the_to
     assert Corridor(pose, 0.04, 0.002, at_start=True).deviation(cut) > 0.004
     # a path that ends at the pose is walked from its end
     assert Corridor(pose, 0.04, 0.002, at_start=False).deviation(cut[::-1]) > 0.004
+
+
+def test_the_whole_run_optimisation_is_faster_and_keeps_the_corridors(rest_to_rest) -> None:
+    """lift + transfer + put down of the paper step: blended (optimise_runs off), then one
+    trajectory optimisation of the whole run (motion/whole_run.py) from it - faster than the
+    blend, and recomputed here from its trajectory: at rest at both ends, within the joint
+    limits (finite differences), the TCP on the vertical line below the corridor height at
+    both blocks, the gripper within a few degrees of its pose there."""
+    from foon_drake.motion.continuous import Piece, arm_runs, fuse, run_limits
+    from foon_drake.motion.limits import arm_motion_limits
+    from foon_drake.motion.segments import PathKind, Segment
+    from foon_drake.motion.whole_run import ORIENTATION_TOLERANCE, optimise_run
+    from foon_drake.workcell.scene import build_planning_scene
+
+    planner, cand, res = rest_to_rest
+    cfg = planner.config
+    lift = next(i for i, op in enumerate(cand.ops) if op.label == "lift")
+    i, j = next(r for r in arm_runs(cand.ops) if r[0] == lift)
+    pieces = [Piece(cand.ops[k], res.segments[k]) for k in range(i, j)]
+    planner.config = replace(cfg, continuous=replace(cfg.continuous, optimise_runs=False))
+    try:
+        blended = fuse(planner, pieces)
+    finally:
+        planner.config = cfg
+    assert isinstance(blended, Segment) and blended.optimiser_duration is None
+    run = optimise_run(planner, pieces, blended, run_limits(planner, pieces))
+    assert isinstance(run, Segment), run
+    assert run.path_kind is PathKind.FUSED and run.optimiser_duration is not None
+    assert run.duration < blended.duration - 0.05  # measured 0.605 s against 0.734 s
+    assert run.lower_bound == pytest.approx(blended.lower_bound)
+    dt = 1e-3
+    t = np.append(np.arange(0.0, run.duration, dt), run.duration)
+    q = run.positions(t)
+    assert np.allclose(q[0], pieces[0].segment.q_start, atol=1e-9)
+    assert np.allclose(q[-1], pieces[-1].segment.q_end, atol=1e-9)
+    ends = np.asarray(run.trajectory().MakeDerivative(1).vector_values([0.0, run.duration]))
+    assert np.max(np.abs(ends)) < 1e-6
+    lim = arm_motion_limits(run.arm)
+    v = np.diff(q[:, lim.indices], axis=0) / dt
+    a = np.diff(v, axis=0) / dt
+    assert np.max(np.abs(v) / lim.velocity) <= 1.01
+    assert np.max(np.abs(a[:-1]) / lim.acceleration) <= 1.02
+    scene = build_planning_scene(planner.layout)
+    ctx = scene.plant.CreateDefaultContext()
+    frame = scene.tcp_frame(run.arm)
+    poses = []
+    for row in q:
+        scene.plant.SetPositions(ctx, row)
+        poses.append(frame.CalcPoseInWorld(ctx))
+    p = np.array([x.translation() for x in poses])
+    h, tol = cfg.continuous.corridor_height, cfg.continuous.corridor_tolerance
+    for k in (0, len(q) - 1):  # the grasp and the place pose
+        d = p - p[k]
+        horizontal = np.hypot(d[:, 0], d[:, 1])
+        near = (d[:, 2] <= h) & (horizontal < 0.05)
+        assert near.sum() > 20 and horizontal[near].max() <= tol
+        tilt = [
+            abs(poses[k].rotation().inverse().multiply(x.rotation()).ToAngleAxis().angle())
+            for x, inside in zip(poses, near, strict=True)
+            if inside
+        ]
+        assert max(tilt) <= ORIENTATION_TOLERANCE + np.radians(1.0)
