@@ -460,12 +460,12 @@ def fuse(planner: CandidatePlanner, pieces: Sequence[Piece]) -> Segment | Failur
             limits,
             lambda _path, n, fp=fp: blend_grid(fp, n),
             optimiser_duration=None,
-            toppra_seconds=time.perf_counter() - start,
             trajopt_seconds=sum(p.segment.trajopt_seconds for p in pieces),
         )
         if isinstance(seg, Failure):
             failure = seg
             continue
+        seg.toppra_seconds = time.perf_counter() - start  # the whole fusion's wall time
         if planner.config.continuous.optimise_runs:
             # imported here: whole_run builds on this module's paths and checks
             from foon_drake.motion.whole_run import optimise_run

@@ -89,8 +89,11 @@ def optimise_run(
     extra: list[float] = []
     guess = None
     failure = Failure(FailureKind.TIMING, "whole-run optimisation: no result")
+    solving = 0.0  # s in the optimiser (and building its problem)
     for _ in range(cfg.trajopt.retries + 1):
+        t0 = time.perf_counter()
         kto_path, guess = _solve(planner, arm, world, fused, limits, ends, extra, guess)
+        solving += time.perf_counter() - t0
         qs = np.asarray(
             kto_path.vector_values(list(np.linspace(0.0, kto_path.end_time(), SAMPLES + 1)))
         ).T
@@ -103,12 +106,11 @@ def optimise_run(
             limits,
             end_grid,
             optimiser_duration=float(kto_path.end_time()),
-            toppra_seconds=0.0,
-            trajopt_seconds=sum(p.segment.trajopt_seconds for p in pieces)
-            + time.perf_counter()
-            - start,
+            trajopt_seconds=sum(p.segment.trajopt_seconds for p in pieces) + solving,
         )
         if isinstance(seg, Segment):
+            # TOPPRA, the checks and the path's preparation: the rest of this call's time
+            seg.toppra_seconds = time.perf_counter() - start - solving
             return seg
         failure = seg
         if failure.kind is not FailureKind.COLLISION or not bad_s:
