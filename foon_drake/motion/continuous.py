@@ -52,17 +52,14 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from foon_drake.motion.bounds import segment_lower_bound
-from foon_drake.motion.checks import CheckResult, Checks, check_segment, sample_clearance
+from foon_drake.motion.checks import CheckResult, check_segment, sample_clearance
 from foon_drake.motion.evaluate import (
     CandidatePlanner,
-    CandidateResult,
     time_and_check,
-    worker_planner,
 )
 from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.limits import arm_motion_limits
 from foon_drake.motion.ops import Op, OpKind
-from foon_drake.motion.primitives import Candidate
 from foon_drake.motion.segments import PathKind, Segment, segment_from_timing
 from foon_drake.motion.timing import TcpAccelerationLimit
 
@@ -440,10 +437,8 @@ def time_run(
 def fuse(planner: CandidatePlanner, pieces: Sequence[Piece]) -> Segment | Failure:
     """One checked segment through ``pieces`` (consecutive FREE / LINE ops of one arm, each
     planned rest to rest), stopping only at the first start and the last end; or the
-    failure of the last attempt (the blends shrink on every failure).  With
-    ``continuous.optimise_runs`` the blended path is the warm start of one trajectory
-    optimisation over the whole run (:mod:`foon_drake.motion.whole_run`), kept where it is
-    valid and faster."""
+    failure of the last attempt (the blends shrink on every failure).
+    :func:`foon_drake.motion.whole_run.fuse_run` adds the whole-run optimisation."""
     if len(pieces) < 2:
         return Failure(FailureKind.TIMING, "nothing to fuse")
     start = time.perf_counter()
@@ -466,13 +461,6 @@ def fuse(planner: CandidatePlanner, pieces: Sequence[Piece]) -> Segment | Failur
             failure = seg
             continue
         seg.toppra_seconds = time.perf_counter() - start  # the whole fusion's wall time
-        if planner.config.continuous.optimise_runs:
-            # imported here: whole_run builds on this module's paths and checks
-            from foon_drake.motion.whole_run import optimise_run
-
-            better = optimise_run(planner, pieces, seg, limits)
-            if isinstance(better, Segment) and better.duration < seg.duration:
-                return better
         return seg
     return failure
 
@@ -565,59 +553,3 @@ def arm_runs(ops: Sequence[Op]) -> list[tuple[int, int]]:
             runs.append((i, j))
         i = j
     return runs
-
-
-def fuse_result(
-    planner: CandidatePlanner, cand: Candidate, result: CandidateResult
-) -> CandidateResult:
-    """``result`` (a valid candidate planned rest to rest) with every run of consecutive arm
-    segments of one arm fused (GRIP segments stay); a run whose fused segment fails its
-    check, or is not faster, keeps its pieces.  The result is returned unchanged when
-    nothing got faster."""
-    if not result.valid or len(result.segments) != len(cand.ops):
-        return result
-    start = time.perf_counter()
-    out: list[Segment] = []
-    i = 0
-    runs = dict(arm_runs(cand.ops))
-    while i < len(cand.ops):
-        j = runs.get(i)
-        if j is None:
-            out.append(result.segments[i])
-            i += 1
-            continue
-        pieces = [Piece(cand.ops[k], result.segments[k]) for k in range(i, j)]
-        fused = fuse(planner, pieces)
-        rest = sum(p.segment.duration for p in pieces)
-        if isinstance(fused, Segment) and fused.duration < rest:
-            out.append(fused)
-        else:
-            out.extend(p.segment for p in pieces)
-        i = j
-    duration = sum(s.duration for s in out)
-    if duration >= result.duration:
-        return result
-    return replace(
-        result,
-        segments=out,
-        duration=duration,
-        checks=Checks.worst(s.checks for s in out if s.checks is not None),
-        solve_seconds=result.solve_seconds + time.perf_counter() - start,
-        rest_to_rest=result.duration,
-    )
-
-
-def fuse_in_worker(cand: Candidate, result: CandidateResult) -> CandidateResult:
-    """:func:`fuse_result` in a worker process, on its own scenes."""
-    return fuse_result(worker_planner(), cand, result)
-
-
-def fuse_chosen(
-    cand: Candidate, result: CandidateResult, planner: CandidatePlanner | None, pool=None
-) -> CandidateResult:
-    """:func:`fuse_result` with ``planner``, or in a worker of ``pool`` (a process pool whose
-    workers run evaluate.init_worker) when there is no planner in this process."""
-    if planner is None:
-        assert pool is not None
-        return pool.submit(fuse_in_worker, cand, result).result()
-    return fuse_result(planner, cand, result)

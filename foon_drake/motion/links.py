@@ -23,13 +23,14 @@ from __future__ import annotations
 from dataclasses import replace
 
 from foon_drake.motion.checks import Checks
-from foon_drake.motion.continuous import Piece, fuse
+from foon_drake.motion.continuous import Piece
 from foon_drake.motion.evaluate import CandidatePlanner, CandidateResult, worker_planner
 from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.limits import arm_motion_limits
 from foon_drake.motion.ops import Op, OpKind
 from foon_drake.motion.primitives import Candidate
 from foon_drake.motion.segments import Segment
+from foon_drake.motion.whole_run import fuse_run
 
 LINK_LABEL = "retreat + link + descend"
 
@@ -85,7 +86,7 @@ def plan_link(
         Piece(link, free),
         Piece(descend, nxt_rest.segments[c - 1]),
     ]
-    fused = fuse(planner, pieces)
+    fused = fuse_run(planner, pieces)
     if isinstance(fused, Failure):
         return fused.prefixed("link")
     return replace(fused, ops=c, label=LINK_LABEL)

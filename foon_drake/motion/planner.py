@@ -24,7 +24,6 @@ from foon_drake.foon.model import Action, AssemblyState
 from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.motion.arm_arm import OFFSET_STEP, ArmArmChecker
 from foon_drake.motion.config import MotionConfig, load_config
-from foon_drake.motion.continuous import fuse_chosen, fuse_in_worker, fuse_result
 from foon_drake.motion.dual import (
     PlannedOption,
     conservative_states,
@@ -67,6 +66,7 @@ from foon_drake.motion.situation import SceneCache, WorldState
 from foon_drake.motion.steps import MotionStep, advance, why_not_startable
 from foon_drake.motion.taught import TaughtVia, load_taught
 from foon_drake.motion.timed_json import GraspEvent
+from foon_drake.motion.whole_run import fuse_chosen, fuse_in_worker, fuse_result
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import ARMS, Arm, arm_joint_names
 

@@ -24,7 +24,7 @@ limits and the friction limit too, which the optimiser does not know - and accep
 the same dense check as the blended path (``check_fused``: clearance of every sample in the
 world of each piece it belongs to, the corridors, joint and Cartesian limits).  Where it
 collides between the optimiser's samples, constraints are added there and it is solved
-again (``trajopt.retries``).  ``fuse`` keeps it only where it is valid and faster.
+again (``trajopt.retries``).  :func:`fuse_run` keeps it only where it is valid and faster.
 """
 
 from __future__ import annotations
@@ -32,22 +32,27 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from foon_drake.motion.checks import Checks
 from foon_drake.motion.continuous import (
     Corridor,
     FusedPath,
     Piece,
     RunLimits,
+    arm_runs,
     block_end,
+    fuse,
+    run_limits,
     time_run,
 )
-from foon_drake.motion.evaluate import CandidatePlanner
+from foon_drake.motion.evaluate import CandidatePlanner, CandidateResult, worker_planner
 from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.limits import arm_motion_limits
 from foon_drake.motion.ops import OpKind
+from foon_drake.motion.primitives import Candidate
 from foon_drake.motion.segments import Segment
 from foon_drake.motion.timing import gridpoints_for
 
@@ -120,6 +125,73 @@ def optimise_run(
         picked = bad_s[:: max(1, len(bad_s) // MAX_EXTRA)]
         extra += [float(np.interp(s, arc, np.linspace(0.0, 1.0, SAMPLES + 1))) for s in picked]
     return failure
+
+
+def fuse_run(planner: CandidatePlanner, pieces: Sequence[Piece]) -> Segment | Failure:
+    """The run ``pieces`` as one segment: blended (continuous.fuse), then with
+    ``continuous.optimise_runs`` re-shaped by :func:`optimise_run` where that is valid and
+    faster."""
+    blended = fuse(planner, pieces)
+    if not isinstance(blended, Segment) or not planner.config.continuous.optimise_runs:
+        return blended
+    better = optimise_run(planner, pieces, blended, run_limits(planner, pieces))
+    return better if isinstance(better, Segment) and better.duration < blended.duration else blended
+
+
+def fuse_result(
+    planner: CandidatePlanner, cand: Candidate, result: CandidateResult
+) -> CandidateResult:
+    """``result`` (a valid candidate planned rest to rest) with every run of consecutive arm
+    segments of one arm fused (GRIP segments stay); a run whose fused segment fails its
+    check, or is not faster, keeps its pieces.  The result is returned unchanged when
+    nothing got faster."""
+    if not result.valid or len(result.segments) != len(cand.ops):
+        return result
+    start = time.perf_counter()
+    out: list[Segment] = []
+    i = 0
+    runs = dict(arm_runs(cand.ops))
+    while i < len(cand.ops):
+        j = runs.get(i)
+        if j is None:
+            out.append(result.segments[i])
+            i += 1
+            continue
+        pieces = [Piece(cand.ops[k], result.segments[k]) for k in range(i, j)]
+        fused = fuse_run(planner, pieces)
+        rest = sum(p.segment.duration for p in pieces)
+        if isinstance(fused, Segment) and fused.duration < rest:
+            out.append(fused)
+        else:
+            out.extend(p.segment for p in pieces)
+        i = j
+    duration = sum(s.duration for s in out)
+    if duration >= result.duration:
+        return result
+    return replace(
+        result,
+        segments=out,
+        duration=duration,
+        checks=Checks.worst(s.checks for s in out if s.checks is not None),
+        solve_seconds=result.solve_seconds + time.perf_counter() - start,
+        rest_to_rest=result.duration,
+    )
+
+
+def fuse_in_worker(cand: Candidate, result: CandidateResult) -> CandidateResult:
+    """:func:`fuse_result` in a worker process, on its own scenes."""
+    return fuse_result(worker_planner(), cand, result)
+
+
+def fuse_chosen(
+    cand: Candidate, result: CandidateResult, planner: CandidatePlanner | None, pool=None
+) -> CandidateResult:
+    """:func:`fuse_result` with ``planner``, or in a worker of ``pool`` (a process pool whose
+    workers run evaluate.init_worker) when there is no planner in this process."""
+    if planner is None:
+        assert pool is not None
+        return pool.submit(fuse_in_worker, cand, result).result()
+    return fuse_result(planner, cand, result)
 
 
 def _corridor_ends(

@@ -205,8 +205,8 @@ def test_a_blend_that_cuts_the_corridor_is_rejected(rest_to_rest) -> None:
 
 
 def test_fuse_result_keeps_grips_and_covers_every_op(rest_to_rest) -> None:
-    from foon_drake.motion.continuous import fuse_result
     from foon_drake.motion.ops import OpKind
+    from foon_drake.motion.whole_run import fuse_result
 
     planner, cand, res = rest_to_rest
     fused = fuse_result(planner, cand, res)
