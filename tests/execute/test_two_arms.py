@@ -125,7 +125,8 @@ def test_an_arm_goes_from_step_to_step_without_home_or_a_stop(dual, task):
             assert b.start_time >= a.end_time - 1e-3
             assert a.end_time == pytest.approx(opened, abs=1e-3), "the first step went home"
             waiting = (timed.t >= opened) & (timed.t <= b.start_time)
-            assert np.abs(q[waiting] - q[waiting][0]).max() < 1e-9, "moves while it waits"
+            if waiting.sum() > 1:  # a wait spans samples: the arm holds its pose there
+                assert np.abs(q[waiting] - q[waiting][0]).max() < 1e-9, "moves while it waits"
             between = (timed.t > b.start_time + 2 * dt) & (timed.t < closes - 2 * dt)
             assert between.sum() > 10
             assert speed[between].min() > 1e-3, f"{task}: the {arm.word} arm stops"
