@@ -58,6 +58,52 @@ class DrakePath(toppra.interpolator.AbstractGeometricPath):
         return self._interval
 
 
+def _point_terms(plant, context, frame, points, q, v, a) -> np.ndarray:
+    """(points, 2, 3): the world velocity J v and acceleration J a + J-dot v of points fixed
+    in ``frame`` (in its coordinates) at joint (q, v, a)."""
+    from pydrake.multibody.tree import JacobianWrtVariable
+
+    plant.SetPositions(context, q)
+    plant.SetVelocities(context, v)
+    world = plant.world_frame()
+    out = np.empty((len(points), 2, 3))
+    for i, point in enumerate(points):
+        jac = plant.CalcJacobianTranslationalVelocity(
+            context, JacobianWrtVariable.kV, frame, np.asarray(point), world, world
+        )
+        bias = plant.CalcBiasTranslationalAcceleration(
+            context, JacobianWrtVariable.kV, frame, np.asarray(point), world, world
+        ).reshape(-1)
+        out[i, 0] = jac @ v
+        out[i, 1] = jac @ a + bias
+    return out
+
+
+class _GridSecondOrder(toppra.constraint.SecondOrderConstraint):
+    """A second-order constraint a(s) s-ddot + b(s) s-dot^2 + c(s) in {F w <= g} whose
+    a, b, c were computed for one grid (toppra's own class evaluates ``inv_dyn`` three
+    times per grid point: with q' and q'' known, one kinematics evaluation gives all three).
+    On another grid it falls back to toppra's computation through ``inv_dyn``."""
+
+    def __init__(self, inv_dyn, f, g, dof, grid, a, b, c):
+        super().__init__(
+            inv_dyn,
+            lambda _q: f,
+            lambda _q: g,
+            dof,
+            discretization_scheme=toppra.constraint.DiscretizationType.Collocation,
+        )
+        self._grid, self._abc, self._fg = np.asarray(grid, float), (a, b, c), (f, g)
+
+    def compute_constraint_params(self, path, gridpoints):
+        if len(gridpoints) != len(self._grid) or not np.array_equal(gridpoints, self._grid):
+            return super().compute_constraint_params(path, gridpoints)
+        a, b, c = self._abc
+        f, g = self._fg
+        n = len(gridpoints)
+        return a, b, c, np.repeat(f[None], n, axis=0), np.repeat(g[None], n, axis=0), None, None
+
+
 @dataclass
 class TcpAccelerationLimit:
     """Friction limit on the TCP acceleration of the arm that carries loose parts."""
@@ -102,14 +148,23 @@ class TcpAccelerationLimit:
         cap = self.safety * self.mu * (self.gravity + acc[2])
         return float(np.hypot(acc[0], acc[1]) / cap) if cap > 0 else math.inf
 
-    def constraint(self, dof: int):
+    def path_terms(self, geo: DrakePath, grid: np.ndarray) -> np.ndarray:
+        """(grid, 2, 3): the TCP's J q' and J q'' + J-dot q' at the grid points (its
+        acceleration is (J q') s-ddot + (J q'' + J-dot q') s-dot^2)."""
+        q, qs, qss = geo(grid), geo(grid, 1), geo(grid, 2)
+        return np.array(
+            [
+                _point_terms(self.plant, self.context, self.frame, ((0.0, 0.0, 0.0),), *x)[0]
+                for x in zip(q, qs, qss, strict=True)
+            ]
+        )
+
+    def constraint(self, dof: int, geo: DrakePath, grid: np.ndarray):
         f, g = self.matrix()
-        return toppra.constraint.SecondOrderConstraint(
-            self.inv_dyn,
-            lambda _q: f,
-            lambda _q: g,
-            dof,
-            discretization_scheme=toppra.constraint.DiscretizationType.Collocation,
+        terms = self.path_terms(geo, grid)
+        # a s-ddot + b s-dot^2 + c: the TCP acceleration (c = 0: no motion, no acceleration)
+        return _GridSecondOrder(
+            self.inv_dyn, f, g, dof, grid, terms[:, 0], terms[:, 1], np.zeros((len(grid), 3))
         )
 
 
@@ -184,23 +239,7 @@ class CartesianLimit:
 
     def kinematics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """(points, 2, 3): each point's world velocity and acceleration."""
-        from pydrake.multibody.tree import JacobianWrtVariable
-
-        p, c, f = self.plant, self.context, self.frame
-        p.SetPositions(c, q)
-        p.SetVelocities(c, v)
-        world = p.world_frame()
-        out = np.empty((len(self.points), 2, 3))
-        for i, point in enumerate(self.points):
-            jac = p.CalcJacobianTranslationalVelocity(
-                c, JacobianWrtVariable.kV, f, np.asarray(point), world, world
-            )
-            bias = p.CalcBiasTranslationalAcceleration(
-                c, JacobianWrtVariable.kV, f, np.asarray(point), world, world
-            ).reshape(-1)
-            out[i, 0] = jac @ v
-            out[i, 1] = jac @ a + bias
-        return out
+        return _point_terms(self.plant, self.context, self.frame, self.points, q, v, a)
 
     def inv_dyn(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """Per point: |v_P|^2 and a_P (quadratic in v, linear in a: toppra's form)."""
@@ -220,32 +259,44 @@ class CartesianLimit:
             g[r0 + 1 : r0 + 1 + m] = margin * self.max_acceleration * BALL_SCALE
         return f, g
 
-    def constraint(self, dof: int, margin: float):
-        f, g = self.matrix(margin)
-        return toppra.constraint.SecondOrderConstraint(
-            self.inv_dyn,
-            lambda _q: f,
-            lambda _q: g,
-            dof,
-            discretization_scheme=toppra.constraint.DiscretizationType.Collocation,
-        )
+    def path_terms(self, geo: DrakePath, grid: np.ndarray) -> np.ndarray:
+        """(grid, points, 2, 3): each point's J q' and J q'' + J-dot q' at the grid points.
+        Along q(s(t)) a point moves with v = (J q') s-dot and a = (J q') s-ddot +
+        (J q'' + J-dot q') s-dot^2 (J-dot q' is quadratic in q'), so these two terms per grid
+        point give both the TOPPRA constraint and the check of a timing (one kinematics
+        evaluation per grid point)."""
+        q, qs, qss = geo(grid), geo(grid, 1), geo(grid, 2)
+        return np.array([self.kinematics(*x) for x in zip(q, qs, qss, strict=True)])
 
-    def satisfied(self, geo, grid: np.ndarray, sd: np.ndarray, margin: float) -> bool:
+    def constraint(self, dof: int, margin: float, grid: np.ndarray, terms: np.ndarray):
+        """The limits as TOPPRA's second-order constraint on ``grid`` (``terms`` from
+        :meth:`path_terms` on it): per point [|v|^2, a] = a s-ddot + b s-dot^2 + c with
+        a = [0, J q'], b = [|J q'|^2, J q'' + J-dot q'], c = 0."""
+        f, g = self.matrix(margin)
+        first, second = terms[:, :, 0], terms[:, :, 1]  # (grid, points, 3)
+        n = len(grid)
+        a = np.concatenate([np.zeros((n, len(self.points), 1)), first], axis=2)
+        b = np.concatenate([np.sum(first**2, axis=2, keepdims=True), second], axis=2)
+        a, b = a.reshape(n, -1), b.reshape(n, -1)
+        return _GridSecondOrder(self.inv_dyn, f, g, dof, grid, a, b, np.zeros_like(a))
+
+    def satisfied(self, terms: np.ndarray, grid: np.ndarray, sd: np.ndarray, margin: float) -> bool:
         """Whether a timing (s-dot at the grid points, constant s-ddot between them) keeps
         every point within the limits at every grid point, on both sides of it - the polytope
-        too: |a| <= r a_max implies n_k . a <= r a_max."""
+        too: |a| <= r a_max implies n_k . a <= r a_max.  ``terms``: :meth:`path_terms`."""
         sd = np.maximum(sd, 0.0)
         sdd = np.diff(sd**2) / (2.0 * np.diff(grid))
-        q, qs, qss = geo(grid), geo(grid, 1), geo(grid, 2)
+        first, second = terms[:, :, 0], terms[:, :, 1]  # (grid, points, 3)
         v_cap = margin * self.max_speed
         a_cap = margin * self.max_acceleration * BALL_SCALE
-        for i in range(len(grid)):
-            for acc in {sdd[max(i - 1, 0)], sdd[min(i, len(sdd) - 1)]}:
-                k = self.kinematics(q[i], qs[i] * sd[i], qs[i] * acc + qss[i] * sd[i] ** 2)
-                if np.max(np.linalg.norm(k[:, 0], axis=1)) > v_cap:
-                    return False
-                if np.max(np.linalg.norm(k[:, 1], axis=1)) > a_cap:
-                    return False
+        if np.max(np.linalg.norm(first * sd[:, None, None], axis=2)) > v_cap:
+            return False
+        before = np.concatenate([sdd[:1], sdd])  # s-ddot of the interval left of each point
+        after = np.concatenate([sdd, sdd[-1:]])  # and right of it (one interval at the ends)
+        for acc in (before, after):
+            a = first * acc[:, None, None] + second * (sd**2)[:, None, None]
+            if np.max(np.linalg.norm(a, axis=2)) > a_cap:
+                return False
         return True
 
     def ratios(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> tuple[float, float]:
@@ -305,19 +356,19 @@ def parameterize(
         ),
     ]
     geo = DrakePath(path)
-    if tcp_limit is not None:
-        constraints.append(tcp_limit.constraint(geo.dof))
     grid = np.asarray(
         gridpoints if gridpoints is not None else gridpoints_for(path, config.gridpoints), float
     )
+    if tcp_limit is not None:
+        constraints.append(tcp_limit.constraint(geo.dof, geo, grid))
     sd = _solve(constraints, geo, grid)
-    # The Cartesian constraint is costly (Python Jacobians at every grid point): solve without
-    # it first; where that optimum already satisfies it at every grid point (TOPPRA imposes
-    # constraints only there), it is also the optimum with it.  Else solve with it.
-    if cartesian is not None and not (
-        isinstance(sd, np.ndarray) and cartesian.satisfied(geo, grid, sd, m)
-    ):
-        sd = _solve([*constraints, cartesian.constraint(geo.dof, m)], geo, grid)
+    # The Cartesian constraint is costly to solve with: solve without it first; where that
+    # optimum already satisfies it at every grid point (TOPPRA imposes constraints only
+    # there), it is also the optimum with it.  Else solve with it.
+    if cartesian is not None:
+        terms = cartesian.path_terms(geo, grid)
+        if not (isinstance(sd, np.ndarray) and cartesian.satisfied(terms, grid, sd, m)):
+            sd = _solve([*constraints, cartesian.constraint(geo.dof, m, grid, terms)], geo, grid)
     if isinstance(sd, Failure):
         return sd
     scaling = _time_scaling(grid, sd)
