@@ -38,3 +38,5 @@ continuous:                     # the arm stops only where the gripper opens or 
   optimise_runs: true           # each fused run re-shaped by one min-time trajectory optimisation (motion/whole_run.py)
   run_control_points: 16        # its B-spline's control points (order 4)
   run_collision_samples: 24     # its clearance constraints, between the corridors
+  run_tcp_samples: 12           # its constraints on the TCP's speed and acceleration (ABB's limits, motion/tcp_constraint.py)
+  run_major_iterations: 40      # its SNOPT "Major iterations limit" (the result is re-timed and checked anyway)

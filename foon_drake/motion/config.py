@@ -73,6 +73,8 @@ class ContinuousConfig:
     optimise_runs: bool = False  # one trajectory optimisation over each fused run (whole_run.py)
     run_control_points: int = 16  # its B-spline's control points
     run_collision_samples: int = 24  # its clearance constraints between the corridors
+    run_tcp_samples: int = 0  # its TCP-limit constraints, 0: none (motion/tcp_constraint.py)
+    run_major_iterations: int = 100  # its SNOPT "Major iterations limit"
 
 
 @dataclass(frozen=True)
@@ -106,7 +108,13 @@ _AT_MOST = {
     "control_spacing": 0.5,
     "run_control_points": 100,
     "run_collision_samples": 1000,
+    "run_tcp_samples": 1000,
+    "run_major_iterations": 10000,
 }
+
+
+# settings where 0 means "none" (every other number must be positive)
+_MAY_BE_ZERO = {"run_tcp_samples"}
 
 
 def _section(cls: type, raw: Any, source: str, key: str):
@@ -136,8 +144,9 @@ def _section(cls: type, raw: Any, source: str, key: str):
             if int(value) != value:
                 raise InputError(f"{key}.{name}: expected an integer, got {value!r}", source)
             value = int(value)
-        if value <= 0:
-            raise InputError(f"{key}.{name}: must be positive, got {value!r}", source)
+        if value < 0 or (value == 0 and name not in _MAY_BE_ZERO):
+            what = "at least 0" if name in _MAY_BE_ZERO else "positive"
+            raise InputError(f"{key}.{name}: must be {what}, got {value!r}", source)
         values[name] = float(value) if isinstance(default, float) else value
     return cls(**values)
 

@@ -16,15 +16,19 @@ checked path is the warm start of one ``KinematicTrajectoryOptimization`` of the
   of its orientation at the pose, and at the last sample at least the corridor height
   (+ ``HEIGHT_MARGIN``) above the pose, so that the path has left the corridor there;
 * the clearance (``MinimumDistanceLowerBoundConstraint`` with the optimiser's margin, in the
-  free piece's world) at ``run_collision_samples`` samples between the corridors.
+  free piece's world) at ``run_collision_samples`` samples between the corridors;
+* ABB's TCP speed and acceleration limits at ``run_tcp_samples`` samples
+  (motion/tcp_constraint.py): TOPPRA times the path under them, so a path that ignores them
+  is slowed down afterwards (docs/motion.md, "ABB's Cartesian limits in the optimiser").
 
 The optimiser's path is resampled as an arc-length cubic B-spline (as ``fuse`` does: TOPPRA
-needs q' != 0 at the ends), timed by TOPPRA under every limit of the run - ABB's Cartesian
-limits and the friction limit too, which the optimiser does not know - and accepted only by
-the same dense check as the blended path (``check_fused``: clearance of every sample in the
-world of each piece it belongs to, the corridors, joint and Cartesian limits).  Where it
-collides between the optimiser's samples, constraints are added there and it is solved
-again (``trajopt.retries``).  :func:`fuse_run` keeps it only where it is valid and faster.
+needs q' != 0 at the ends), timed by TOPPRA under every limit of the run - the carried
+blocks' Cartesian limits and the friction limit too, which the optimiser does not know - and
+accepted only by the same dense check as the blended path (``check_fused``: clearance of
+every sample in the world of each piece it belongs to, the corridors, joint and Cartesian
+limits).  Where it collides between the optimiser's samples, constraints are added there
+and it is solved again (``trajopt.retries``).  :func:`fuse_run` keeps it only where it is
+valid and faster.
 """
 
 from __future__ import annotations
@@ -54,6 +58,7 @@ from foon_drake.motion.limits import arm_motion_limits
 from foon_drake.motion.ops import OpKind
 from foon_drake.motion.primitives import Candidate
 from foon_drake.motion.segments import Segment
+from foon_drake.motion.tcp_constraint import add_tcp_limits
 from foon_drake.motion.timing import gridpoints_for
 
 CORRIDOR_SAMPLES = 6  # TCP constraints per corridor
@@ -290,6 +295,13 @@ def _solve(planner, arm, world, fused: Segment, limits: RunLimits, ends, extra, 
     m_samples = cfg.continuous.run_collision_samples
     for u in [*np.linspace(lo_u, hi_u, m_samples + 2)[1:-1], *extra]:
         kto.AddPathPositionConstraint(clearance, float(u))
+    n_tcp = cfg.continuous.run_tcp_samples
+    if n_tcp:  # ABB's Cartesian limits, which TOPPRA will time the path under
+        samples = np.linspace(0.0, 1.0, n_tcp + 2)[1:-1]
+        # on the TCP only: the optimiser shapes the path, TOPPRA times it under the limits
+        # of the carried blocks too (their centres are a few cm from the TCP)
+        tcp_only = replace(limits.cartesian, points=limits.cartesian.points[:1])
+        add_tcp_limits(kto, tcp_only, q0, arm_motion_limits(arm).indices, samples, m)
     if guess is None:  # the blended path, fitted to the optimiser's B-spline (least squares)
         basis = BsplineBasis(4, ncp, KnotVectorType.kClampedUniform, 0.0, fused.duration)
         tt = np.linspace(0.0, fused.duration, 4 * ncp + 1)
@@ -300,7 +312,9 @@ def _solve(planner, arm, world, fused: Segment, limits: RunLimits, ends, extra, 
     kto.SetInitialGuess(guess)
     solver = SnoptSolver()
     options = SolverOptions()
-    options.SetOption(solver.solver_id(), "Major iterations limit", cfg.trajopt.major_iterations)
+    options.SetOption(
+        solver.solver_id(), "Major iterations limit", cfg.continuous.run_major_iterations
+    )
     result = solver.Solve(kto.get_mutable_prog(), None, options)
     path = kto.ReconstructTrajectory(result)
     return path, path  # is_success() is not trusted: the dense check decides

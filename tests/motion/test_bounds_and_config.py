@@ -78,6 +78,9 @@ def test_config_rejects_unknown_keys(tmp_path) -> None:
             r"continuous\.corridor_tolerance: must be finite",
         ),
         ("continuous: {corridor: 0.04}", r"continuous\.corridor: unknown key"),
+        ("continuous: {run_tcp_samples: -1}", r"continuous\.run_tcp_samples: must be at least 0"),
+        ("continuous: {run_control_points: 0}", r"run_control_points: must be positive"),
+        ("continuous: {run_major_iterations: 2.5}", r"run_major_iterations: expected an integer"),
     ],
 )
 def test_continuous_settings_are_validated(tmp_path, text: str, message: str) -> None:
@@ -88,3 +91,10 @@ def test_continuous_settings_are_validated(tmp_path, text: str, message: str) ->
     shipped = load_config().continuous
     assert shipped.enabled and shipped.corridor_height == 0.04
     assert shipped.corridor_tolerance == 0.002
+    assert shipped.run_tcp_samples == 12 and shipped.run_major_iterations == 40
+
+
+def test_no_cartesian_constraints_is_a_valid_setting(tmp_path) -> None:
+    p = tmp_path / "m.yaml"
+    p.write_text("continuous: {run_tcp_samples: 0}\n")
+    assert load_config(p).continuous.run_tcp_samples == 0
