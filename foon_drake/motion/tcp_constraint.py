@@ -94,9 +94,7 @@ class TcpLimitsAt:
     def values(self, x: np.ndarray) -> np.ndarray:
         q, v, a, _, _ = self._state(x)
         jac, bias = self._terms(q, v)
-        vp = jac @ v
-        ap = jac @ a + bias
-        return np.ravel(np.column_stack([np.sum(vp**2, axis=1), np.sum(ap**2, axis=1)]))
+        return _squares(jac @ v, jac @ a + bias)
 
     def gradient(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(values, d values / d x)."""
@@ -145,8 +143,7 @@ class TcpLimitsAt:
             ).ravel()
             grad[2 * p, -1] = gs_v[p] @ dv_dt
             grad[2 * p + 1, -1] = ga_v[p] @ dv_dt + ga_a[p] @ da_dt
-        values = np.ravel(np.column_stack([np.sum(vp**2, axis=1), np.sum(ap**2, axis=1)]))
-        return values, grad
+        return _squares(vp, ap), grad
 
     def __call__(self, x):
         x = np.asarray(x)
@@ -160,22 +157,23 @@ class TcpLimitsAt:
         return InitializeAutoDiff(values.reshape(-1, 1), grad @ dx).reshape(-1)
 
 
+def _squares(vp: np.ndarray, ap: np.ndarray) -> np.ndarray:
+    """[|v_P|^2, |a_P|^2] per point, in the constraint's order."""
+    return np.ravel(np.column_stack([np.sum(vp**2, axis=1), np.sum(ap**2, axis=1)]))
+
+
 def basis_weights(basis, u: float) -> tuple[list[int], np.ndarray]:
     """(the control points active at ``u``, their (B_j, B'_j, B''_j) as a (3, k) array) of a
-    scalar B-spline basis on [0, 1]."""
+    scalar B-spline basis on [0, 1]: the spline whose control points are the unit vectors
+    has the basis functions as its components."""
     from pydrake.trajectories import BsplineTrajectory
 
     n = basis.num_basis_functions()
-    rows = []
-    for j in range(n):
-        cps = [np.array([[1.0 if i == j else 0.0]]) for i in range(n)]
-        b = BsplineTrajectory(basis, cps)
-        d1 = b.MakeDerivative(1)
-        d2 = d1.MakeDerivative(1)
-        rows.append((b.value(u)[0, 0], d1.value(u)[0, 0], d2.value(u)[0, 0]))
-    rows = np.array(rows)
-    active = [j for j in range(n) if np.any(np.abs(rows[j]) > 1e-12)]
-    return active, rows[active].T
+    unit = BsplineTrajectory(basis, [np.eye(n)[:, [j]] for j in range(n)])
+    d1 = unit.MakeDerivative(1)
+    rows = np.array([x.value(u).reshape(-1) for x in (unit, d1, d1.MakeDerivative(1))])
+    active = [j for j in range(n) if np.any(np.abs(rows[:, j]) > 1e-12)]
+    return active, rows[:, active]
 
 
 def add_tcp_limits(kto, cartesian, q_fixed, arm_indices, samples, margin: float) -> None:

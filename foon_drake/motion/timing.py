@@ -58,6 +58,9 @@ class DrakePath(toppra.interpolator.AbstractGeometricPath):
         return self._interval
 
 
+_TCP = ((0.0, 0.0, 0.0),)  # the TCP itself, as the one point of a frame
+
+
 def _point_terms(plant, context, frame, points, q, v, a) -> np.ndarray:
     """(points, 2, 3): the world velocity J v and acceleration J a + J-dot v of points fixed
     in ``frame`` (in its coordinates) at joint (q, v, a)."""
@@ -118,19 +121,7 @@ class TcpAccelerationLimit:
 
     def inv_dyn(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """TCP translational acceleration (world) for joint (q, q-dot, q-ddot)."""
-        from pydrake.multibody.tree import JacobianWrtVariable
-
-        p, c, f = self.plant, self.context, self.frame
-        p.SetPositions(c, q)
-        p.SetVelocities(c, v)
-        world = p.world_frame()
-        jac = p.CalcJacobianTranslationalVelocity(
-            c, JacobianWrtVariable.kV, f, [0, 0, 0], world, world
-        )
-        bias = p.CalcBiasTranslationalAcceleration(
-            c, JacobianWrtVariable.kV, f, [0, 0, 0], world, world
-        ).reshape(-1)
-        return jac @ a + bias
+        return _point_terms(self.plant, self.context, self.frame, _TCP, q, v, a)[0, 1]
 
     def matrix(self) -> tuple[np.ndarray, np.ndarray]:
         """F, g of F w <= g: n_k . w_xy - safety mu w_z <= safety mu g for each side."""
@@ -154,7 +145,7 @@ class TcpAccelerationLimit:
         q, qs, qss = geo(grid), geo(grid, 1), geo(grid, 2)
         return np.array(
             [
-                _point_terms(self.plant, self.context, self.frame, ((0.0, 0.0, 0.0),), *x)[0]
+                _point_terms(self.plant, self.context, self.frame, _TCP, *x)[0]
                 for x in zip(q, qs, qss, strict=True)
             ]
         )
