@@ -32,6 +32,10 @@ from foon_drake.motion.situation import PlanningWorld
 CLEARANCE_CAP = 0.05  # m: distances above this are not computed (reported as the cap)
 REFINE_MARGIN = 0.005  # m above the clearance: samples this near something are refined
 REFINE_TCP_STEP = 0.0005  # m of TCP travel between refined samples
+# m beyond clearance + REFINE_MARGIN: every sample is first measured only this far (the query
+# costs 0.10 ms there against 0.16 ms at the cap); a segment with nothing that near gets its
+# smallest distance at the cap afterwards, so the result is the same (docs/motion.md)
+SCREEN_EXTRA = 0.003
 
 
 @dataclass(frozen=True)
@@ -114,12 +118,14 @@ def sample_clearance(
     allowed: Collection[frozenset[str]],
     contact_tolerance: float,
     min_clearance: float,
+    cap: float = CLEARANCE_CAP,
 ) -> tuple[float, bool, tuple[str, str] | None]:
-    """(smallest distance of the pairs that keep the clearance, violated, the worst pair)."""
-    worst = CLEARANCE_CAP
+    """(smallest distance of the pairs that keep the clearance, at most ``cap``, violated,
+    the worst pair); the last two do not depend on ``cap`` while it exceeds the clearance."""
+    worst = cap
     bad = False
     pair = None
-    for d, a, b in world.distances(q, CLEARANCE_CAP):
+    for d, a, b in world.distances(q, cap):
         if frozenset((a, b)) in allowed:
             if d < -contact_tolerance:
                 bad, pair = True, (a, b)
@@ -138,19 +144,38 @@ def refined_clearance(
     traj,
     arm: str,
     ts: np.ndarray,
-    clearance_of: Callable[[float, np.ndarray], tuple],
+    clearance_of: Callable[[float, np.ndarray, float], tuple],
     min_clearance: float,
 ) -> tuple[float, list[float], tuple[str, str] | None]:
     """The smallest clearance on the samples ``ts`` of ``traj``, refined near obstacles (the
     module docstring), the times closer than the clearance (or colliding, for the allowed
-    pairs) and the pair of the first of them.  ``clearance_of(t, q)`` measures one sample
-    (:func:`sample_clearance`); ``world`` gives the TCP for the refinement."""
+    pairs) and the pair of the first of them.  ``clearance_of(t, q, cap)`` measures one
+    sample up to ``cap`` (:func:`sample_clearance`); ``world`` gives the TCP for the
+    refinement.
+
+    Samples are measured up to a screening distance (``SCREEN_EXTRA`` beyond the refinement's
+    threshold): what is refined and what violates the clearance only depends on distances
+    below it, and the smallest distance is the same as at ``CLEARANCE_CAP`` whenever one
+    sample is below it; otherwise the samples are measured again at the cap."""
+    screen = min_clearance + REFINE_MARGIN + SCREEN_EXTRA
     samples: dict[float, tuple[float, bool, tuple[str, str] | None]] = {}
+    qs: dict[float, np.ndarray] = {}
+    tcps: dict[float, np.ndarray] = {}
+
+    def q_at(t: float) -> np.ndarray:
+        if t not in qs:
+            qs[t] = traj.value(t).reshape(-1)
+        return qs[t]
 
     def at(t: float):
         if t not in samples:
-            samples[t] = clearance_of(t, traj.value(t).reshape(-1))
+            samples[t] = clearance_of(t, q_at(t), screen)
         return samples[t]
+
+    def tcp(t: float) -> np.ndarray:
+        if t not in tcps:
+            tcps[t] = np.array(world.tcp_position(arm, q_at(t)), copy=True)
+        return tcps[t]
 
     todo = [(float(a), float(b)) for a, b in itertools.pairwise(ts)]
     for t in ts:
@@ -160,18 +185,15 @@ def refined_clearance(
         near = min(at(a)[0], at(b)[0]) < min_clearance + REFINE_MARGIN
         if not near:
             continue
-        travel = float(
-            np.linalg.norm(
-                world.tcp_position(arm, traj.value(b).reshape(-1))
-                - world.tcp_position(arm, traj.value(a).reshape(-1))
-            )
-        )
+        travel = float(np.linalg.norm(tcp(b) - tcp(a)))
         if travel <= REFINE_TCP_STEP:
             continue
         m = (a + b) / 2
         at(m)
         todo += [(a, m), (m, b)]
     worst = min(v[0] for v in samples.values())
+    if worst >= screen:  # nothing within the screening distance: measure up to the cap
+        worst = min(clearance_of(t, q_at(t), CLEARANCE_CAP)[0] for t in sorted(samples))
     bad = sorted(t for t, v in samples.items() if v[1])
     pair = next((samples[t][2] for t in bad if samples[t][2]), None)
     return worst, bad, pair
@@ -193,9 +215,9 @@ def check_segment(
     allowed: Collection[frozenset[str]] = (),
     tcp_limit=None,
     cartesian=None,
-    clearance_of: Callable[[float, np.ndarray], tuple] | None = None,
+    clearance_of: Callable[[float, np.ndarray, float], tuple] | None = None,
 ) -> CheckResult:
-    """Check one timed segment densely (see the module docstring).  ``clearance_of(t, q)``
+    """Check one timed segment densely (see the module docstring).  ``clearance_of(t, q, cap)``
     replaces the collision check of one sample in ``world`` with ``allowed``: it returns
     what :func:`sample_clearance` does (a fused segment checks each sample in the world of
     the op it belongs to, foon_drake.motion.continuous)."""
@@ -203,8 +225,8 @@ def check_segment(
     ts = collision_times(world, traj, arm, config.max_tcp_step)
     if clearance_of is None:
 
-        def clearance_of(t: float, q: np.ndarray):
-            return sample_clearance(world, q, allowed, config.contact_tolerance, min_clearance)
+        def clearance_of(t: float, q: np.ndarray, cap: float):
+            return sample_clearance(world, q, allowed, config.contact_tolerance, min_clearance, cap)
 
     clearance, bad_times, pair = refined_clearance(
         world, traj, arm, ts, clearance_of, min_clearance

@@ -489,17 +489,26 @@ def check_fused(
     scaling = traj.time_scaling()
     tcp_points: list[tuple[float, np.ndarray]] = []  # (t, TCP) of every checked sample
 
-    def clearance_of(t: float, q: np.ndarray):
+    screened: set[float] = set()  # times measured already (a sample measured again at the cap)
+
+    def clearance_of(t: float, q: np.ndarray, cap: float):
         """One sample in the world of every piece whose span holds it (a blend: both)."""
         s = scaling.value(t)[0, 0]
-        tcp_points.append((t, world0.tcp_position(arm, q).copy()))
+        if t not in screened:
+            screened.add(t)
+            tcp_points.append((t, world0.tcp_position(arm, q).copy()))
         worst, bad, pair = math.inf, False, None
         for p, (lo, hi) in zip(pieces, fp.spans, strict=True):
             if not lo <= s <= hi:
                 continue
             world = planner.cache.get(p.op.world.obstacles, p.op.world.held)
             c, b, pr = sample_clearance(
-                world, q, p.op.allowed, cfg.checks.contact_tolerance, planner.layout.clearance.check
+                world,
+                q,
+                p.op.allowed,
+                cfg.checks.contact_tolerance,
+                planner.layout.clearance.check,
+                cap,
             )
             if b and (pair is None or c < worst):
                 pair = pr
