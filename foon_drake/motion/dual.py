@@ -168,12 +168,63 @@ def option_from(
             if inside
             else (0.0, res.duration)
         )
-    key = cand.arms[0].word + " arm" if len(cand.arms) == 1 else "both arms"
-    if cand.slot is not None:
-        key += f", slot {cand.slot}"
     bound = option_bound(cand, layout, tcp_position, set(windows))
+    key = option_key(cand.arms, cand.slot)
     option = Option(step.index, key, cand.arms, res.duration, windows, cand.slot, bound)
     return PlannedOption(option, cand, res, tracks)
+
+
+def option_key(arms: Sequence[Arm], slot: int | None) -> str:
+    """An option's key among its step's options: its arms and stock slot."""
+    key = arms[0].word + " arm" if len(arms) == 1 else "both arms"
+    return key if slot is None else key + f", slot {slot}"
+
+
+@dataclass
+class SlotGroup:
+    """The candidates of one arm and stock slot for a step, not planned to the end yet, and
+    the *provisional option* standing for them in the search (docs/motion.md, "Two-arm
+    schedule"): the least duration they may have, no cell windows, no conflicts - a
+    relaxation of the option they give once planned."""
+
+    option: Option
+    candidates: list[Candidate]  # all of the group's
+    todo: list[Candidate]  # those still to plan
+    known: CandidateResult | None  # the group's best valid result so far
+
+    @property
+    def key(self) -> tuple:
+        return (self.option.arms, self.option.slot)
+
+
+def provisional_groups(
+    step: MotionStep,
+    cands: Sequence[Candidate],
+    results: Sequence[CandidateResult],
+    kept: Mapping[tuple, CandidateResult],
+) -> list[SlotGroup]:
+    """Every (arms, slot) group of ``cands`` that is not in ``kept`` (the groups planned)
+    and may still hold a valid candidate, as a provisional option: its duration is the
+    least of its best valid result so far and the lower bounds of the candidates the branch
+    and bound left (``results``: what it planned and pruned)."""
+    done = {r.name: r for r in results if r.planned and not r.pruned}
+    groups: dict[tuple, list[Candidate]] = {}
+    for c in cands:
+        groups.setdefault((c.arms, c.slot), []).append(c)
+    out = []
+    for (arms, slot), mine in groups.items():
+        if (arms, slot) in kept:
+            continue
+        valid = [done[c.name] for c in mine if c.name in done and done[c.name].valid]
+        known = min(valid, key=lambda r: r.duration, default=None)
+        todo = [c for c in mine if c.name not in done]
+        if known is None and not todo:
+            continue  # planned to the end, nothing valid
+        least = min([c.lower_bound for c in todo] + ([known.duration] if known else []))
+        key = option_key(arms, slot)
+        option = Option(step.index, key, arms, least, {}, slot, None, provisional=True)
+        out.append(SlotGroup(option, mine, todo, known))
+    return out
 
 
 def _from_rest(d: float, v: float, a: float) -> float:
@@ -283,34 +334,64 @@ def grip_configurations(cand: Candidate) -> tuple[np.ndarray, np.ndarray] | None
 
 
 def with_entries(
-    options: Sequence[Sequence[PlannedOption]], tcp_position
-) -> list[list[PlannedOption]]:
-    """The options with each one-arm option's ``bound.from_steps`` set: the least bound
-    from any other step's last gripper opening on the same arm to its first gripper event
-    (the lower bound then holds for linked steps, schedule.makespan_lower_bound)."""
+    options: Sequence[Sequence[tuple[Option, Candidate]]], tcp_position
+) -> list[list[Option]]:
+    """The options (each with its candidate) with each one-arm option's ``bound.from_steps``
+    set: the least bound from any other step's last gripper opening on the same arm to its
+    first gripper event (the lower bound then holds for linked steps,
+    schedule.makespan_lower_bound)."""
     ends = []  # (step, arm, configuration of the last opening)
     for opts in options:
-        for p in opts:
-            g = grip_configurations(p.candidate)
+        for option, cand in opts:
+            g = grip_configurations(cand)
             if g is not None:
-                ends.append((p.option.step, p.candidate.arms[0], g[1]))
+                ends.append((option.step, cand.arms[0], g[1]))
+    known: dict[tuple, float] = {}
+
+    def run_bound(arm: Arm, q0: np.ndarray, q1: np.ndarray) -> float:
+        key = (arm, q0.tobytes(), q1.tobytes())
+        if key not in known:
+            known[key] = rest_run_bound(arm, q0, q1, tcp_position)
+        return known[key]
+
     out = []
     for opts in options:
         mine = []
-        for p in opts:
-            b, g = p.option.bound, grip_configurations(p.candidate)
+        for option, cand in opts:
+            b, g = option.bound, grip_configurations(cand)
             if b is None or not b.one_arm or g is None:
-                mine.append(p)
+                mine.append(option)
                 continue
-            arm = p.candidate.arms[0]
+            arm = cand.arms[0]
             from_steps: dict[int, float] = {}
             for step, a, q_open in ends:
-                if a is arm and step != p.option.step:
-                    t = rest_run_bound(arm, q_open, g[0], tcp_position)
+                if a is arm and step != option.step:
+                    t = run_bound(arm, q_open, g[0])
                     from_steps[step] = min(from_steps.get(step, math.inf), t)
-            bound = replace(b, from_steps=from_steps)
-            mine.append(replace(p, option=replace(p.option, bound=bound)))
+            mine.append(replace(option, bound=replace(b, from_steps=from_steps)))
         out.append(mine)
+    return out
+
+
+def bound_stand_ins(
+    group: SlotGroup, step: MotionStep, layout: Workcell, tcp_position
+) -> list[tuple[Option, Candidate]]:
+    """For the lower bound only: a slot group never planned gives its best valid candidate,
+    which is the one known so far or a candidate still to plan whose lower bound is below
+    that one's duration; each of those stands in with its own physical bounds
+    (:func:`option_bound`)."""
+    cells = sorted(cells_touched(step.motion))
+    known = group.known
+    may = [c for c in group.todo if known is None or c.lower_bound < known.duration]
+    if known is not None:
+        may += [c for c in group.candidates if c.name == known.name]
+    out = []
+    for cand in may:
+        bound = option_bound(cand, layout, tcp_position, cells)
+        windows = {c: (0.0, 0.0) for c in cells}  # the cells it touches (the bound's keys)
+        key = f"{group.option.key}: {cand.name}"
+        option = Option(step.index, key, cand.arms, cand.lower_bound, windows, cand.slot, bound)
+        out.append((option, cand))
     return out
 
 

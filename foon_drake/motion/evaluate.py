@@ -469,6 +469,40 @@ def evaluate_option_groups(
     return kept, results
 
 
+def evaluate_groups(
+    groups: Sequence[Sequence[Candidate]],
+    known: Sequence[CandidateResult | None],
+    planner: CandidatePlanner | None,
+    pool: ProcessPoolExecutor | None = None,
+    workers: int = 1,
+    bar=None,
+) -> tuple[list[CandidateResult | None], list[list[CandidateResult]]]:
+    """The best valid result of each group of candidates (None: none), by one branch and
+    bound over all groups at once (lower-bound order, the pool's workers): a candidate is
+    planned only while it can beat its group's best, which starts at ``known[i]`` (a valid
+    result of group i found before, or None).  Returns (each group's best, each group's
+    results)."""
+    index = {id(c): i for i, group in enumerate(groups) for c in group}
+    best = list(known)
+    results: list[list[CandidateResult]] = [[] for _ in groups]
+
+    def bound_for(c: Candidate) -> float:
+        b = best[index[id(c)]]
+        return math.inf if b is None else b.duration
+
+    def record(c: Candidate, r: CandidateResult) -> None:
+        i = index[id(c)]
+        results[i].append(r)
+        if r.valid and (best[i] is None or r.duration < best[i].duration):
+            best[i] = r
+        if bar is not None:
+            bar.update(1)
+
+    every = [c for group in groups for c in group]
+    _plan_in_bound_order(every, bound_for, record, planner, pool, workers)
+    return best, results
+
+
 def _plan_in_bound_order(
     cands: Sequence[Candidate],
     bound_for: Callable[[Candidate], float],

@@ -26,10 +26,13 @@ from foon_drake.motion.arm_arm import OFFSET_STEP, ArmArmChecker
 from foon_drake.motion.config import MotionConfig, load_config
 from foon_drake.motion.dual import (
     PlannedOption,
+    SlotGroup,
+    bound_stand_ins,
     conservative_states,
     linked_option,
     option_from,
     plan_order_constraints,
+    provisional_groups,
     with_entries,
 )
 from foon_drake.motion.evaluate import (
@@ -37,6 +40,7 @@ from foon_drake.motion.evaluate import (
     CandidateResult,
     candidates_in_worker,
     evaluate_candidates,
+    evaluate_groups,
     evaluate_option_groups,
     init_worker,
     warm_up,
@@ -52,6 +56,7 @@ from foon_drake.motion.primitives import (
 )
 from foon_drake.motion.schedule import (
     Forbidden,
+    Option,
     Schedule,
     arm_sequences,
     base_id,
@@ -59,9 +64,9 @@ from foon_drake.motion.schedule import (
     linked_successors,
     makespan_lower_bound,
     option_id,
+    schedule_resolving,
     sequential_schedule,
 )
-from foon_drake.motion.schedule import schedule as schedule_steps
 from foon_drake.motion.situation import SceneCache, WorldState
 from foon_drake.motion.steps import MotionStep, advance, why_not_startable
 from foon_drake.motion.taught import TaughtVia, load_taught
@@ -138,6 +143,7 @@ class ScheduleInfo:
     rounds: int = 1  # searches, each after adding the delays of arm-arm conflicts found
     delays: list[dict] = field(default_factory=list)  # the arm-arm delays added
     options: int = 0  # options planned (steps x arms x stock slots)
+    late_slot_groups: int = 0  # slot groups planned because a schedule used them provisionally
     arm_arm_queries: int = 0
     links_planned: int = 0  # links between an arm's consecutive steps planned (motion/links.py)
     linked: int = 0  # steps of the schedule that continue their arm's previous step
@@ -152,6 +158,7 @@ class ScheduleInfo:
             "rounds": self.rounds,
             "delays": self.delays,
             "options": self.options,
+            "late_slot_groups": self.late_slot_groups,
             "arm_arm_queries": self.arm_arm_queries,
             "links_planned": self.links_planned,
             "linked": self.linked,
@@ -361,15 +368,22 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
     options: list[list[PlannedOption]] = []
     everything: list[list[CandidateResult]] = []
     seconds: list[float] = []
+    # option id -> the slot group a provisional option stands for (steps taking a part type
+    # that other steps take too: a slot group beyond each arm's fastest is planned only when
+    # a schedule found uses it; docs/motion.md, "Two-arm schedule")
+    provisional: dict[str, SlotGroup] = {}
     outer = _progress(len(steps), "motion steps (options)", ctx.progress)
     for step, state in zip(steps, states, strict=True):
         raise_if_interrupted()
         t0 = time.perf_counter()
         cands, bad = _candidates(step, state, ctx.layout, ctx.ik, ctx.config, ctx.taught, ctx.pool)
-        need = takes_from_stock.get(step.parts[0], 1) if step.source == "stock" else 1
+        shared = step.source == "stock" and takes_from_stock[step.parts[0]] > 1
         bar = _progress(len(cands), f"step {step.index + 1} options", ctx.progress)
-        best, results = evaluate_option_groups(cands, need, ctx.planner, ctx.pool, ctx.workers, bar)
+        best, results = evaluate_option_groups(cands, 1, ctx.planner, ctx.pool, ctx.workers, bar)
         bar.close()
+        if shared:
+            for group in provisional_groups(step, cands, results, best):
+                provisional[option_id(group.option)] = group
         results += [CandidateResult.infeasible(b) for b in bad]
         planned = []
         for res in sorted(best.values(), key=lambda r: r.duration):
@@ -392,7 +406,34 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
     forbidden: dict[tuple[str, str], list[Forbidden]] = {}
     delays: list[dict] = []
     rounds = 0
-    plain = [[p.option for p in opts] for opts in options]
+
+    def searched() -> list[list[Option]]:
+        """Every step's options for the search: planned and provisional."""
+        out = [[p.option for p in opts] for opts in options]
+        for group in provisional.values():
+            out[group.option.step].append(group.option)
+        return out
+
+    late_groups = 0  # slot groups planned because a schedule used their provisional option
+
+    def resolve(pending: list[Option]) -> list[Option | None]:
+        """Plan the slot groups of provisional options a schedule used (their options)."""
+        nonlocal late_groups
+        groups = [provisional.pop(option_id(o)) for o in pending]
+        late_groups += len(groups)
+        t0 = time.perf_counter()
+        out: list[Option | None] = []
+        for group, planned, results in _plan_groups(ctx, groups, steps, tcp, indices):
+            j = group.option.step
+            everything[j] = _merged(everything[j], results)
+            seconds[j] += (time.perf_counter() - t0) / len(groups)
+            out.append(None if planned is None else planned.option)
+            if planned is not None:
+                options[j].append(planned)
+                by_id[option_id(planned.option)] = planned
+        return out
+
+    plain = searched()
     fused: set[str] = set()  # options whose continuous version was tried
     rest: dict[str, CandidateResult] = {}  # rest-to-rest results of fused options
     tried_links: set[tuple[str, str]] = set()
@@ -402,9 +443,10 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
         raise_if_interrupted()
         rounds += 1
         if rounds > MAX_SCHEDULE_ROUNDS:  # give up overlapping: one step at a time
-            found = sequential_schedule(plain)
+            found = sequential_schedule([[p.option for p in opts] for opts in options])
             break
-        found = schedule_steps(plain, before, forbidden=forbidden)
+        found = schedule_resolving(plain, before, resolve, forbidden=forbidden)
+        plain = searched()
         as_run = _as_run(found, by_id)
         conflict = _first_arm_arm_conflict(found, as_run, checker)
         if conflict is None:
@@ -438,7 +480,7 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
                     by_id[option_id(new.option)] = new
                     fused.add(option_id(new.option))
                     options[nxt.option.step].append(new)
-                plain = [[p.option for p in opts] for opts in options]
+                plain = searched()
                 continue
             # continuous motion for the chosen options, then search again with them
             fused.update(todo)
@@ -461,7 +503,7 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
                 ]
                 by_id[oid] = new
                 forbidden = {k: v for k, v in forbidden.items() if oid not in k}
-            plain = [[p.option for p in opts] for opts in options]
+            plain = searched()
             continue
         first, second, offset, hit = conflict
         least = checker.least_offset(as_run[first], as_run[second], offset + OFFSET_STEP)
@@ -487,22 +529,60 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
         grasps = grasp_events(step.index, p.candidate, result, s.start)
         results_out.append(StepResult(step, s.start, result, opts_results, grasps, secs, None))
     base = [[p for p in opts if p.option.after is None] for opts in options]
+    # the bound covers every option the search had: slot groups never planned too
+    bounded = [[(p.option, p.candidate) for p in opts] for opts in base]
+    for group in provisional.values():
+        step = steps[group.option.step]
+        bounded[group.option.step] += bound_stand_ins(group, step, ctx.layout, tcp)
     info = ScheduleInfo(
         ScheduleKind.DUAL,
         sequential_duration=sum(by_id[base_id(s.option)].option.duration for s in found.steps),
-        lower_bound=makespan_lower_bound(
-            [[p.option for p in opts] for opts in with_entries(base, tcp)]
-        ),
+        lower_bound=makespan_lower_bound(with_entries(bounded, tcp)),
         optimal=found.optimal,
         nodes=found.nodes,
         rounds=rounds,
         delays=delays,
         options=sum(len(o) for o in base),
+        late_slot_groups=late_groups,
         arm_arm_queries=checker.queries,
         links_planned=links_planned,
         linked=len(successors),
     )
     return results_out, info
+
+
+def _plan_groups(ctx: _Planning, pending: Sequence[SlotGroup], steps, tcp, indices):
+    """The options of slot groups a schedule used provisionally: each group's best valid
+    candidate (one branch and bound over the groups), as (group, option or None, the
+    results of its candidates planned now)."""
+    bar = _progress(sum(len(g.todo) for g in pending), "more stock slots", ctx.progress)
+    try:
+        best, results = evaluate_groups(
+            [g.todo for g in pending],
+            [g.known for g in pending],
+            ctx.planner,
+            ctx.pool,
+            ctx.workers,
+            bar,
+        )
+    finally:
+        bar.close()
+    out = []
+    for group, res, mine in zip(pending, best, results, strict=True):
+        planned = None
+        if res is not None:
+            step = steps[group.option.step]
+            cand = next(c for c in group.candidates if c.name == res.name)
+            holds = _holds(step, cand, res)
+            planned = option_from(step, cand, res, ctx.layout, tcp, indices, holds)
+        out.append((group, planned, mine))
+    return out
+
+
+def _merged(results: Sequence[CandidateResult], newer: Sequence[CandidateResult]):
+    """A step's candidate results with those planned again replaced by the newer ones."""
+    by_name = {r.name: r for r in newer}
+    return [by_name.get(r.name, r) for r in results]
 
 
 def _holds(step: MotionStep, cand: Candidate, res: CandidateResult) -> list[tuple]:

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 from foon_drake.errors import NoPlanError
@@ -105,6 +105,9 @@ class Option:
     # cell -> when, in the same time, the link leaves each column of that option it starts
     # in, if it starts at the opening (a wait there moves these later by the wait)
     exits: Mapping[str, float] = field(default_factory=dict)
+    # A *provisional* option stands for one not planned yet (schedule_resolving): a lower
+    # bound on its duration, no cell windows; a search that uses it has it planned.
+    provisional: bool = False
 
 
 @dataclass(frozen=True)
@@ -347,6 +350,38 @@ def schedule(
     if best is None:
         raise NoSchedule("no assignment of arms and stock slots does every step")
     return Schedule(best, run_makespan(best), optimal=not stopped, nodes=nodes)
+
+
+def schedule_resolving(
+    options: Sequence[Sequence[Option]],
+    before: Mapping[int, frozenset[int]],
+    resolve: Callable[[list[Option]], list[Option | None]],
+    *,
+    forbidden: Mapping[tuple[str, str], Sequence[Forbidden]] | None = None,
+    max_nodes: int = MAX_NODES,
+) -> Schedule:
+    """The schedule of least makespan when some options are provisional: search; while the
+    schedule found uses provisional options, ``resolve(them)`` gives the planned option of
+    each (or None: it has none), and the search runs again.
+
+    A provisional option is a relaxation of its planned one - no longer, no cell windows, no
+    forbidden offsets: every constraint is a lower bound on start times and the makespan
+    does not decrease with them or with durations, so no schedule of the planned options
+    beats the search's optimum.  A schedule found without provisional options is therefore
+    optimal over the planned versions of all of them, and only those some search used were
+    planned (docs/motion.md, "Two-arm schedule")."""
+    current = [list(opts) for opts in options]
+    while True:
+        found = schedule(current, before, forbidden=forbidden, max_nodes=max_nodes)
+        pending = [s.option for s in found.steps if s.option.provisional]
+        if not pending:
+            return found
+        planned = resolve(pending)
+        for old, new in zip(pending, planned, strict=True):
+            mine = current[old.step]
+            mine.remove(old)
+            if new is not None:
+                mine.append(new)
 
 
 def run_end(s: Scheduled, successors: Mapping[int, Scheduled]) -> float:

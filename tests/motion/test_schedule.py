@@ -22,6 +22,7 @@ from foon_drake.motion.schedule import (
     makespan_lower_bound,
     option_id,
     schedule,
+    schedule_resolving,
     sequential_schedule,
 )
 from foon_drake.workcell.model import ARMS, Arm
@@ -146,6 +147,67 @@ def test_the_lower_bound_is_below_the_optimum(instance):
     if math.isinf(expected):
         return
     assert makespan_lower_bound(options) <= expected + 1e-9
+
+
+@settings(max_examples=80, deadline=None)
+@given(instances(), st.data())
+def test_provisional_options_give_the_optimum_over_their_planned_versions(instance, data):
+    """Options not planned yet enter the search with a lower bound on their duration and no
+    cell windows; planned only when a schedule uses them (some have no valid version), the
+    search ends with the optimum over every planned version (brute force), having planned
+    only what some search used."""
+    options, before = instance
+    current, planned = [], {}
+    for opts in options:
+        mine = []
+        for o in opts:
+            if data.draw(st.booleans()):
+                f = data.draw(st.floats(0.3, 1.0))
+                valid = data.draw(st.integers(0, 4)) > 0
+                planned[option_id(o)] = o if valid else None
+                o = replace(o, duration=f * o.duration, windows={}, provisional=True)
+            mine.append(o)
+        current.append(mine)
+    real = [[o for o in opts if planned.get(option_id(o), o) is not None] for opts in options]
+    asked: list[str] = []
+
+    def resolve(pending):
+        asked.extend(option_id(o) for o in pending)
+        return [planned[option_id(o)] for o in pending]
+
+    expected = brute_force(real, before) if all(real) else math.inf
+    if math.isinf(expected):
+        return
+    result = schedule_resolving(current, before, resolve)
+    assert math.isclose(result.makespan, expected, rel_tol=1e-9, abs_tol=1e-9)
+    assert not any(s.option.provisional for s in result.steps)
+    assert_feasible(result, before)
+    assert len(asked) == len(set(asked))  # each planned once
+
+
+def test_a_provisional_option_is_planned_only_when_a_schedule_uses_it():
+    """Two O3 steps on one arm need two stock slots: the other slots' options are
+    provisional; the one the best schedule uses is planned, the others never are."""
+    r = (Arm.RIGHT,)
+    opts = [
+        [Option(0, "right, slot 4", r, 3.0, {"G1": (1.0, 2.0)}, 4)],
+        [Option(1, "right, slot 4", r, 3.3, {"G7": (1.0, 2.0)}, 4)],
+    ]
+    slow = [Option(j, "right, slot 9", r, 3.5, {}, 9, provisional=True) for j in (0, 1)]
+    fast3 = [Option(j, "right, slot 3", r, 3.2, {}, 3, provisional=True) for j in (0, 1)]
+    options = [[*opts[j], slow[j], fast3[j]] for j in (0, 1)]
+    asked = []
+
+    def resolve(pending):
+        asked.extend(option_id(o) for o in pending)
+        return [replace(o, duration=o.duration + 0.1, provisional=False) for o in pending]
+
+    result = schedule_resolving(options, {0: frozenset(), 1: frozenset()}, resolve)
+    # slot 4 then step 1's slot 3 (3.0 + 3.3): the first search used step 1's provisional
+    # slot 3 (3.2); step 0's slot 3 could only give 3.3 + 3.3, slot 9 even more
+    assert math.isclose(result.makespan, 6.3, abs_tol=1e-9)
+    assert [s.option.slot for s in result.steps] == [4, 3]
+    assert asked == ["1:right, slot 3"]
 
 
 def test_forbidden_offsets_are_kept_whichever_arm_starts_first():
