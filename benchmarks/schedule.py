@@ -65,7 +65,8 @@ def run(workers: int) -> str:
             f"| {task} | {seq.total_duration:.3f} | {dual.total_duration:.3f} | "
             f"{ratio:.3f} (target <= {TARGETS[task]}) | {info.lower_bound:.3f} | "
             f"{gap:.3f} (target <= 1.3) | {seq_wall:.1f} | {dual_wall:.1f} | "
-            f"{info.options} | {len(info.delays)} | {info.linked} of {info.links_planned} | "
+            f"{info.options} ({info.late_slot_groups} late) | {len(info.delays)} | "
+            f"{info.linked} of {info.links_planned} | "
             f"{info.nodes} | {arms} |"
         )
     lines = [
@@ -76,8 +77,8 @@ def run(workers: int) -> str:
         f"{time.strftime('%Y-%m-%d')}). One run, the same limits for both schedules.",
         "",
         "| task | sequential [s] | dual makespan [s] | dual / sequential | lower bound [s] | "
-        "dual / bound | planning seq. [s] | planning dual [s] | options | arm-arm delays | "
-        "linked steps (of links planned) | search nodes | step:arm@start |",
+        "dual / bound | planning seq. [s] | planning dual [s] | options (late slots) | "
+        "arm-arm delays | linked steps (of links planned) | search nodes | step:arm@start |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
         *rows,
         "",
@@ -85,7 +86,9 @@ def run(workers: int) -> str:
         "fastest candidate in the world the plan leaves (the behaviour before the two-arm "
         'schedule). *dual*: `--schedule dual` (docs/motion.md, "Two-arm schedule"). *lower '
         "bound*: on the makespan of any schedule of the same step primitives (docs/motion.md, "
-        '"Lower bound"; valid for linked steps). *options*: (step, arm, stock slot) planned. '
+        '"Lower bound"; valid for linked steps, counting the stock slots never planned). '
+        "*options*: (step, arm, stock slot) planned, each arm's fastest slot up front, others "
+        'only when a schedule used them (*late slots*; docs/motion.md, "Two-arm schedule"). '
         "*linked steps*: steps that go on from their arm's previous step without home "
         '(docs/motion.md, "Linked steps").',
         "",
