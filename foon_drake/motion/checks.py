@@ -157,7 +157,7 @@ def refined_clearance(
     threshold): what is refined and what violates the clearance only depends on distances
     below it, and the smallest distance is the same as at ``CLEARANCE_CAP`` whenever one
     sample is below it; otherwise the samples are measured again at the cap."""
-    screen = min_clearance + REFINE_MARGIN + SCREEN_EXTRA
+    screen = min(min_clearance + REFINE_MARGIN + SCREEN_EXTRA, CLEARANCE_CAP)
     samples: dict[float, tuple[float, bool, tuple[str, str] | None]] = {}
     qs: dict[float, np.ndarray] = {}
     tcps: dict[float, np.ndarray] = {}
@@ -193,7 +193,7 @@ def refined_clearance(
         todo += [(a, m), (m, b)]
     worst = min(v[0] for v in samples.values())
     if worst >= screen:  # nothing within the screening distance: measure up to the cap
-        worst = min(clearance_of(t, q_at(t), CLEARANCE_CAP)[0] for t in sorted(samples))
+        worst = min(clearance_of(t, q_at(t), CLEARANCE_CAP)[0] for t in samples)
     bad = sorted(t for t, v in samples.items() if v[1])
     pair = next((samples[t][2] for t in bad if samples[t][2]), None)
     return worst, bad, pair

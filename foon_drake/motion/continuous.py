@@ -489,13 +489,15 @@ def check_fused(
     scaling = traj.time_scaling()
     tcp_points: list[tuple[float, np.ndarray]] = []  # (t, TCP) of every checked sample
 
-    screened: set[float] = set()  # times measured already (a sample measured again at the cap)
+    recorded: set[float] = (
+        set()
+    )  # times whose TCP is in tcp_points (a sample can be measured twice)
 
     def clearance_of(t: float, q: np.ndarray, cap: float):
         """One sample in the world of every piece whose span holds it (a blend: both)."""
         s = scaling.value(t)[0, 0]
-        if t not in screened:
-            screened.add(t)
+        if t not in recorded:
+            recorded.add(t)
             tcp_points.append((t, world0.tcp_position(arm, q).copy()))
         worst, bad, pair = math.inf, False, None
         for p, (lo, hi) in zip(pieces, fp.spans, strict=True):
@@ -510,6 +512,8 @@ def check_fused(
                 planner.layout.clearance.check,
                 cap,
             )
+            # the nearer piece's pair (distances at most ``cap``: on a blend sample bad only
+            # by an allowed pair's contact, both at the screen, the first piece's)
             if b and (pair is None or c < worst):
                 pair = pr
             bad = bad or b

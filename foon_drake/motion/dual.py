@@ -192,10 +192,6 @@ class SlotGroup:
     todo: list[Candidate]  # those still to plan
     known: CandidateResult | None  # the group's best valid result so far
 
-    @property
-    def key(self) -> tuple:
-        return (self.option.arms, self.option.slot)
-
 
 def provisional_groups(
     step: MotionStep,

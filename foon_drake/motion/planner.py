@@ -379,14 +379,14 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
         cands, bad = _candidates(step, state, ctx.layout, ctx.ik, ctx.config, ctx.taught, ctx.pool)
         shared = step.source == "stock" and takes_from_stock[step.parts[0]] > 1
         bar = _progress(len(cands), f"step {step.index + 1} options", ctx.progress)
-        best, results = evaluate_option_groups(cands, 1, ctx.planner, ctx.pool, ctx.workers, bar)
+        kept, results = evaluate_option_groups(cands, 1, ctx.planner, ctx.pool, ctx.workers, bar)
         bar.close()
         if shared:
-            for group in provisional_groups(step, cands, results, best):
+            for group in provisional_groups(step, cands, results, kept):
                 provisional[option_id(group.option)] = group
         results += [CandidateResult.infeasible(b) for b in bad]
         planned = []
-        for res in sorted(best.values(), key=lambda r: r.duration):
+        for res in sorted(kept.values(), key=lambda r: r.duration):
             cand = next(c for c in cands if c.name == res.name)
             holds = _holds(step, cand, res)
             planned.append(option_from(step, cand, res, ctx.layout, tcp, indices, holds))
@@ -422,11 +422,13 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
         groups = [provisional.pop(option_id(o)) for o in pending]
         late_groups += len(groups)
         t0 = time.perf_counter()
+        done = _plan_groups(ctx, groups, steps, tcp, indices)
+        share = (time.perf_counter() - t0) / len(groups)  # of the planning time, per group
         out: list[Option | None] = []
-        for group, planned, results in _plan_groups(ctx, groups, steps, tcp, indices):
+        for group, planned, results in done:
             j = group.option.step
             everything[j] = _merged(everything[j], results)
-            seconds[j] += (time.perf_counter() - t0) / len(groups)
+            seconds[j] += share
             out.append(None if planned is None else planned.option)
             if planned is not None:
                 options[j].append(planned)

@@ -365,11 +365,13 @@ def schedule_resolving(
     each (or None: it has none), and the search runs again.
 
     A provisional option is a relaxation of its planned one - no longer, no cell windows, no
-    forbidden offsets: every constraint is a lower bound on start times and the makespan
-    does not decrease with them or with durations, so no schedule of the planned options
-    beats the search's optimum.  A schedule found without provisional options is therefore
-    optimal over the planned versions of all of them, and only those some search used were
-    planned (docs/motion.md, "Two-arm schedule")."""
+    forbidden offsets: without forbidden offsets every constraint is a lower bound on start
+    times and the makespan does not decrease with them or with durations, so no schedule of
+    the planned options beats the search's optimum.  A schedule found without provisional
+    options is therefore optimal over the planned versions of all of them, and only those
+    some search used were planned (docs/motion.md, "Two-arm schedule").  Forbidden offsets
+    exclude intervals (a step that could start earlier may be pushed past one to a later
+    start), so with them this holds only as far as the search itself is optimal."""
     current = [list(opts) for opts in options]
     while True:
         found = schedule(current, before, forbidden=forbidden, max_nodes=max_nodes)
@@ -432,18 +434,43 @@ def linked_successors(steps: Sequence[Scheduled]) -> dict[int, Scheduled]:
 
 
 def sequential_schedule(options: Sequence[Sequence[Option]]) -> Schedule:
-    """One step at a time in plan order, each with its fastest option (slots permitting):
-    the baseline every two-arm schedule of the same options is at least as fast as."""
-    t = 0.0
-    out = []
+    """One step at a time in plan order, the options of least total duration with each stock
+    slot giving one part (each step's fastest where the slots permit; a depth-first search,
+    fastest options first): the baseline every two-arm schedule of the same options is at
+    least as fast as."""
+    usable = [
+        sorted((o for o in opts if o.after is None), key=lambda o: o.duration) for opts in options
+    ]
+    rest = [0.0] * (len(usable) + 1)  # least duration of the steps from j on
+    for j in range(len(usable) - 1, -1, -1):
+        rest[j] = rest[j + 1] + (usable[j][0].duration if usable[j] else math.inf)
+    best: list[Option] | None = None
+    best_total = math.inf
+    chosen: list[Option] = []
     used: set[int] = set()
-    for opts in options:
-        usable = [o for o in opts if (o.slot is None or o.slot not in used) and o.after is None]
-        if not usable:
-            raise NoSchedule("the stock slots run out")
-        o = min(usable, key=lambda o: o.duration)
-        if o.slot is not None:
-            used.add(o.slot)
+
+    def visit(j: int, total: float) -> None:
+        nonlocal best, best_total
+        if total + rest[j] >= best_total - 1e-12:
+            return
+        if j == len(usable):
+            best, best_total = list(chosen), total
+            return
+        for o in usable[j]:
+            if o.slot is not None and o.slot in used:
+                continue
+            chosen.append(o)
+            if o.slot is not None:
+                used.add(o.slot)
+            visit(j + 1, total + o.duration)
+            chosen.pop()
+            used.discard(o.slot)
+
+    visit(0, 0.0)
+    if best is None:
+        raise NoSchedule("the stock slots run out")
+    out, t = [], 0.0
+    for o in best:
         out.append(Scheduled(o, t))
         t += o.duration
     return Schedule(out, t, optimal=True, nodes=len(out))
@@ -500,42 +527,43 @@ MAX_ASSIGNMENTS = 20_000
 
 @dataclass
 class _ArmBounds:
-    """The least bounds of a step's one-arm options on one arm (each least on its own)."""
+    """The bounds of a step's one-arm options on one arm, one tuple per option: (between
+    its first and last gripper event, from home, to home, {step: from that step's last
+    opening})."""
 
-    core: float  # between its first and last gripper event
-    head: float  # from home
-    tail: float  # to home
-    from_steps: dict[int, float]
+    options: list[tuple[float, float, float, Mapping[int, float]]]
+
+    @property
+    def tail(self) -> float:
+        return min(t for _, _, t, _ in self.options)
 
 
 def _arm_bounds(opts: Sequence[Option], arm: Arm) -> _ArmBounds | None:
     mine = [o.bound for o in opts if o.arms == (arm,) and o.bound and o.bound.one_arm]
     if not mine:
         return None
-    steps = set.intersection(*(set(b.from_steps) for b in mine))
-    return _ArmBounds(
-        min(b.total - b.head - b.tail for b in mine),
-        min(b.head for b in mine),
-        min(b.tail for b in mine),
-        {j: min(b.from_steps[j] for b in mine) for j in steps},
-    )
+    return _ArmBounds([(b.total - b.head - b.tail, b.head, b.tail, b.from_steps) for b in mine])
 
 
 def _arm_load(mine: Sequence[tuple[int, _ArmBounds]], whole: float) -> float:
     """Least time one arm needs for one-arm steps ``mine`` (step, bounds) plus ``whole``
-    (two-arm steps, home to home): every step's core, its way in from home or from another
-    of its steps (at least one from home: the first), and one way home (after the last)."""
+    (two-arm steps, home to home): every step's core and way in - from home or from another
+    of its steps, the least of the two per option, then the least over the step's options -
+    with one step (the first) from home, and one way home (after the last)."""
     if not mine:
         return whole
-    entries = []
+    entered, from_home = [], []
     for j, b in mine:
-        e = b.head
-        for i, _ in mine:
-            if i != j:
-                e = min(e, b.from_steps.get(i, b.head))
-        entries.append((e, b))
-    load = whole + sum(b.core + e for e, b in entries)
-    load += min(b.head - e for e, b in entries)  # the first comes from home
+        others = [i for i, _ in mine if i != j]
+        entered.append(
+            min(
+                core + min([head] + [f.get(i, head) for i in others])
+                for core, head, _, f in b.options
+            )
+        )
+        from_home.append(min(core + head for core, head, _, _ in b.options))
+    load = whole + sum(entered)
+    load += min(h - e for h, e in zip(from_home, entered, strict=True))  # the first from home
     return load + min(b.tail for _, b in mine)
 
 

@@ -210,6 +210,22 @@ def test_a_provisional_option_is_planned_only_when_a_schedule_uses_it():
     assert asked == ["1:right, slot 3"]
 
 
+def test_one_step_at_a_time_finds_slots_for_every_step():
+    """Each step's fastest option where the slots permit: step 0's fastest slot is the only
+    one step 1 has, so step 0 takes its second (a greedy pick would leave step 1 none)."""
+    r = (Arm.RIGHT,)
+    options = [
+        [Option(0, "right, slot 3", r, 3.0, {}, 3), Option(0, "right, slot 4", r, 3.2, {}, 4)],
+        [Option(1, "right, slot 3", r, 3.1, {}, 3)],
+    ]
+    result = sequential_schedule(options)
+    assert [s.option.slot for s in result.steps] == [4, 3]
+    assert math.isclose(result.makespan, 6.3)
+    assert math.isclose(result.steps[1].start, 3.2)
+    free = [[replace(o, slot=None) for o in opts] for opts in options]
+    assert math.isclose(sequential_schedule(free).makespan, 6.1)  # no slots: each its fastest
+
+
 def test_forbidden_offsets_are_kept_whichever_arm_starts_first():
     right = Option(0, "right", (Arm.RIGHT,), 3.0, {"G1": (1.0, 2.0)}, 1)
     left = Option(1, "left", (Arm.LEFT,), 3.0, {"G9": (1.0, 2.0)}, 7)
@@ -393,6 +409,19 @@ def test_the_lower_bound_lets_an_arm_go_from_step_to_step():
     # a linked option is not counted: its step's home-to-home options bound it
     link = _linked(opts[1][0], opts[0][0], 0.9, 3.0)
     assert math.isclose(makespan_lower_bound([opts[0], [*opts[1], link]]), 4.8)
+
+
+def test_the_lower_bound_takes_each_option_whole():
+    """A step's options each bound as a whole: one near home but a long way to carry (from
+    home 2.0 s, between its gripper events 1.0 s), one far from home and a short carry (1.0
+    s, 2.0 s), both 0.5 s back home: the step needs 3.5 s either way, not the 2.5 s of the
+    least way from home plus the least carry."""
+    r = (Arm.RIGHT,)
+    opts = [
+        Option(0, "right, slot 1", r, 3.6, {}, 1, OptionBound(3.5, {}, True, 2.0, 0.5)),
+        Option(0, "right, slot 2", r, 3.6, {}, 2, OptionBound(3.5, {}, True, 1.0, 0.5)),
+    ]
+    assert math.isclose(makespan_lower_bound([opts]), 3.5)
 
 
 @st.composite
