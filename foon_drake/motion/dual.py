@@ -192,6 +192,15 @@ class SlotGroup:
     todo: list[Candidate]  # those still to plan
     known: CandidateResult | None  # the group's best valid result so far
 
+    def may_be_best(self) -> list[Candidate]:
+        """The candidates that may be the group's best valid one once planned: the best so
+        far and every candidate still to plan whose lower bound is below its duration."""
+        known = self.known
+        out = [c for c in self.todo if known is None or c.lower_bound < known.duration]
+        if known is not None:
+            out += [c for c in self.candidates if c.name == known.name]
+        return out
+
 
 def provisional_groups(
     step: MotionStep,
@@ -373,16 +382,11 @@ def bound_stand_ins(
     group: SlotGroup, step: MotionStep, layout: Workcell, tcp_position
 ) -> list[tuple[Option, Candidate]]:
     """For the lower bound only: a slot group never planned gives its best valid candidate,
-    which is the one known so far or a candidate still to plan whose lower bound is below
-    that one's duration; each of those stands in with its own physical bounds
-    (:func:`option_bound`)."""
+    so each candidate that may be that one (:meth:`SlotGroup.may_be_best`) stands in with
+    its own physical bounds (:func:`option_bound`)."""
     cells = sorted(cells_touched(step.motion))
-    known = group.known
-    may = [c for c in group.todo if known is None or c.lower_bound < known.duration]
-    if known is not None:
-        may += [c for c in group.candidates if c.name == known.name]
     out = []
-    for cand in may:
+    for cand in group.may_be_best():
         bound = option_bound(cand, layout, tcp_position, cells)
         windows = {c: (0.0, 0.0) for c in cells}  # the cells it touches (the bound's keys)
         key = f"{group.option.key}: {cand.name}"

@@ -428,45 +428,35 @@ def evaluate_candidates(
     return results
 
 
-def evaluate_option_groups(
+def evaluate_per_arm(
     cands: Sequence[Candidate],
-    need: int,
     planner: CandidatePlanner | None,
     pool: ProcessPoolExecutor | None = None,
     workers: int = 1,
     bar=None,
 ) -> tuple[dict[tuple, CandidateResult], list[CandidateResult]]:
-    """The best valid candidate of every group (same arms, same stock slot) among the
-    ``need`` fastest groups of each arm, by branch and bound over all groups at once (in
-    lower-bound order, in parallel over the pool's workers): a candidate is planned only
-    while it can beat both its group's best and the ``need``-th best of its arm's other
-    groups.  Returns ({(arms, slot): best}, every result)."""
-    best: dict[tuple, CandidateResult] = {}
+    """The fastest valid candidate of each arm (or pair of arms) over all its stock slots, by
+    branch and bound over every candidate at once (in lower-bound order, in parallel over
+    the pool's workers): a candidate is planned only while it can beat its arms' best.
+    Returns ({(arms, slot): best}, one entry per arms; every result)."""
+    best: dict[tuple, tuple[Candidate, CandidateResult]] = {}  # arms -> fastest
     results: list[CandidateResult] = []
 
-    def group(c: Candidate) -> tuple:
-        return (c.arms, c.slot)
-
     def bound_for(c: Candidate) -> float:
-        g = group(c)
-        own = best[g].duration if g in best else math.inf
-        others = sorted(r.duration for k, r in best.items() if k != g and k[0] == c.arms)
-        return min(own, others[need - 1] if len(others) >= need else math.inf)
+        return best[c.arms][1].duration if c.arms in best else math.inf
+
+    def rank(c: Candidate, r: CandidateResult) -> tuple:  # equal durations: the lower slot
+        return (r.duration, -1 if c.slot is None else c.slot)
 
     def record(c: Candidate, r: CandidateResult) -> None:
         results.append(r)
-        g = group(c)
-        if r.valid and (g not in best or r.duration < best[g].duration):
-            best[g] = r
+        if r.valid and (c.arms not in best or rank(c, r) < rank(*best[c.arms])):
+            best[c.arms] = (c, r)
         if bar is not None:
             bar.update(1)
 
     _plan_in_bound_order(cands, bound_for, record, planner, pool, workers)
-    kept = {}
-    for arms in {g[0] for g in best}:
-        mine = sorted((r.duration, g) for g, r in best.items() if g[0] == arms)
-        kept.update({g: best[g] for _, g in mine[:need]})
-    return kept, results
+    return {(c.arms, c.slot): r for c, r in best.values()}, results
 
 
 def evaluate_groups(

@@ -41,7 +41,7 @@ from foon_drake.motion.evaluate import (
     candidates_in_worker,
     evaluate_candidates,
     evaluate_groups,
-    evaluate_option_groups,
+    evaluate_per_arm,
     init_worker,
     warm_up,
 )
@@ -379,7 +379,7 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
         cands, bad = _candidates(step, state, ctx.layout, ctx.ik, ctx.config, ctx.taught, ctx.pool)
         shared = step.source == "stock" and takes_from_stock[step.parts[0]] > 1
         bar = _progress(len(cands), f"step {step.index + 1} options", ctx.progress)
-        kept, results = evaluate_option_groups(cands, 1, ctx.planner, ctx.pool, ctx.workers, bar)
+        kept, results = evaluate_per_arm(cands, ctx.planner, ctx.pool, ctx.workers, bar)
         bar.close()
         if shared:
             for group in provisional_groups(step, cands, results, kept):
@@ -388,8 +388,7 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
         planned = []
         for res in sorted(kept.values(), key=lambda r: r.duration):
             cand = next(c for c in cands if c.name == res.name)
-            holds = _holds(step, cand, res)
-            planned.append(option_from(step, cand, res, ctx.layout, tcp, indices, holds))
+            planned.append(_option(ctx, step, cand, res, tcp, indices))
         options.append(planned)
         everything.append(results)
         seconds.append(time.perf_counter() - t0)
@@ -435,7 +434,6 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
                 by_id[option_id(planned.option)] = planned
         return out
 
-    plain = searched()
     fused: set[str] = set()  # options whose continuous version was tried
     rest: dict[str, CandidateResult] = {}  # rest-to-rest results of fused options
     tried_links: set[tuple[str, str]] = set()
@@ -447,8 +445,7 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
         if rounds > MAX_SCHEDULE_ROUNDS:  # give up overlapping: one step at a time
             found = sequential_schedule([[p.option for p in opts] for opts in options])
             break
-        found = schedule_resolving(plain, before, resolve, forbidden=forbidden)
-        plain = searched()
+        found = schedule_resolving(searched(), before, resolve, forbidden=forbidden)
         as_run = _as_run(found, by_id)
         conflict = _first_arm_arm_conflict(found, as_run, checker)
         if conflict is None:
@@ -482,7 +479,6 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
                     by_id[option_id(new.option)] = new
                     fused.add(option_id(new.option))
                     options[nxt.option.step].append(new)
-                plain = searched()
                 continue
             # continuous motion for the chosen options, then search again with them
             fused.update(todo)
@@ -491,21 +487,12 @@ def _plan_dual(ctx: _Planning, steps, q_home, initial_cells, base, cache):
                 if res is old.result or not res.valid or res.duration >= old.result.duration:
                     continue
                 rest[oid] = old.result
-                new = option_from(
-                    steps[old.option.step],
-                    old.candidate,
-                    res,
-                    ctx.layout,
-                    tcp,
-                    indices,
-                    _holds(steps[old.option.step], old.candidate, res),
-                )
+                new = _option(ctx, steps[old.option.step], old.candidate, res, tcp, indices)
                 options[old.option.step] = [
                     new if p is old else p for p in options[old.option.step]
                 ]
                 by_id[oid] = new
                 forbidden = {k: v for k, v in forbidden.items() if oid not in k}
-            plain = searched()
             continue
         first, second, offset, hit = conflict
         least = checker.least_offset(as_run[first], as_run[second], offset + OFFSET_STEP)
@@ -575,10 +562,14 @@ def _plan_groups(ctx: _Planning, pending: Sequence[SlotGroup], steps, tcp, indic
         if res is not None:
             step = steps[group.option.step]
             cand = next(c for c in group.candidates if c.name == res.name)
-            holds = _holds(step, cand, res)
-            planned = option_from(step, cand, res, ctx.layout, tcp, indices, holds)
+            planned = _option(ctx, step, cand, res, tcp, indices)
         out.append((group, planned, mine))
     return out
+
+
+def _option(ctx: _Planning, step: MotionStep, cand, res, tcp, indices) -> PlannedOption:
+    """The schedule's option of a planned candidate (dual.option_from with its grasps)."""
+    return option_from(step, cand, res, ctx.layout, tcp, indices, _holds(step, cand, res))
 
 
 def _merged(results: Sequence[CandidateResult], newer: Sequence[CandidateResult]):
