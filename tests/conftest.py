@@ -1,14 +1,19 @@
-"""Fixtures shared by the motion and the execution tests: one real two-step plan (the first
-two steps of the stacking task) planned once per session through the CLI."""
+"""Fixtures shared by the motion and the execution tests: the session's plan store (each
+distinct plan planned once per test run, tests/plan_store.py) and one real two-step plan
+(the first two steps of the stacking task) planned through the CLI."""
 
 from __future__ import annotations
 
+import copy
+import functools
 import json
-import subprocess
-import sys
+import os
 from pathlib import Path
 
 import pytest
+
+from .cli import cli
+from .plan_store import ENV_FOLDER, PlanStore, code_digest
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -18,25 +23,38 @@ def stacking_plan() -> dict:
 
 
 def task_plan(task: str) -> dict:
-    """PLAN.json of a paper task (plans/tasks/<task>.yaml) from the shipped demonstrations."""
+    """PLAN.json of a paper task (plans/tasks/<task>.yaml) from the shipped demonstrations
+    (a fresh copy each call: callers edit it)."""
+    return copy.deepcopy(_task_plan(task))
+
+
+@functools.cache
+def _task_plan(task: str) -> dict:
     demos = sorted(str(p) for p in (REPO / "plans" / "demos").glob("*.yaml"))
-    out = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "foon_drake",
-            "plan",
-            str(REPO / "plans" / "tasks" / f"{task}.yaml"),
-            "--demos",
-            *demos,
-            "--json",
-        ],
-        capture_output=True,
-        text=True,
-        check=True,
-        cwd=REPO,
-    )
+    out = cli("plan", REPO / "plans" / "tasks" / f"{task}.yaml", "--demos", *demos, "--json")
+    assert out.returncode == 0, out.stderr
     return json.loads(out.stdout)
+
+
+@pytest.fixture(scope="session")
+def plan_store(tmp_path_factory) -> PlanStore:
+    """``plan_motions`` through the store for the rest of the session: the same call, in any
+    test or xdist worker, is planned once (tests/plan_store.py). Autouse in the Drake test
+    folders (tests/motion, tests/execute); other modules that plan ask for it."""
+    from foon_drake.execute import replan
+    from foon_drake.motion import planner
+
+    folder = os.environ.get(ENV_FOLDER)
+    if not folder:  # the session's folder, shared by xdist's workers (their parent folder)
+        base = tmp_path_factory.getbasetemp()
+        folder = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "plans"
+    store = PlanStore(Path(folder), code_digest())
+    patch = pytest.MonkeyPatch()
+    stored = store.wrap(planner.plan_motions)
+    patch.setattr(planner, "plan_motions", stored)
+    patch.setattr(replan, "plan_motions", stored)  # imported by name at module level
+    yield store
+    patch.undo()
 
 
 @pytest.fixture(scope="session")
@@ -47,27 +65,13 @@ def two_step_plan() -> dict:
 
 
 @pytest.fixture(scope="session")
-def timed_two_steps(two_step_plan, tmp_path_factory) -> tuple[dict, dict, int]:
+def timed_two_steps(two_step_plan, tmp_path_factory, plan_store) -> tuple[dict, dict, int]:
     d = tmp_path_factory.mktemp("motion")
     plan_path, out = d / "plan.json", d / "timed.json"
     plan_path.write_text(json.dumps(two_step_plan))
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "foon_drake",
-            "motion",
-            str(plan_path),
-            "-o",
-            str(out),
-            "--workers",
-            "2",
-            "--schedule",
-            "sequential",  # one step after the other: tests/execute/test_two_arms.py has dual
-        ],
-        capture_output=True,
-        text=True,
-        cwd=REPO,
+    proc = cli(
+        *("motion", plan_path, "-o", out, "--workers", "2", "--no-progress"),
+        *("--schedule", "sequential"),  # one step after the other: test_two_arms has dual
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     return two_step_plan, json.loads(out.read_text()), proc.returncode

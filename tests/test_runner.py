@@ -25,6 +25,8 @@ from foon_drake.runner import LocalPool, RayCluster, Serial, WorkerLost, run_ite
 from tests.motion.test_measure_cache import DEMO_A  # the two-unit demonstration
 
 REPO = Path(__file__).resolve().parents[1]
+# measure planned in this process goes through the session's plan store (tests/plan_store.py)
+pytestmark = pytest.mark.usefixtures("plan_store")
 
 
 @dataclass(frozen=True)
@@ -94,6 +96,7 @@ def results(factory, items, backend) -> dict[int, Any]:
     return out
 
 
+@pytest.mark.slow
 def test_every_backend_returns_every_item_once(ray_instance, tmp_path) -> None:
     items = list(range(7))
     want = {i: i * i for i in items}
@@ -108,6 +111,7 @@ def test_every_backend_returns_every_item_once(ray_instance, tmp_path) -> None:
             assert list(nothing) == []
 
 
+@pytest.mark.slow
 def test_a_worker_that_dies_has_its_item_run_elsewhere(ray_instance, tmp_path) -> None:
     items = list(range(5))
     for name, backend in (("pool", LocalPool(2)), ("ray", RayCluster(actors=2))):
@@ -117,12 +121,14 @@ def test_a_worker_that_dies_has_its_item_run_elsewhere(ray_instance, tmp_path) -
         assert {i: r[0] for i, r in got.items()} == {i: i * i for i in items}, name
 
 
+@pytest.mark.slow
 def test_a_job_that_always_kills_its_worker_is_given_up(ray_instance) -> None:
     for backend in (LocalPool(2), RayCluster(actors=2)):
         with pytest.raises(WorkerLost, match="died 2 times"):
             list(run_items(AlwaysDies(), [1, 2], backend, max_attempts=2))
 
 
+@pytest.mark.slow
 def test_an_exception_of_the_job_comes_back_unchanged(ray_instance) -> None:
     for backend in (Serial(), LocalPool(2), RayCluster(actors=2)):
         with pytest.raises(ValueError, match="bad item"):
@@ -150,6 +156,7 @@ def _table(ms) -> str:
     return yaml.safe_dump(weight_table_yaml(base, ms, t_ref, weights), sort_keys=False, width=200)
 
 
+@pytest.mark.slow
 @pytest.mark.drake
 def test_measure_on_ray_with_a_dying_actor_writes_the_serial_table(ray_instance, tmp_path):
     from foon_drake.foon.io import load_and_merge
@@ -181,6 +188,7 @@ def test_measure_on_ray_with_a_dying_actor_writes_the_serial_table(ray_instance,
     assert _table(on_ray) == _table(serial)
 
 
+@pytest.mark.slow
 @pytest.mark.drake
 @pytest.mark.parametrize("backend", [["--ray", "auto"], ["--workers", "2"]])
 def test_ctrl_c_of_measure_exits_130_and_writes_nothing(ray_instance, tmp_path, backend) -> None:
@@ -215,6 +223,7 @@ def test_ctrl_c_of_measure_exits_130_and_writes_nothing(ray_instance, tmp_path, 
     assert not out.exists()
 
 
+@pytest.mark.slow
 @pytest.mark.drake
 def test_measure_trials_on_ray_gives_the_serial_trials(ray_instance, tmp_path) -> None:
     """`measure --trials` runs a unit's planning and its physics trials as one work item of

@@ -194,11 +194,12 @@ def resolve_layout(explicit: str | None, from_file: str | None, timed_path: Path
     return load_layout(DEFAULT_LAYOUT)
 
 
-def print_result(result, files=None, out=sys.stdout) -> None:
-    """A short human summary of a run."""
+def print_result(result, files=None, out=None) -> None:
+    """A short human summary of a run, on ``out`` (default: ``sys.stdout`` as it is now, not
+    as it was when this module was imported - the CLI also runs in-process, tests/cli.py)."""
     from foon_drake.execute.pipeline import summary_lines
 
-    out.write("\n".join(summary_lines(result, files)) + "\n")
+    (out or sys.stdout).write("\n".join(summary_lines(result, files)) + "\n")
 
 
 def _written(out: Path, names: list[str]) -> None:

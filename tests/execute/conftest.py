@@ -4,14 +4,14 @@ outputs of simulating them (each simulated once per session)."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from foon_drake.execute.config import SimConfig, load_config
 from foon_drake.workcell.layout import Workcell, load_layout
+
+from ..cli import CliResult, cli
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -51,14 +51,14 @@ def write_json(path: Path, doc: dict) -> Path:
     return path
 
 
-def run_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "foon_drake", *args],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        cwd=REPO,
-    )
+def run_cli(*args: str) -> CliResult:
+    """A command run in-process (tests/cli.py): its exit status, stdout and stderr."""
+    return cli(*args)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _plans_from_the_store(plan_store):
+    """Every plan of the execution tests through the session's plan store."""
 
 
 @pytest.fixture(scope="session")

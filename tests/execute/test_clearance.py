@@ -16,7 +16,7 @@ from foon_drake.cli import main
 from foon_drake.motion.timed_json import parse_timed
 from foon_drake.workcell.model import arm_joint_names
 
-pytestmark = pytest.mark.drake
+pytestmark = [pytest.mark.drake, pytest.mark.slow]
 
 # TIMED.json rounds joint positions to 1e-7 rad: with links under 1 m that moves a body by
 # well under 1e-6 m, the tolerance on the measured minima.

@@ -18,7 +18,7 @@ import pytest
 
 from .conftest import REPO
 
-pytestmark = pytest.mark.drake
+pytestmark = [pytest.mark.drake, pytest.mark.slow]
 
 PLANS = REPO / "plans"
 

@@ -11,7 +11,7 @@ import pytest
 
 from .browser import chromium_binary, screenshot
 
-pytestmark = pytest.mark.drake
+pytestmark = [pytest.mark.drake, pytest.mark.slow]
 
 
 def _listening(port: int) -> list[str]:

@@ -17,6 +17,7 @@ HAVE_MOTION = importlib.util.find_spec("foon_drake.motion.planner") is not None
 @pytest.mark.skipif(
     not HAVE_MOTION, reason="the motion level (foon_drake.motion.planner) is missing"
 )
+@pytest.mark.slow
 def test_run_goal_end_to_end_kinematic_preview(tmp_path):
     """`run` wiring: learn, retrieve, motion level, playback (fast), report files."""
     demos = sorted(str(p) for p in (REPO / "plans" / "demos").glob("*.yaml"))
@@ -49,6 +50,7 @@ def test_run_goal_end_to_end_kinematic_preview(tmp_path):
     assert "goal reached" in md and task["html"] in md
 
 
+@pytest.mark.slow
 def test_run_replans_around_a_motion_the_robot_cannot_execute(tmp_path):
     """Stage 1 (the stacking demos only) on a workcell with 36 mm blocks: the best plan
     repeats demonstration 1, whose component move the fingers cannot reach under; its W_SR
@@ -87,6 +89,7 @@ def test_run_replans_around_a_motion_the_robot_cannot_execute(tmp_path):
     assert task["integrated_weight"] == pytest.approx(0.050, abs=0.001)  # Table III, 2nd
 
 
+@pytest.mark.slow
 def test_component_move_in_physics(tmp_path):
     """Stage 1 on the shipped workcell: demonstration 1 as the paper's robot executed it
     (Fig. 10) - O2 on O1 built at G1, the component moved to G5 with O2 loose on top (held
@@ -116,6 +119,7 @@ def test_component_move_in_physics(tmp_path):
 @pytest.mark.skipif(
     not HAVE_MOTION, reason="the motion level (foon_drake.motion.planner) is missing"
 )
+@pytest.mark.slow
 def test_demo_builds_both_paper_tasks_in_physics(tmp_path):
     """The acceptance run: Tables I-III, then both optimal plans simulated with contact."""
     proc = run_cli("demo", "-o", str(tmp_path), "--no-progress")

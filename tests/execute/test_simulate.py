@@ -13,7 +13,7 @@ import pytest
 from .conftest import run_cli, write_json
 from .fixture_plan import Move, fixture_timed
 
-pytestmark = pytest.mark.drake
+pytestmark = [pytest.mark.drake, pytest.mark.slow]
 
 
 def test_paper_step_is_built_in_physics(one_step_sim):

@@ -9,7 +9,7 @@ import pytest
 
 from .conftest import run_cli
 
-pytestmark = pytest.mark.drake
+pytestmark = [pytest.mark.drake, pytest.mark.slow]
 
 
 def test_switch_is_built_in_physics(layout, tmp_path):

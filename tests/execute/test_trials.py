@@ -11,8 +11,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -24,6 +22,8 @@ from foon_drake.execute.trials import (
     estimate,
     load_randomisation,
 )
+
+from ..cli import cli
 
 REPO = Path(__file__).resolve().parents[2]
 UNIT = "pick_place O1 stock->G5"
@@ -67,6 +67,7 @@ def _runner(unit_doc, spec, seed=0):
     return UnitTrials(label, doc, layout, spec, seed, load_config())
 
 
+@pytest.mark.slow
 @pytest.mark.drake
 def test_a_nominal_trial_succeeds(unit_doc, tmp_path) -> None:
     none = dataclasses.replace(
@@ -83,6 +84,7 @@ def test_a_nominal_trial_succeeds(unit_doc, tmp_path) -> None:
     assert result.cause is None and result.sim_seconds > 2.5
 
 
+@pytest.mark.slow
 @pytest.mark.drake
 def test_far_out_pose_errors_make_the_fingers_miss_and_repeat_exactly(unit_doc, tmp_path) -> None:
     path = tmp_path / "far.yaml"
@@ -156,25 +158,9 @@ def test_estimator_and_wilson_interval_on_known_counts() -> None:
 def test_a_bad_randomisation_file_is_one_line_exit_2(tmp_path, text, message) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text(text)
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "foon_drake",
-            "measure",
-            str(REPO / "plans" / "demos" / "shape_1.yaml"),
-            "-o",
-            str(tmp_path / "W.yaml"),
-            "--trials",
-            "2",
-            "--randomisation",
-            str(bad),
-            "--no-cache",
-        ],
-        capture_output=True,
-        text=True,
-        cwd=REPO,
-        timeout=120,
+    proc = cli(
+        *("measure", REPO / "plans" / "demos" / "shape_1.yaml", "-o", tmp_path / "W.yaml"),
+        *("--trials", "2", "--randomisation", bad, "--no-cache"),
     )
     assert proc.returncode == 2, proc.stderr
     lines = proc.stderr.strip().splitlines()
@@ -212,6 +198,7 @@ def _one_unit_foon(tmp_path: Path) -> Path:
     return demo
 
 
+@pytest.mark.slow
 @pytest.mark.drake
 def test_measure_trials_through_the_cache_reuses_the_plan(tmp_path) -> None:
     from foon_drake.foon.weights import load_weight_table
@@ -221,28 +208,9 @@ def test_measure_trials_through_the_cache_reuses_the_plan(tmp_path) -> None:
     spec.write_text(_spec_yaml())
 
     def measure(*extra: str) -> str:
-        proc = subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "foon_drake",
-                "measure",
-                str(demo),
-                "-o",
-                str(out),
-                "--trials",
-                "1",
-                "--cache",
-                str(cache),
-                "--no-progress",
-                "--randomisation",
-                str(spec),
-                *extra,
-            ],
-            capture_output=True,
-            text=True,
-            cwd=REPO,
-            timeout=300,
+        proc = cli(
+            *("measure", demo, "-o", out, "--trials", "1", "--cache", cache, "--no-progress"),
+            *("--randomisation", spec, *extra),
         )
         assert proc.returncode == 0, proc.stderr
         return proc.stderr
@@ -264,6 +232,7 @@ def test_measure_trials_through_the_cache_reuses_the_plan(tmp_path) -> None:
     assert len(stored) == 2 and all(json.loads(p.read_text())["doc"]["trials"] for p in stored)
 
 
+@pytest.mark.slow
 @pytest.mark.drake
 def test_initial_cells_are_read_and_stand_in_the_grid(unit_doc) -> None:
     from foon_drake.execute.outcome import initial_blocks, places_after

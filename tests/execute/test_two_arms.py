@@ -8,8 +8,6 @@ from __future__ import annotations
 import copy
 import itertools
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -21,31 +19,25 @@ from foon_drake.motion.timed_json import parse_timed
 from foon_drake.workcell.layout import load_layout
 from foon_drake.workcell.model import ARMS, tcp_limits
 
-from ..conftest import REPO, task_plan
+from ..cli import cli
+from ..conftest import task_plan
+from ..motion.reference.make_reference import reference_cases
 
-pytestmark = pytest.mark.drake
+pytestmark = [pytest.mark.drake, pytest.mark.slow]
 
 # The sequential figures of the same tasks (tests/motion/reference/paper_plans.json).
-REFERENCE = json.loads((REPO / "tests/motion/reference/paper_plans.json").read_text())
+REFERENCE, _ = reference_cases()
 
 
 @pytest.fixture(scope="module")
-def dual(tmp_path_factory) -> dict:
+def dual(tmp_path_factory, plan_store) -> dict:
     """task -> (TIMED.json document, parsed file), planned once with --schedule dual."""
     d = tmp_path_factory.mktemp("dual")
     out = {}
     for task in ("stacking", "shape"):
         plan_path, timed_path = d / f"{task}.json", d / f"{task}_timed.json"
         plan_path.write_text(json.dumps(task_plan(task)))
-        proc = subprocess.run(
-            [
-                *(sys.executable, "-m", "foon_drake", "motion", str(plan_path)),
-                *("-o", str(timed_path), "--workers", "2", "--no-progress"),
-            ],
-            capture_output=True,
-            text=True,
-            cwd=REPO,
-        )
+        proc = cli("motion", plan_path, "-o", timed_path, "--workers", "2", "--no-progress")
         assert proc.returncode == 0, proc.stderr[-2000:]
         assert "makespan" in proc.stderr
         doc = json.loads(timed_path.read_text())

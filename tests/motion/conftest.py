@@ -35,6 +35,11 @@ def big_block_layout_path(tmp_path_factory) -> Path:
     return write_big_block_layout(tmp_path_factory.mktemp("layout"))
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _plans_from_the_store(plan_store):
+    """Every plan of the motion tests through the session's plan store."""
+
+
 @pytest.fixture(scope="session")
 def reference_plans() -> dict:
     """The regression cases of tests/motion/reference planned once (1 worker): name ->

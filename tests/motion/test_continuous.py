@@ -15,7 +15,7 @@ import pytest
 from .reference.make_reference import cases
 from .test_planner import recheck_timed
 
-pytestmark = pytest.mark.drake
+pytestmark = [pytest.mark.drake, pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-pytestmark = pytest.mark.drake
+pytestmark = [pytest.mark.drake, pytest.mark.slow]
 REPO = Path(__file__).resolve().parents[2]
 
 

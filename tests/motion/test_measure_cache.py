@@ -102,6 +102,7 @@ def test_keys_follow_the_content_of_unit_layout_and_settings(demos, tmp_path) ->
     assert len(merged) == 3 and {k: merged[k] for k in keys} == keys
 
 
+@pytest.mark.slow
 def test_merging_a_demonstration_plans_only_the_new_units(demos, cache_a, tmp_path) -> None:
     from foon_drake.foon.io import load_and_merge
     from foon_drake.motion.measure import measure_units
@@ -124,6 +125,7 @@ def _env() -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": str(REPO) + (os.pathsep + path if path else "")}
 
 
+@pytest.mark.slow
 def test_a_killed_measure_resumes_and_writes_the_same_table(
     demos, tmp_path, monkeypatch, capfd
 ) -> None:
@@ -171,6 +173,7 @@ def test_a_killed_measure_resumes_and_writes_the_same_table(
     assert b"planning" not in out.read_bytes() and b"seconds" not in out.read_bytes()
 
 
+@pytest.mark.slow
 def test_a_corrupt_entry_is_measured_again(demos, cache_a, tmp_path, capfd) -> None:
     import json
 

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,10 +11,13 @@ import pytest
 
 from foon_drake.workcell.model import Arm
 
+from ..cli import cli
+
 pytestmark = pytest.mark.drake
 REPO = Path(__file__).resolve().parents[2]
 
 
+@pytest.mark.slow
 def test_timed_json_format(timed_two_steps) -> None:
     _plan, timed, rc = timed_two_steps
     assert rc == 0 and timed["ok"] and timed["failure"] is None
@@ -57,6 +58,7 @@ def test_timed_json_format(timed_two_steps) -> None:
     )
 
 
+@pytest.mark.slow
 def test_chosen_is_the_minimum_valid_candidate(timed_two_steps) -> None:
     _plan, timed, _ = timed_two_steps
     for s in timed["steps"]:
@@ -73,6 +75,7 @@ def test_chosen_is_the_minimum_valid_candidate(timed_two_steps) -> None:
                 assert c["lower_bound"] >= s["duration"] - 1e-3
 
 
+@pytest.mark.slow
 def test_branch_and_bound_equals_exhaustive_evaluation(two_step_plan) -> None:
     """Every right-arm candidate of the first step (>= 16: slots x grasp yaws x placement
     yaws), planned exhaustively without pruning and by branch and bound: the same choice."""
@@ -246,11 +249,13 @@ def recheck_timed(timed: dict) -> int:
     return checked
 
 
+@pytest.mark.slow
 def test_independent_recheck_of_timed_json(timed_two_steps) -> None:
     _plan, timed, _ = timed_two_steps
     assert recheck_timed(timed) > 0
 
 
+@pytest.mark.slow
 def test_independent_recheck_of_component_and_switch_plans(tmp_path) -> None:
     """Stage 1's demonstration 1 (a component move) and 2 (a dual-arm switch), planned by the
     CLI and re-checked the same way: the held component and the part held aside are in the
@@ -282,13 +287,7 @@ def test_independent_recheck_of_component_and_switch_plans(tmp_path) -> None:
 
 
 def _run(args, cwd=REPO):
-    return subprocess.run(
-        [sys.executable, "-m", "foon_drake", *args],
-        capture_output=True,
-        text=True,
-        cwd=cwd,
-        timeout=600,
-    )
+    return cli(*args, cwd=cwd)  # in-process (tests/cli.py)
 
 
 def test_bad_input_exit_2(tmp_path, two_step_plan) -> None:
@@ -309,6 +308,7 @@ def test_bad_input_exit_2(tmp_path, two_step_plan) -> None:
     assert not (tmp_path / "o.json").exists()
 
 
+@pytest.mark.slow
 def test_cell_out_of_reach_is_reported(tmp_path, two_step_plan) -> None:
     text = (REPO / "plans" / "workcell.yaml").read_text()
     text = text.replace("size: [1.00, 1.20, 0.04]", "size: [2.00, 1.20, 0.04]")
@@ -332,10 +332,11 @@ def test_cell_out_of_reach_is_reported(tmp_path, two_step_plan) -> None:
     assert math.isclose(data["total_duration"], 0.0)
 
 
+@pytest.mark.slow
 def test_dual_arm_switch() -> None:
     """Build O2,O1 in G5, then swap them with both arms: A holds O1 aside, B lifts O2, A puts
     O1 down, B puts O2 on top."""
-    from foon_drake.foon.model import Action, Motion
+    from foon_drake.foon.model import Action, AssemblyState, Motion
     from foon_drake.motion.planner import plan_motions
     from foon_drake.motion.steps import MotionStep
     from foon_drake.motion.timed_json import timed_document
@@ -346,7 +347,9 @@ def test_dual_arm_switch() -> None:
         MotionStep(1, Motion(Action.PICK_PLACE, ("O1",), "stock", "G5", ("O2",))),
         MotionStep(2, Motion(Action.SWITCH, ("O2", "O1"), "G5", "G5")),
     ]
-    timed = plan_motions("swap", steps, load_layout(), progress=False)
+    # the same call as tests/execute/test_switch_physics.py, so the session plans it once
+    goal = AssemblyState.from_mapping({"G5": ("O1", "O2")})
+    timed = plan_motions("switch", steps, load_layout(), goal=goal, workers=2, progress=False)
     assert timed.ok, timed.failure_line()
     data = timed_document(timed)
     sw = data["steps"][2]
@@ -362,6 +365,7 @@ def test_dual_arm_switch() -> None:
     assert sw["duration"] == pytest.approx(sum(s["duration"] for s in sw["segments"]), abs=1e-3)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["stacking", "shape", "component_move"])
 def test_independent_recheck_of_the_paper_plans(reference_plans, name) -> None:
     """The stage-3 optima and the stage-1 component move: every 100 Hz sample within joint
@@ -377,6 +381,7 @@ def test_independent_recheck_of_the_paper_plans(reference_plans, name) -> None:
         assert step["checks"]["max_tcp_acceleration_m_s2"] <= 11.0 * 1.01
 
 
+@pytest.mark.slow
 def test_two_workers_build_the_same_candidates_and_choice(two_step_plan) -> None:
     """With a pool the left arm's IK runs in a worker: the same candidates (names and lower
     bounds) and the same chosen trajectory as one process."""

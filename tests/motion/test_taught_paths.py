@@ -31,6 +31,7 @@ def test_cartesian_paths_parse_and_bad_ones_name_the_key() -> None:
             parse_taught(bad, "t.yaml")
 
 
+@pytest.mark.slow
 @pytest.mark.drake
 def test_a_taught_path_is_a_candidate_and_timed_json_names_a_winner() -> None:
     from foon_drake.foon.model import Action, Motion
@@ -53,6 +54,7 @@ def test_a_taught_path_is_a_candidate_and_timed_json_names_a_winner() -> None:
     assert doc["taught"] == ("over_g4" if doc["candidate"].endswith("via over_g4") else None)
 
 
+@pytest.mark.slow
 @pytest.mark.drake
 def test_a_taught_path_wins_when_it_is_the_only_way() -> None:
     """Only taught candidates offered (the direct ones filtered out): the chosen one passes

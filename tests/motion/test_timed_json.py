@@ -11,7 +11,7 @@ from foon_drake.foon.model import Action
 from foon_drake.motion.timed_json import FORMAT, parse_timed, timed_document
 from foon_drake.workcell.model import Arm
 
-pytestmark = pytest.mark.drake
+pytestmark = [pytest.mark.drake, pytest.mark.slow]  # the reference plans
 
 
 def test_written_plans_read_back_with_motions_grasps_and_goal(reference_plans) -> None:

@@ -6,9 +6,6 @@ benchmarks/track.py)."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
-
 import cv2
 import numpy as np
 import pytest
@@ -18,7 +15,8 @@ from foon_drake.perceive.calibration import load_calibration, load_camera_settin
 from foon_drake.perceive.camformat import Frame, camera_writer, read_camera
 from foon_drake.perceive.tracker import track_frames
 
-from .conftest import PLANS, REPO
+from ..cli import cli
+from .conftest import PLANS
 
 CALIB = load_camera_settings().calibration
 BENCH = 0.75
@@ -111,13 +109,7 @@ def test_nothing_recognisable_and_bad_files_are_one_line_errors(tmp_path, layout
     (nocal / "camera.yaml").unlink()
     cases["calibration"] = (nocal, "camera.yaml: missing camera calibration")
     for path, message in cases.values():
-        proc = subprocess.run(
-            [sys.executable, "-m", "foon_drake", "track", str(path), "-o", str(tmp_path / "r.csv")],
-            capture_output=True,
-            text=True,
-            cwd=REPO,
-            check=False,
-        )
+        proc = cli("track", path, "-o", tmp_path / "r.csv")  # in-process (tests/cli.py)
         assert proc.returncode == 2, proc.stderr
         assert message in proc.stderr and proc.stderr.count("\n") == 1, proc.stderr
 
@@ -140,6 +132,7 @@ def test_bag_and_folder_give_the_same_frames(tmp_path):
     assert load_calibration(tmp_path / "png" / "camera.yaml").width == 640
 
 
+@pytest.mark.slow
 @pytest.mark.drake
 def test_a_filmed_demonstration_tracks_and_segments_to_its_steps(tmp_path):
     """Acceptance, short: stacking_1 (with a stack moved: its bottom part is never seen at

@@ -4,28 +4,16 @@ demonstrations builds the goal in physics (the same plan as from plans/demos: Fi
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import pytest
 
-from .conftest import PLANS, REPO
+from ..cli import cli as _cli
+from .conftest import PLANS
 
-pytestmark = pytest.mark.drake
-
-
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "foon_drake", *args],
-        capture_output=True,
-        text=True,
-        timeout=600,
-        cwd=REPO,
-        check=False,
-    )
+pytestmark = [pytest.mark.drake, pytest.mark.slow]
 
 
-def test_run_on_recordings_builds_the_stacking_goal_in_physics(tmp_path):
+def test_run_on_recordings_builds_the_stacking_goal_in_physics(tmp_path, plan_store):
     recordings = []
     for i, storage in ((1, None), (2, "sqlite3"), (3, "mcap")):
         name = f"stacking_{i}"

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-pytestmark = pytest.mark.drake
+pytestmark = [pytest.mark.drake, pytest.mark.slow]
 
 
 @pytest.fixture(scope="module")

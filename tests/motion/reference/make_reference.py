@@ -5,15 +5,73 @@
 tests/motion/test_reference.py plans the same cases and compares: chosen candidates,
 durations (1e-6 s), lower bounds, validity and failure kind of every candidate, checks.
 Re-record only when a change is *meant* to change results, and say why in the commit.
+
+The last digits of a plan depend on the machine's numerics: the same code planned step 1 of
+the component move in 2.4211 s with OpenBLAS's Haswell kernels and 2.4273 s with its
+generic ones (``OPENBLAS_CORETYPE=Prescott``, one AMD EPYC, 2026-12-19), and SNOPT and the
+branch and bound amplify such differences into another local optimum. So the file holds one
+recording per :func:`numerics` (``{"recordings": [{"numerics", "cases"}]}``); running this
+script replaces this machine's recording and keeps the others.
 """
 
 from __future__ import annotations
 
+import ctypes
+import glob
 import json
+import os
+import platform
 import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[3]
+REFERENCE_FILE = Path(__file__).with_name("paper_plans.json")
+
+
+def numerics() -> str:
+    """What decides a plan's last digits here: CPU architecture, numpy and its OpenBLAS
+    kernel (chosen at run time per CPU), numpy's SIMD level, Drake and toppra versions."""
+    from importlib.metadata import version
+
+    import numpy as np
+
+    core = "?"
+    libs = glob.glob(os.path.join(os.path.dirname(np.__file__), os.pardir, "numpy.libs", "*"))
+    for lib in (p for p in libs if "openblas" in os.path.basename(p)):
+        try:
+            dll = ctypes.CDLL(lib)
+            name = next(
+                n
+                for n in ("scipy_openblas_get_corename64_", "openblas_get_corename")
+                if hasattr(dll, n)
+            )
+        except (OSError, StopIteration):
+            continue
+        getter = getattr(dll, name)
+        getter.restype = ctypes.c_char_p
+        core = getter().decode()
+    from numpy._core._multiarray_umath import __cpu_features__
+
+    simd = max(
+        (f for f in ("X86_V2", "X86_V3", "X86_V4", "ASIMD", "SVE") if __cpu_features__.get(f)),
+        default="baseline",
+    )
+    return (
+        f"{platform.machine()}, numpy {np.__version__} (OpenBLAS {core}, {simd}), "
+        f"drake {version('drake')}, toppra {version('toppra')}"
+    )
+
+
+def recordings() -> list[dict]:
+    return json.loads(REFERENCE_FILE.read_text(encoding="utf-8"))["recordings"]
+
+
+def reference_cases() -> tuple[dict, bool]:
+    """(cases, exact): this machine's recording, or the first one with ``exact`` False."""
+    all_ = recordings()
+    here = numerics()
+    mine = next((r for r in all_ if r["numerics"] == here), None)
+    return (mine or all_[0])["cases"], mine is not None
 
 
 def cases():
@@ -82,8 +140,13 @@ def plan_case(task, goal, steps):
 
 
 def main(out: str) -> None:
-    doc = {name: summarise(plan_case(task, goal, steps)) for name, task, goal, steps in cases()}
-    Path(out).write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
+    cases_ = {name: summarise(plan_case(task, goal, steps)) for name, task, goal, steps in cases()}
+    here = numerics()
+    path = Path(out)
+    others = json.loads(path.read_text())["recordings"] if path.exists() else []
+    others = [r for r in others if r["numerics"] != here]
+    doc = {"recordings": [*others, {"numerics": here, "cases": cases_}]}
+    path.write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
 
 
 if __name__ == "__main__":
