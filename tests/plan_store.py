@@ -37,13 +37,12 @@ import fcntl
 import functools
 import hashlib
 import inspect
-import os
 import pickle
-import tempfile
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+from foon_drake.atomic import write_bytes_atomic
 from foon_drake.motion.measure_cache import digest
 
 REPO = Path(__file__).resolve().parents[1]
@@ -121,10 +120,7 @@ class PlanStore:
                     return result
             result = compute()
             blob = pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL)
-            fd, tmp = tempfile.mkstemp(dir=self.folder, suffix=".tmp")
-            with os.fdopen(fd, "wb") as f:
-                f.write(blob)
-            os.replace(tmp, path)
+            write_bytes_atomic(path, blob)
             self.planned += 1
             return pickle.loads(blob)  # a copy, as every later reader gets
 
@@ -147,5 +143,4 @@ class PlanStore:
             result.layout_path = recorded
             return result
 
-        stored.__wrapped_by_store__ = self  # type: ignore[attr-defined]
         return stored

@@ -11,7 +11,7 @@ import pytest
 from foon_drake.execute.config import SimConfig, load_config
 from foon_drake.workcell.layout import Workcell, load_layout
 
-from ..cli import CliResult, cli
+from ..cli import cli
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -51,9 +51,7 @@ def write_json(path: Path, doc: dict) -> Path:
     return path
 
 
-def run_cli(*args: str) -> CliResult:
-    """A command run in-process (tests/cli.py): its exit status, stdout and stderr."""
-    return cli(*args)
+run_cli = cli  # a command run in-process (tests/cli.py): its exit status, stdout and stderr
 
 
 @pytest.fixture(scope="session", autouse=True)

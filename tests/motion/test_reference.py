@@ -5,7 +5,7 @@ not change which candidate wins, any duration (1e-6 s), bound, validity or check
 The comparison is exact against the recording of this machine's numerics (BLAS kernel,
 SIMD level, versions: make_reference.numerics). A machine without one is compared with the
 first recording as far as numerics allow (the same steps, candidates and segments, durations
-within 5 %) and says how to record its own."""
+within 8 %) and says how to record its own."""
 
 from __future__ import annotations
 

@@ -62,8 +62,8 @@ def numerics() -> str:
     )
 
 
-def recordings() -> list[dict]:
-    return json.loads(REFERENCE_FILE.read_text(encoding="utf-8"))["recordings"]
+def recordings(path: Path = REFERENCE_FILE) -> list[dict]:
+    return json.loads(path.read_text(encoding="utf-8"))["recordings"]
 
 
 def reference_cases() -> tuple[dict, bool]:
@@ -143,8 +143,7 @@ def main(out: str) -> None:
     cases_ = {name: summarise(plan_case(task, goal, steps)) for name, task, goal, steps in cases()}
     here = numerics()
     path = Path(out)
-    others = json.loads(path.read_text())["recordings"] if path.exists() else []
-    others = [r for r in others if r["numerics"] != here]
+    others = [r for r in (recordings(path) if path.exists() else []) if r["numerics"] != here]
     doc = {"recordings": [*others, {"numerics": here, "cases": cases_}]}
     path.write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
 
