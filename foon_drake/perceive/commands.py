@@ -155,13 +155,25 @@ def cmd_segment(args: argparse.Namespace) -> int:
     from foon_drake.atomic import write_text_atomic
     from foon_drake.foon.demo import demonstration_from_yaml, subgraph
     from foon_drake.perceive.demofile import format_segmented
-    from foon_drake.perceive.learn import describe_inferred, segment_file
+    from foon_drake.perceive.formats import load_recording
+    from foon_drake.perceive.learn import describe_inferred
+    from foon_drake.perceive.segment import segment
 
     out = Path(args.output)
     if out.suffix.lower() not in (".yaml", ".yml"):
         raise InputError("the inferred demonstration must be a .yaml file", str(out))
     layout = _layout(args.layout)
-    recording, seg = segment_file(args.recording, layout, task=args.task)
+    recording = load_recording(args.recording)
+    try:
+        seg = segment(recording, layout, task=args.task)
+    except InputError as exc:
+        if args.review:  # show why, then refuse as always
+            from foon_drake.perceive.review import write_refused
+
+            page = write_refused(args.review, recording, exc, layout)
+            print(f"review page of the refused recording: {page}")
+            sys.stdout.flush()
+        raise
     text = format_segmented(seg, recording)
     subgraph(demonstration_from_yaml(text, str(out)))  # what we write must learn as is
     write_text_atomic(out, text)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import random
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -26,13 +26,9 @@ import numpy as np
 from foon_drake.errors import InputError
 from foon_drake.foon.demo import Demonstration, Step, replay
 from foon_drake.foon.model import CELLS, STOCK, Action, AssemblyState
+from foon_drake.perceive.human import HAND_HOME, OCCLUSION_RADIUS, TYPICAL_CARRY, Human
 from foon_drake.perceive.tracks import Recording, Track
 from foon_drake.workcell.layout import MAX_LEVEL, Workcell, load_layout
-
-HAND_ABOVE = 0.04  # the tracked hand point is this far above the centre of the grasped part
-OCCLUSION_RADIUS = 0.06
-HAND_HOME = {"left": (0.74, -0.22, 0.18), "right": (0.74, 0.22, 0.18)}  # z above the bench
-MAX_NUDGED_OFFSET = 0.025  # a nudge never pushes a stack farther than this off its centre
 
 
 @dataclass(frozen=True)
@@ -56,6 +52,20 @@ class Noise:
     noop_probability: float = 0.05  # per step: a part lifted and put back
     occlusion: bool = True
     hands: bool = True  # record the hand tracks
+    # The wider model of people and trackers (docs/recordings.md, "People and trackers"):
+    # off by default; each is drawn per recording (probabilities) or per step (ranges).
+    carry_s: tuple[float, float] = (0.0, 0.0)  # a person's typical carry (s); 0: as above
+    hover: tuple[float, float] = (0.0, 0.0)  # s a hand hovers over a part before grasping
+    linger: tuple[float, float] = (0.0, 0.0)  # s a hand stays over a part after release
+    side_approach: float = 0.0  # P(hands approach and grip from any side, not from above)
+    late_start: float = 0.0  # P(the recording starts just before the first part is touched)
+    early_end: float = 0.0  # P(it ends soon after the last part settles, a hand still near)
+    visible_carry: float = 0.0  # P(parts seen while carried: motion capture, not a camera)
+    no_hands: float = 0.0  # P(no hand tracked)
+    one_hand: float = 0.0  # P(only one hand tracked)
+    stamp_jitter: float = 0.0  # s: each sample's stamp is off its frame by up to this
+    swap_rate: float = 0.0  # per minute: two parts of one type swap identities ...
+    swap_max: float = 1.0  # ... for 0.1 s to this long
 
     @classmethod
     def preset(cls, name: str) -> Noise:
@@ -78,6 +88,23 @@ class Noise:
                 nudge_probability=0.2,
                 noop_probability=0.1,
             )
+        if name == "wide":
+            return replace(
+                cls.preset("limit"),
+                rate_hz=(15.0, 120.0),
+                carry_s=(0.6, 4.0),
+                hover=(0.0, 3.0),
+                linger=(0.0, 3.0),
+                side_approach=0.5,
+                late_start=0.5,
+                early_end=0.5,
+                visible_carry=0.5,
+                no_hands=0.2,
+                one_hand=0.2,
+                stamp_jitter=0.002,
+                swap_rate=1.0,
+                swap_max=1.0,
+            )
         if name == "none":
             return cls(
                 position_sigma=0.0,
@@ -93,7 +120,7 @@ class Noise:
                 nudge_probability=0.0,
                 noop_probability=0.0,
             )
-        raise ValueError(f"unknown noise preset {name!r} (default, limit, none)")
+        raise ValueError(f"unknown noise preset {name!r} (default, limit, wide, none)")
 
     @classmethod
     def parse(cls, text: str) -> Noise:
@@ -125,378 +152,53 @@ class Noise:
 
 
 @dataclass(frozen=True)
+class Person:
+    """One recording's person and tracker, drawn from a :class:`Noise` (docs/recordings.md,
+    "People and trackers"); the defaults are the model of the table above."""
+
+    tempo: float = 1.0  # every duration of the human is multiplied by this
+    side_approach: bool = False
+    late_start: bool = False
+    early_end: bool = False
+    occlusion: bool = True  # parts hidden while held or under a hand (a camera)
+    hands: tuple[str, ...] = ("left", "right")  # the hands tracked
+
+    @classmethod
+    def draw(cls, noise: Noise, rng: np.random.Generator) -> Person:
+        """Draw the per-recording choices; with a :class:`Noise` of today's model (no wider
+        setting on), the person of the table above and no random draw at all."""
+        lo, hi = noise.carry_s
+        tempo = 1.0
+        if hi > 0:
+            tempo = float(rng.uniform(lo, hi)) / TYPICAL_CARRY
+
+        def chance(p: float) -> bool:
+            return p > 0 and bool(rng.uniform() < p)
+
+        hands: tuple[str, ...] = ("left", "right") if noise.hands else ()
+        if hands and chance(noise.no_hands):
+            hands = ()
+        elif hands and chance(noise.one_hand):
+            hands = (str(rng.choice(["left", "right"])),)
+        return cls(
+            tempo,
+            chance(noise.side_approach),
+            chance(noise.late_start),
+            chance(noise.early_end),
+            noise.occlusion and not chance(noise.visible_carry),
+            hands,
+        )
+
+
+@dataclass(frozen=True)
 class RecorderLog:
     """What the simulated human did besides the steps (ground truth for tests)."""
 
     noops: tuple[tuple[str, float], ...]  # (part instance, time lifted)
     nudges: tuple[tuple[str, float], ...]  # (place, time)
     frame_rate: float
-
-
-# -- paths -----------------------------------------------------------------------------------
-
-
-def _min_jerk(u: np.ndarray) -> np.ndarray:
-    u = np.clip(u, 0.0, 1.0)
-    return u * u * u * (10 - 15 * u + 6 * u * u)
-
-
-def _arc(p0, p1, lift: float, warp: float) -> Callable[[np.ndarray], np.ndarray]:
-    """A smooth carry: up first, then across, then down; ``warp`` varies the speed."""
-    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
-
-    def at(u: np.ndarray) -> np.ndarray:
-        u = u + warp * np.sin(2 * np.pi * u) / (2 * np.pi)
-        across = _min_jerk((u - 0.2) / 0.6)[:, None]
-        out = p0 + (p1 - p0) * across
-        out[:, 2] = p0[2] + (p1[2] - p0[2]) * _min_jerk(u) + lift * np.sin(np.pi * u)
-        return out
-
-    return at
-
-
-@dataclass(frozen=True)
-class _Piece:
-    t0: float
-    t1: float
-    path: Callable[[np.ndarray], np.ndarray]  # u in [0, 1] -> (n, 3)
-    u0: float
-    u1: float
-    yaw0: float
-    yaw1: float
-
-
-class _Timeline:
-    """Where every part and hand is over time, built piece by piece."""
-
-    def __init__(self):
-        self.pieces: dict[str, list[_Piece]] = {}
-        self.now: dict[str, float] = {}
-        self.pos: dict[str, np.ndarray] = {}
-        self.yaw: dict[str, float] = {}
-        self.held: dict[str, list[tuple[float, float]]] = {}
-
-    def place(self, name: str, t: float, pos, yaw: float = 0.0) -> None:
-        self.pieces[name], self.now[name] = [], t
-        self.pos[name], self.yaw[name] = np.asarray(pos, float), yaw
-        self.held[name] = []
-
-    def wait(self, name: str, t: float) -> None:
-        if t > self.now[name] + 1e-12:
-            p = self.pos[name].copy()
-            self._add(name, t, lambda u, p=p: np.broadcast_to(p, (len(u), 3)), 0, 1, None)
-
-    def _add(self, name, t1, path, u0, u1, yaw1) -> None:
-        y0 = self.yaw[name]
-        self.pieces[name].append(
-            _Piece(self.now[name], t1, path, u0, u1, y0, y0 if yaw1 is None else yaw1)
-        )
-        self.now[name] = t1
-        self.pos[name] = np.asarray(path(np.array([u1]))[0], float).copy()
-        if yaw1 is not None:
-            self.yaw[name] = yaw1
-
-    def go(self, name, t0, t1, path, u0=0.0, u1=1.0, yaw1=None) -> None:
-        self.wait(name, t0)
-        self._add(name, t1, path, u0, u1, yaw1)
-
-    def evaluate(self, name: str, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        xyz = np.repeat(self.pos[name][None, :], len(times), axis=0)
-        yaw = np.full(len(times), self.yaw[name])
-        for pc in self.pieces[name]:
-            m = (times >= pc.t0) & (times < pc.t1)
-            if not m.any():
-                continue
-            f = (times[m] - pc.t0) / max(pc.t1 - pc.t0, 1e-9)
-            xyz[m] = pc.path(pc.u0 + (pc.u1 - pc.u0) * f)
-            yaw[m] = pc.yaw0 + (pc.yaw1 - pc.yaw0) * _min_jerk(f)
-        return xyz, yaw
-
-
-# -- the human -------------------------------------------------------------------------------
-
-
-class _Human:
-    def __init__(self, demo: Demonstration, layout: Workcell, noise: Noise, rng):
-        self.layout, self.noise, self.rng = layout, noise, rng
-        self.demo = demo
-        self.tl = _Timeline()
-        self.clock = float(rng.uniform(1.0, 2.0))
-        self.bench = layout.bench_top
-        self.stock: dict[str, list[str]] = {}  # part type -> instances still in the stock
-        self.grid: dict[str, list[str]] = {}
-        self.slot_of: dict[str, int] = {}
-        self.noops: list[tuple[str, float]] = []
-        self.nudges: list[tuple[str, float]] = []
-        count: dict[str, int] = {}
-        for slot in layout.stock:
-            count[slot.part] = count.get(slot.part, 0) + 1
-            name = f"{slot.part}-{count[slot.part]}"
-            off = self._disc(0.002)
-            z = self.bench + self.height(name) / 2
-            yaw = slot.yaw + math.radians(rng.uniform(-5, 5))
-            self.tl.place(name, 0.0, (slot.xy[0] + off[0], slot.xy[1] + off[1], z), yaw)
-            self.stock.setdefault(slot.part, []).append(name)
-            self.slot_of[name] = slot.index
-        for hand, (x, y, dz) in HAND_HOME.items():
-            self.tl.place(f"hand_{hand}", 0.0, (x, y, self.bench + dz))
-
-    def height(self, name: str) -> float:
-        return self.layout.part_type(name.split("-")[0]).size[2]
-
-    def _disc(self, radius: float) -> np.ndarray:
-        r = radius * math.sqrt(self.rng.uniform())
-        a = self.rng.uniform(0, 2 * math.pi)
-        return np.array([r * math.cos(a), r * math.sin(a)])
-
-    def u(self, lo: float, hi: float) -> float:
-        return float(self.rng.uniform(lo, hi))
-
-    def reach_time(self, a, b) -> float:
-        """Human reaching: about 1 m/s average over long distances, never hurried."""
-        return self.u(0.4, 0.7) + float(np.linalg.norm(np.asarray(b) - a)) * self.u(1.2, 1.8)
-
-    def hand_for(self, xy) -> str:
-        """The human faces the robot (-x): their right hand works at +y."""
-        y = xy[1]
-        if abs(y) < 0.04:
-            return "right" if self.rng.uniform() < 0.5 else "left"
-        return "right" if y > 0 else "left"
-
-    def stack_top_z(self, stack: list[str]) -> float:
-        return self.bench + sum(self.height(p) for p in stack)
-
-    def target_xy(self, cell: str, under: list[str]) -> np.ndarray:
-        if under:
-            return self.tl.pos[under[-1]][:2] + self._disc(self.noise.stack_offset)
-        c = np.array(self.layout.cell(cell).xy)
-        return c + self._disc(self.noise.placement_offset)
-
-    # one hand moving a group of parts (bottom first) to new centre positions
-    def transfer(self, hand: str, parts: list[str], targets: list[np.ndarray], yaw: float):
-        tl, h = self.tl, f"hand_{hand}"
-        grip = np.array([0.0, 0.0, HAND_ABOVE + sum(self.height(p) for p in parts[1:])])
-        start = max(self.clock, tl.now[h])
-        grasp_at = tl.pos[parts[0]] + grip
-        reach = self.reach_time(tl.pos[h], grasp_at)
-        tl.go(h, start, start + reach, _arc(tl.pos[h], grasp_at, 0.04, self.u(-0.3, 0.3)))
-        t = start + reach + self.u(0.15, 0.4)
-        dist = float(np.linalg.norm(targets[0] - tl.pos[parts[0]]))
-        carry = self.u(0.7, 1.3) + 0.8 * dist
-        top = max(float(tl.pos[parts[-1]][2]), float(targets[-1][2]))
-        lift = top - float(tl.pos[parts[0]][2]) + self.u(0.05, 0.10)
-        warp = self.u(-0.4, 0.4)
-        hesitate = self.u(0.2, 0.8) if self.rng.uniform() < 0.3 else 0.0
-        grasp_t = start + reach
-        for p, target in zip(parts, targets, strict=True):
-            path = _arc(tl.pos[p], target, lift, warp)
-            yaw1 = tl.yaw[p] + yaw
-            self._carry(p, t, carry, hesitate, path, yaw1)
-        hand_path = _arc(grasp_at, targets[0] + grip, lift, warp)
-        self._carry(h, t, carry, hesitate, hand_path, None)
-        release = t + carry + hesitate
-        done = release + self.u(0.15, 0.35)
-        for p in parts:
-            tl.held[p].append((grasp_t, done))
-        tl.wait(h, done)
-        home = np.array(HAND_HOME[hand]) + np.array([0, 0, self.bench])
-        tl.go(h, done, done + self.reach_time(tl.pos[h], home), _arc(tl.pos[h], home, 0.03, 0.0))
-        self.clock = done + self.u(0.4, 1.2)
-
-    def _carry(self, name, t, carry, hesitate, path, yaw1) -> None:
-        tl = self.tl
-        if hesitate:
-            half = carry / 2
-            tl.go(name, t, t + half, path, 0.0, 0.5)
-            tl.wait(name, t + half + hesitate)
-            tl.go(name, t + half + hesitate, t + carry + hesitate, path, 0.5, 1.0, yaw1)
-        else:
-            tl.go(name, t, t + carry, path, 0.0, 1.0, yaw1)
-
-    def set_down_yaw(self) -> float:
-        return math.radians(self.u(-1, 1) * self.noise.rotation_deg)
-
-    def pick_place(self, part_type: str, cell: str) -> None:
-        choices = self.stock[part_type]
-        name = choices.pop(int(self.rng.integers(len(choices))))
-        under = self.grid.setdefault(cell, [])
-        xy = self.target_xy(cell, under)
-        target = np.array([*xy, self.stack_top_z(under) + self.height(name) / 2])
-        hand = self.hand_for(self.tl.pos[name][:2])
-        self.transfer(hand, [name], [target], self.set_down_yaw())
-        under.append(name)
-
-    def move(self, source: str, target: str, top_only: bool) -> None:
-        stack = self.grid[source]
-        moved = stack[-1:] if top_only else list(stack)
-        under = self.grid.setdefault(target, [])
-        xy = self.target_xy(target, under)
-        base = self.tl.pos[moved[0]][:2]
-        z = self.stack_top_z(under)
-        targets = []
-        for p in moved:
-            rel = self.tl.pos[p][:2] - base
-            targets.append(np.array([*(xy + rel), z + self.height(p) / 2]))
-            z += self.height(p)
-        hand = self.hand_for(self.layout.cell(target).xy)
-        self.transfer(hand, moved, targets, self.set_down_yaw())
-        del stack[len(stack) - len(moved) :]
-        if not stack:
-            self.grid.pop(source)
-        under.extend(moved)
-
-    def switch(self, cell: str) -> None:
-        tl, stack = self.tl, self.grid[cell]
-        lower, upper = stack[-2], stack[-1]
-        rest = stack[:-2]
-        first, second = ("left", "right") if self.rng.uniform() < 0.5 else ("right", "left")
-        side = -1.0 if first == "left" else 1.0
-        h1, h2 = f"hand_{first}", f"hand_{second}"
-        top = self.stack_top_z(stack)
-        grip = np.array([0, 0, HAND_ABOVE])
-        t = max(self.clock, tl.now[h1], tl.now[h2])
-        # first hand: reach the upper part and lift it aside
-        r1 = self.reach_time(tl.pos[h1], tl.pos[upper] + grip)
-        tl.go(h1, t, t + r1, _arc(tl.pos[h1], tl.pos[upper] + grip, 0.04, 0.0))
-        t1 = t + r1 + self.u(0.15, 0.3)
-        aside1 = tl.pos[upper] + np.array([0.0, side * 0.05, top - tl.pos[upper][2] + 0.06])
-        up1 = self.u(0.5, 0.8)
-        for name, off in ((upper, 0), (h1, grip)):
-            tl.go(name, t1, t1 + up1, _arc(tl.pos[name], aside1 + off, 0.02, 0.0))
-        # second hand: take the lower part out, aside the other way
-        t2 = max(t1 + up1, tl.now[h2])
-        r2 = self.reach_time(tl.pos[h2], tl.pos[lower] + grip)
-        tl.go(h2, t2, t2 + r2, _arc(tl.pos[h2], tl.pos[lower] + grip, 0.04, 0.0))
-        t3 = t2 + r2 + self.u(0.15, 0.3)
-        aside2 = tl.pos[lower] + np.array([0.0, -side * 0.05, top - tl.pos[lower][2] + 0.03])
-        up2 = self.u(0.5, 0.8)
-        for name, off in ((lower, 0), (h2, grip)):
-            tl.go(name, t3, t3 + up2, _arc(tl.pos[name], aside2 + off, 0.02, 0.0))
-        # the first hand sets the upper part down at the lower level
-        t4 = t3 + up2 + self.u(0.1, 0.3)
-        xy = self.target_xy(cell, rest)
-        low = np.array([*xy, self.stack_top_z(rest) + self.height(upper) / 2])
-        d1 = self.u(0.5, 0.9)
-        yaw = self.set_down_yaw()
-        for name, off, y in ((upper, 0, tl.yaw[upper] + yaw), (h1, grip, None)):
-            tl.go(name, t4, t4 + d1, _arc(tl.pos[name], low + off, 0.0, 0.0), yaw1=y)
-        rel1 = t4 + d1 + self.u(0.15, 0.3)
-        tl.held[upper].append((t + r1, rel1))
-        tl.wait(h1, rel1)
-        home1 = np.array(HAND_HOME[first]) + np.array([0, 0, self.bench])
-        tl.go(
-            h1, rel1, rel1 + self.reach_time(tl.pos[h1], home1), _arc(tl.pos[h1], home1, 0.03, 0.0)
-        )
-        # the second hand puts the lower part on top
-        t5 = rel1 + self.u(0.1, 0.3)
-        xy2 = low[:2] + self._disc(self.noise.stack_offset)
-        high = np.array([*xy2, low[2] + self.height(upper) / 2 + self.height(lower) / 2])
-        d2 = self.u(0.5, 0.9)
-        for name, off, y in ((lower, 0, tl.yaw[lower] + yaw), (h2, grip, None)):
-            tl.go(name, t5, t5 + d2, _arc(tl.pos[name], high + off, 0.0, 0.0), yaw1=y)
-        rel2 = t5 + d2 + self.u(0.15, 0.3)
-        tl.held[lower].append((t2 + r2, rel2))
-        tl.wait(h2, rel2)
-        home2 = np.array(HAND_HOME[second]) + np.array([0, 0, self.bench])
-        tl.go(
-            h2, rel2, rel2 + self.reach_time(tl.pos[h2], home2), _arc(tl.pos[h2], home2, 0.03, 0.0)
-        )
-        stack[-2:] = [upper, lower]
-        self.clock = rel2 + self.u(0.4, 1.2)
-
-    def maybe_fidget(self) -> None:
-        """Sometimes a nudge of a stack or a part lifted and put back."""
-        n = self.noise
-        roll = self.rng.uniform()
-        if roll < n.nudge_probability and n.nudge > 0:
-            self.nudge()
-        elif roll < n.nudge_probability + n.noop_probability:
-            self.noop_lift()
-
-    def _places(self) -> list[list[str]]:
-        grid = [s for s in self.grid.values() if s]
-        stock = [[p] for ps in self.stock.values() for p in ps]
-        return grid + stock
-
-    def nudge(self) -> None:
-        tl = self.tl
-        group = self._places()[int(self.rng.integers(len(self._places())))]
-        base = tl.pos[group[0]]
-        if group[0] in self.slot_of and any(group[0] in s for s in self.stock.values()):
-            centre = np.array(self.layout.slot(self.slot_of[group[0]]).xy)
-            place = f"slot {self.slot_of[group[0]]}"
-        else:
-            cell = next(c for c, s in self.grid.items() if s is group)
-            centre, place = np.array(self.layout.cell(cell).xy), cell
-        push = self._disc(self.noise.nudge)
-        offset = base[:2] + push - centre
-        if np.linalg.norm(offset) > MAX_NUDGED_OFFSET:  # push back towards the centre instead
-            push = -push
-        hand = self.hand_for(base[:2])
-        h = f"hand_{hand}"
-        t = max(self.clock, tl.now[h])
-        side = np.array([*(-push / max(np.linalg.norm(push), 1e-9) * 0.045), 0.02])
-        touch = base + side
-        reach = self.reach_time(tl.pos[h], touch)
-        tl.go(h, t, t + reach, _arc(tl.pos[h], touch, 0.04, 0.0))
-        t += reach
-        slide = self.u(0.3, 0.5)
-        shift = np.array([*push, 0.0])
-        for name in [h, *group]:
-            p0 = tl.pos[name]
-            tl.go(name, t, t + slide, _arc(p0, p0 + shift, 0.0, 0.0))
-        home = np.array(HAND_HOME[hand]) + np.array([0, 0, self.bench])
-        tl.go(
-            h,
-            t + slide,
-            t + slide + self.reach_time(tl.pos[h], home),
-            _arc(tl.pos[h], home, 0.03, 0.0),
-        )
-        self.nudges.append((place, t))
-        self.clock = t + slide + self.u(0.4, 1.0)
-
-    def noop_lift(self) -> None:
-        tl = self.tl
-        group = self._places()[int(self.rng.integers(len(self._places())))]
-        part = group[-1]
-        hand = self.hand_for(tl.pos[part][:2])
-        h = f"hand_{hand}"
-        t = max(self.clock, tl.now[h])
-        grip = np.array([0, 0, HAND_ABOVE])
-        p0 = tl.pos[part].copy()
-        reach = self.reach_time(tl.pos[h], p0 + grip)
-        tl.go(h, t, t + reach, _arc(tl.pos[h], p0 + grip, 0.04, 0.0))
-        t1 = t + reach + self.u(0.15, 0.3)
-        up = p0 + np.array([0, 0, self.u(0.03, 0.08)])
-        back = p0 + np.array([*self._disc(0.003), 0.0])
-        d = self.u(0.4, 0.7)
-        hold = self.u(0.2, 0.6)
-        for name, off in ((part, 0), (h, grip)):
-            tl.go(name, t1, t1 + d, _arc(tl.pos[name], up + off, 0.0, 0.0))
-            tl.wait(name, t1 + d + hold)
-            tl.go(name, t1 + d + hold, t1 + 2 * d + hold, _arc(up + off, back + off, 0.0, 0.0))
-        done = t1 + 2 * d + hold + self.u(0.15, 0.3)
-        tl.held[part].append((t + reach, done))
-        tl.wait(h, done)
-        home = np.array(HAND_HOME[hand]) + np.array([0, 0, self.bench])
-        tl.go(h, done, done + self.reach_time(tl.pos[h], home), _arc(tl.pos[h], home, 0.03, 0.0))
-        self.noops.append((part, t1))
-        self.clock = done + self.u(0.4, 1.0)
-
-    def perform(self) -> None:
-        for step in self.demo.steps:
-            self.maybe_fidget()
-            if step.action is Action.PICK_PLACE:
-                self.pick_place(step.part, step.target)
-            elif step.action is Action.SWITCH:
-                self.switch(step.source)
-            else:
-                stack = self.grid.get(step.source, [])
-                self.move(
-                    step.source, step.target, step.action is Action.MOVE_TOP and len(stack) > 1
-                )
-        self.maybe_fidget()
-        self.clock += self.u(1.0, 2.0)
+    person: Person = Person()
+    swaps: tuple[tuple[str, str, float, float], ...] = ()  # (part, part, from, to)
 
 
 # -- the tracker -----------------------------------------------------------------------------
@@ -593,36 +295,174 @@ def record(
     noise = noise if noise is not None else Noise()
     check_recordable(demo, layout)
     rng = np.random.default_rng(seed)
-    human = _Human(demo, layout, noise, rng)
+    wide = np.random.default_rng([seed, 0x5EED])  # the wider model's own draws
+    person = Person.draw(noise, wide)
+    human = Human(demo, layout, noise, rng, person, wide)
     human.perform()
     t_end = human.clock
     times, rate = _frame_times(rng, noise, t_end)
     start = float(rng.uniform(100.0, 1000.0))
     tl = human.tl
     hand_pos = {h: tl.evaluate(f"hand_{h}", times)[0] for h in HAND_HOME}
-    parts: dict[str, Track] = {}
+    truth: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     for name in sorted(n for n in tl.pieces if not n.startswith("hand_")):
         xyz, yaw = tl.evaluate(name, times)
         hidden = np.zeros(len(times), dtype=bool)
-        if noise.occlusion:
+        if person.occlusion:
             for t0, t1 in tl.held[name]:
                 hidden |= (times >= t0) & (times <= t1)
             for hp in hand_pos.values():
                 hidden |= np.linalg.norm(hp - xyz, axis=1) < OCCLUSION_RADIUS
+        truth[name] = (xyz, yaw, hidden)
+    touched, settled = _first_and_last(person, times, truth)
+    # with a late start or an early end, a part's first or final rest is all there is of
+    # it: no identity swap there
+    swaps = _swap_identities(
+        noise,
+        times,
+        truth,
+        wide,
+        touched if person.late_start else {},
+        settled if person.early_end else {},
+    )
+    parts: dict[str, Track] = {}
+    for name, (xyz, yaw, hidden) in truth.items():
         t, p, q = _observe(rng, noise, times, xyz, _quat_yaw(yaw), hidden)
-        parts[name] = Track(name, t + start, p, q)
+        parts[name] = Track(name, t, p, q)
     hands: dict[str, Track] = {}
-    if noise.hands:
-        for h, xyz in hand_pos.items():
-            hidden = np.zeros(len(times), dtype=bool)
-            t, p, q = _observe(rng, noise, times, xyz, None, hidden)
-            hands[h] = Track(h, t + start, p, q)
+    for h, xyz in hand_pos.items():
+        if h not in person.hands:
+            continue
+        hidden = np.zeros(len(times), dtype=bool)
+        t, p, q = _observe(rng, noise, times, xyz, None, hidden)
+        hands[h] = Track(h, t, p, q)
+    begin, end = -math.inf, math.inf
+    if person.late_start:
+        begin = _late_start(parts, touched, wide)
+    if person.early_end:
+        end = _early_end(parts, settled, wide)
+    if begin > -math.inf or end < math.inf:
+        parts = {n: _between(tr, begin, end) for n, tr in parts.items()}
+        hands = {n: _between(tr, begin, end) for n, tr in hands.items()}
+    parts = {n: _stamped(_shifted(tr, start), noise, wide) for n, tr in parts.items()}
+    hands = {n: _stamped(_shifted(tr, start), noise, wide) for n, tr in hands.items()}
     log = RecorderLog(
         tuple((p, t + start) for p, t in human.noops),
         tuple((p, t + start) for p, t in human.nudges),
         rate,
+        person,
+        tuple((a, b, t0 + start, t1 + start) for a, b, t0, t1 in swaps),
     )
     return Recording(source, parts, hands), log
+
+
+def _first_and_last(
+    person: Person, times: np.ndarray, truth
+) -> tuple[dict[str, float], dict[str, float]]:
+    """When each part is first touched or hidden, and when it settled for good (in view and
+    at its final place); empty unless the recording starts late or ends early."""
+    touched: dict[str, float] = {}
+    settled: dict[str, float] = {}
+    if not (person.late_start or person.early_end) or len(times) < 2:
+        return touched, settled
+    for name, (xyz, _, hidden) in truth.items():
+        off_start = hidden | (np.linalg.norm(xyz - xyz[0], axis=1) > 0.003)
+        off_end = hidden | (np.linalg.norm(xyz - xyz[-1], axis=1) > 0.003)
+        touched[name] = times[np.argmax(off_start)] if off_start.any() else np.inf
+        settled[name] = times[len(times) - 1 - np.argmax(off_end[::-1])] if off_end.any() else 0.0
+    return touched, settled
+
+
+def _seen_for(t: np.ndarray, span: float = 0.3, samples: int = 6) -> float | None:
+    """The first time by which ``t`` (sorted sample times) holds ``samples`` samples over
+    ``span`` s without a gap of 0.25 s (a rest the segmenter can see), or None."""
+    start = 0
+    for i in range(len(t)):
+        if i > start and t[i] - t[i - 1] > 0.25:
+            start = i
+        if i - start + 1 >= samples and t[i] - t[start] >= span:
+            return float(t[i])
+    return None
+
+
+def _late_start(parts: Mapping[str, Track], touched: Mapping[str, float], rng) -> float:
+    """A late start: 0.4-0.8 s before the first part is touched or hidden, but never after
+    a part's last 0.3 s and 6 samples in view in the stock before it is touched."""
+    begin = min(touched.values(), default=0.0) - float(rng.uniform(0.4, 0.8))
+    for name, tr in parts.items():
+        seen = _seen_for(-tr.t[tr.t < touched.get(name, np.inf)][::-1])
+        if seen is None:  # not seen that long in the stock (dropouts): no late start
+            return -math.inf
+        begin = min(begin, -seen)
+    return begin
+
+
+def _early_end(parts: Mapping[str, Track], settled: Mapping[str, float], rng) -> float:
+    """An early end: 0.4-0.8 s after the last part settled, a hand maybe still near it, but
+    never before every part has been seen at its final place for 0.3 s in 6 samples (the
+    least a rest must show, docs/recordings.md)."""
+    end = max(settled.values(), default=0.0) + float(rng.uniform(0.4, 0.8))
+    for name, tr in parts.items():
+        seen = _seen_for(tr.t[tr.t > settled.get(name, 0.0)])
+        if seen is None:  # not seen that long at its final place (dropouts): no early end
+            return math.inf
+        end = max(end, seen)
+    return end
+
+
+def _between(track: Track, begin: float, end: float) -> Track:
+    m = (track.t >= begin) & (track.t <= end)
+    return Track(track.name, track.t[m], track.xyz[m], track.quat[m])
+
+
+def _shifted(track: Track, start: float) -> Track:
+    return Track(track.name, track.t + start, track.xyz, track.quat)
+
+
+def _swap_identities(
+    noise: Noise,
+    times: np.ndarray,
+    truth,
+    rng,
+    touched: Mapping[str, float],
+    settled: Mapping[str, float],
+) -> list[tuple]:
+    """A tracker that swaps two parts of one type for a moment (both in view): their true
+    poses exchanged on those frames. Returns (part, part, from, to) per swap."""
+    if noise.swap_rate <= 0 or len(times) < 2:
+        return []
+    by_type: dict[str, list[str]] = {}
+    for name in truth:
+        by_type.setdefault(name.split("-")[0], []).append(name)
+    pairs = [names for names in by_type.values() if len(names) >= 2]
+    minutes = (times[-1] - times[0]) / 60.0
+    out = []
+    for _ in range(int(rng.poisson(noise.swap_rate * minutes))):
+        names = pairs[int(rng.integers(len(pairs)))]
+        a, b = (names[i] for i in rng.choice(len(names), size=2, replace=False))
+        t0 = float(rng.uniform(times[0], times[-1]))
+        t1 = t0 + float(rng.uniform(0.1, max(0.1, noise.swap_max)))
+        (xa, ya, ha), (xb, yb, hb) = truth[a], truth[b]
+        m = (times >= t0) & (times <= t1) & ~ha & ~hb
+        m &= times < min(settled.get(a, np.inf), settled.get(b, np.inf))
+        m &= times > min(touched.values(), default=-np.inf) + 1.0
+        if not m.any():
+            continue
+        xa, xb, ya, yb = xa.copy(), xb.copy(), ya.copy(), yb.copy()
+        xa[m], xb[m] = truth[b][0][m], truth[a][0][m]
+        ya[m], yb[m] = truth[b][1][m], truth[a][1][m]
+        truth[a], truth[b] = (xa, ya, ha), (xb, yb, hb)
+        out.append((a, b, t0, t1))
+    return out
+
+
+def _stamped(track: Track, noise: Noise, rng: np.random.Generator) -> Track:
+    """Each sample's stamp off its frame time by up to ``stamp_jitter`` (sorted again)."""
+    if noise.stamp_jitter <= 0 or len(track) == 0:
+        return track
+    t = track.t + rng.uniform(-noise.stamp_jitter, noise.stamp_jitter, size=len(track))
+    order = np.argsort(t, kind="stable")
+    return Track(track.name, t[order], track.xyz[order], track.quat[order])
 
 
 def noise_settings(noise: Noise) -> Mapping[str, object]:
