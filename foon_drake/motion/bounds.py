@@ -40,12 +40,14 @@ def synchronised_trapezoid_time(
     (v_s = min v_i / |d_i|, a_s = min a_i / |d_i|).  The benchmark's baseline.
     """
     d = np.abs(np.asarray(q_end, float) - np.asarray(q_start, float))
-    moving = d > 0.0
-    if not moving.any():
+    # in reciprocals (1 / v_s, 1 / a_s), finite for any d: v / d overflows for a denormal d
+    t_v = float(np.max(d / np.asarray(v_max, float), initial=0.0))
+    t_a2 = float(np.max(d / np.asarray(a_max, float), initial=0.0))
+    if t_v <= 0.0 or t_a2 <= 0.0:
         return 0.0
-    v_s = float(np.min(np.asarray(v_max, float)[moving] / d[moving]))
-    a_s = float(np.min(np.asarray(a_max, float)[moving] / d[moving]))
-    return float(rest_to_rest_time(np.array([1.0]), np.array([v_s]), np.array([a_s]))[0])
+    if t_v * t_v <= t_a2:  # v_s is never reached: bang-bang, 2 sqrt(1 / a_s)
+        return 2.0 * float(np.sqrt(t_a2))
+    return t_v + t_a2 / t_v  # trapezoid: 1 / v_s + v_s / a_s
 
 
 def grip_duration(distance: float, v: float, a: float) -> float:

@@ -128,7 +128,7 @@ def find_still_runs(
     starts = np.flatnonzero(breaks)
     ends = np.append(starts[1:], n)
     runs = []
-    pieces = _joined_across_gaps(starts, ends, still, t, p, th)
+    pieces = _joined_across_gaps(starts, ends, still, t, p, th, hands)
     for a, b, drifting in _drift_pieces(pieces, s, th):
         if b - a < th.min_rest_samples:
             continue
@@ -176,12 +176,12 @@ def _drift_pieces(pieces, s: np.ndarray, th: Thresholds) -> list[tuple[int, int,
 
 
 def _joined_across_gaps(
-    starts, ends, still, t: np.ndarray, p: np.ndarray, th: Thresholds
+    starts, ends, still, t: np.ndarray, p: np.ndarray, th: Thresholds, hands=()
 ) -> list[tuple]:
     """The still pieces ``[a, b)``, a piece too short to be a rest joined to the one before
-    it when only a gap (a dropout) and no motion lies between and both are at one place: a
-    rest seen in scraps is still a rest; long pieces stay apart (a gap between two rests may
-    hide a lift put back)."""
+    it when only a gap (a dropout) and no motion lies between, both are at one place and no
+    hand came to the part meanwhile: a rest seen in scraps is still a rest; long pieces, and
+    pieces a hand came between, stay apart (the gap may hide a lift put back)."""
 
     def short(a: int, b: int) -> bool:
         return b - a < th.min_rest_samples or t[b - 1] - t[a] < th.min_rest_duration
@@ -193,7 +193,9 @@ def _joined_across_gaps(
         if out and out[-1][1] == a and (short(*out[-1]) or short(a, b)):
             pa, pb = out[-1]
             here, there = np.median(p[pa:pb], axis=0), np.median(p[a:b], axis=0)
-            if np.linalg.norm(here - there) <= th.join_distance:
+            if np.linalg.norm(here - there) <= th.join_distance and not _hand_visited(
+                t[pb - 1], t[a], here, hands, th
+            ):
                 out[-1][1] = b
                 continue
         out.append([a, b])
@@ -367,11 +369,19 @@ def supported_rests(
             candidates = [(n, r) for n, r in candidates if id(r) not in now]
 
     left = settle(located)
+    # what unseen parts can hold a part at: the top of any stack of up to MAX_LEVEL - 1
+    stack_tops = {0.0}
+    for _ in range(MAX_LEVEL - 1):
+        stack_tops |= {top + h for top in stack_tops for h in geo.heights.values()}
+
+    def on_unseen_stack(n: str, r: Rest) -> bool:
+        above = r.xyz[2] - geo.height(n) / 2 - geo.bench_top
+        return min(abs(above - top) for top in stack_tops) <= th.level_tolerance * geo.height(n)
+
     unseen_support = [
         (n, r)
         for n, r in left
-        if not (r.hand_held or r.seen_carried)
-        and r.xyz[2] - geo.height(n) / 2 <= highest + th.level_tolerance * geo.height(n)
+        if not (r.hand_held or r.seen_carried or r.place.in_stock) and on_unseen_stack(n, r)
     ]
     accepted.update(id(r) for _, r in unseen_support)
     settle([(n, r) for n, r in left if id(r) not in accepted])

@@ -269,8 +269,14 @@ def write_refused(
     layout: Workcell | None = None,
 ) -> Path:
     """Write ``DIR/<recording name>.html`` for a refused recording; returns its path."""
-    path = Path(directory) / f"{Path(recording.source).stem}.html"
-    write_text_atomic(path, refused_html(recording, error, layout))
+    return _write_page(
+        directory, Path(recording.source).stem, refused_html(recording, error, layout)
+    )
+
+
+def _write_page(directory: str | os.PathLike[str], name: str, text: str) -> Path:
+    path = Path(directory) / f"{name}.html"
+    write_text_atomic(path, text)
     return path
 
 
@@ -347,6 +353,4 @@ def write_review(
     layout: Workcell | None = None,
 ) -> Path:
     """Write ``DIR/<recording name>.html``; returns its path."""
-    path = Path(directory) / f"{seg.name}.html"
-    write_text_atomic(path, review_html(recording, seg, layout))
-    return path
+    return _write_page(directory, seg.name, review_html(recording, seg, layout))

@@ -33,3 +33,22 @@ def recorded(demos, layout):
         for name, demo in demos.items()
         for seed in range(10)
     }
+
+
+def off_centre_stacking(demos, layout):
+    """stacking_1 recorded without noise, and the same with O1 and O2 standing 31 mm off G1
+    (inside the 34 mm tolerance) from their placing until they are moved on:
+    ``(recording, its segmentation, the shifted recording)``."""
+    from foon_drake.perceive.segment import segment
+    from foon_drake.perceive.tracks import Recording, Track
+
+    recording, _ = record(demos["stacking_1"], layout, Noise.preset("none"), 0)
+    seg0 = segment(recording, layout)
+    placed, moved_on = seg0.steps[0].span[1], seg0.steps[2].span[0]
+    parts = dict(recording.parts)
+    for name in (seg0.steps[0].parts[0], seg0.steps[1].parts[0]):
+        tr = recording.parts[name]
+        xyz = tr.xyz.copy()
+        xyz[(tr.t >= placed - 0.05) & (tr.t <= moved_on), 1] += 0.031
+        parts[name] = Track(name, tr.t, xyz, tr.quat)
+    return recording, seg0, Recording(recording.source, parts, recording.hands)

@@ -21,7 +21,7 @@ from foon_drake.perceive.csvformat import parse_csv
 from foon_drake.perceive.recorder import Noise, random_recordable_demonstration, record
 from foon_drake.perceive.segment import segment
 
-from .conftest import DEMO_NAMES
+from .conftest import DEMO_NAMES, off_centre_stacking
 
 WIDE = Noise.preset("wide")
 LIMIT = Noise.preset("limit")
@@ -204,18 +204,8 @@ def test_a_low_confidence_step_shows_its_evidence(demos, layout):
     """O1 standing 31 mm off G1 (inside the tolerance) is low confidence; the review page
     then shows the heights and hand distance around that step."""
     from foon_drake.perceive.review import review_html
-    from foon_drake.perceive.tracks import Recording, Track
 
-    recording, _ = record(demos["stacking_1"], layout, Noise.preset("none"), 0)
-    seg0 = segment(recording, layout)
-    placed, moved_on = seg0.steps[0].span[1], seg0.steps[2].span[0]
-    parts = dict(recording.parts)
-    for name in (seg0.steps[0].parts[0], seg0.steps[1].parts[0]):
-        tr = recording.parts[name]
-        xyz = tr.xyz.copy()
-        xyz[(tr.t >= placed - 0.05) & (tr.t <= moved_on), 1] += 0.031
-        parts[name] = Track(name, tr.t, xyz, tr.quat)
-    shifted = Recording(recording.source, parts, recording.hands)
+    _, _, shifted = off_centre_stacking(demos, layout)
     seg = segment(shifted, layout)
     assert seg.steps[0].low_confidence
     page = review_html(shifted, seg, layout)

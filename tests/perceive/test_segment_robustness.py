@@ -18,6 +18,8 @@ from foon_drake.perceive.segment import segment
 from foon_drake.perceive.tracks import Recording, Track
 from foon_drake.workcell.layout import MAX_LEVEL
 
+from .conftest import off_centre_stacking
+
 LIMIT = Noise.preset("limit")
 
 
@@ -113,17 +115,9 @@ def test_far_off_centre_is_low_confidence_and_flagged(demos, layout):
     from foon_drake.perceive.demofile import format_segmented
 
     demo = demos["stacking_1"]
-    recording, _ = record(demo, layout, Noise.preset("none"), 0)
-    seg0 = segment(recording, layout)
+    recording, seg0, shifted = off_centre_stacking(demos, layout)
     assert all(s.confidence == 1.0 for s in seg0.steps)
-    placed, moved_on = seg0.steps[0].span[1], seg0.steps[2].span[0]
-    parts = dict(recording.parts)
-    for name in (seg0.steps[0].parts[0], seg0.steps[1].parts[0]):
-        tr = recording.parts[name]
-        xyz = tr.xyz.copy()
-        xyz[(tr.t >= placed - 0.05) & (tr.t <= moved_on), 1] += 0.031
-        parts[name] = Track(name, tr.t, xyz, tr.quat)
-    seg = segment(Recording(recording.source, parts, recording.hands), layout)
+    seg = segment(shifted, layout)
     assert _steps(seg) == _steps(seg0)
     assert seg.steps[0].low_confidence and "31 mm off G1" in seg.steps[0].doubts[0]
     assert not seg.steps[3].low_confidence
