@@ -18,8 +18,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--noise",
         default="default",
-        help="preset default|limit|none, then key=value overrides, e.g. "
-        "'limit,rate_hz=15:15' (docs/recordings.md)",
+        help="preset default|limit|wide|none, then key=value overrides, e.g. "
+        "'limit,rate_hz=15:15' or 'wide,hands=0' (docs/recordings.md)",
     )
     p.add_argument("--seed", type=int, default=0, help="random seed (same seed, same file)")
     p.add_argument("--storage", choices=("sqlite3", "mcap"), default="sqlite3", help="bag storage")
