@@ -24,6 +24,17 @@ from foon_drake.perceive.tracks import part_type
 # -- steps 4-5: manipulations and replay -----------------------------------------------------
 
 
+def manipulations(transits: list[Transit], th: Thresholds) -> list[list[Transit]]:
+    """The transits grouped into manipulations, in the order they are replayed: the order
+    the parts left - a hand lingering over a part it set down (or a dropout) delays when the
+    arrival is seen, by seconds, but the next step's part leaves after this one's left
+    whatever the hands do (docs/recordings.md, "Segmentation", step 5)."""
+    groups = split_reversed(group_transits(transits))
+    groups.sort(key=lambda g: (min(tr.t_leave for tr in g), max(tr.t_arrive for tr in g)))
+    _together_by_arrival(groups, th)
+    return groups
+
+
 def group_transits(transits: list[Transit]) -> list[list[Transit]]:
     """Transits overlapping in time between the same two cells: one manipulation."""
     groups: list[list[Transit]] = []
@@ -42,6 +53,35 @@ def group_transits(transits: list[Transit]) -> list[list[Transit]]:
         else:
             groups.append([tr])
     return groups
+
+
+def _together_by_arrival(groups: list[list[Transit]], th: Thresholds) -> None:
+    """Manipulations leaving one cell together (within ``ride_sync``: a stack and a part on
+    it that the tracker sees go elsewhere) in the order they arrived, so the stack's move
+    comes first and the replay can infer what rode along on it."""
+    for i in range(len(groups) - 1):
+        a, b = groups[i], groups[i + 1]
+        if (
+            a[0].source.place == b[0].source.place
+            and abs(min(t.t_leave for t in a) - min(t.t_leave for t in b)) <= th.ride_sync
+            and max(t.t_arrive for t in b) < max(t.t_arrive for t in a)
+        ):
+            groups[i], groups[i + 1] = b, a
+
+
+def split_reversed(groups: list[list[Transit]]) -> list[list[Transit]]:
+    """A multi-part group whose parts land in the reverse height order was two manipulations."""
+    out = []
+    for g in groups:
+        src, dst = g[0].source.place, g[0].target.place
+        if len(g) > 1 and src != dst:
+            by_src = sorted(g, key=lambda tr: tr.source.xyz[2])
+            by_dst = sorted(g, key=lambda tr: tr.target.xyz[2])
+            if [tr.part for tr in by_src] != [tr.part for tr in by_dst]:
+                out += [[tr] for tr in g]
+                continue
+        out.append(g)
+    return out
 
 
 def _score(value: float, safe: float, limit: float) -> float:

@@ -265,15 +265,15 @@ def _swapped_with(
     other's place while the other is seen at this part's place at the same time."""
     if run.place is None or run.duration > th.swap_max:
         return None
+    mine = runs[name]
+    before, after = _neighbours(mine, run)
     for other, rs in runs.items():
         if other == name or part_type(other) != part_type(name):
             continue
         prev, nxt = _neighbours(rs, run)
         if _same_spot(prev, run, geo, th) and _same_spot(nxt, run, geo, th):
             return other
-        mine = runs[name]
         # away and back within moments, to where the other was or is next seen
-        before, after = _neighbours(mine, run)
         if (
             before is not None
             and after is not None
@@ -286,7 +286,7 @@ def _swapped_with(
             overlap = min(twin.t_end, run.t_end) - max(twin.t_start, run.t_start)
             if twin.place is None or twin.duration > th.swap_max or overlap <= 0:
                 continue
-            if any(_same_spot(r, twin, geo, th) for r in _neighbours(mine, run)) and any(
+            if any(_same_spot(r, twin, geo, th) for r in (before, after)) and any(
                 _same_spot(r, run, geo, th) for r in _neighbours(rs, twin)
             ):
                 return other
@@ -324,8 +324,11 @@ def supported_rests(
         for r, nxt in itertools.zip_longest(rs, rs[1:]):
             ends[id(r)] = nxt.t_start if nxt is not None else math.inf
     accepted: set[int] = set()
-    # a part stands on at most MAX_LEVEL - 1 others, seen or not
-    highest = geo.bench_top + (MAX_LEVEL - 1) * max(geo.heights.values())
+    # a part stands on at most MAX_LEVEL - 1 others, seen or not: the tops of such stacks
+    stack_tops = {0.0}
+    for _ in range(MAX_LEVEL - 1):
+        stack_tops |= {top + h for top in stack_tops for h in geo.heights.values()}
+    highest = geo.bench_top + max(stack_tops)
     located = [(name, r) for name, rs in runs.items() for r in rs if r.place is not None]
 
     support: dict[int, str] = {}  # id(run) -> what it stands on: "bench" or a part
@@ -369,10 +372,6 @@ def supported_rests(
             candidates = [(n, r) for n, r in candidates if id(r) not in now]
 
     left = settle(located)
-    # what unseen parts can hold a part at: the top of any stack of up to MAX_LEVEL - 1
-    stack_tops = {0.0}
-    for _ in range(MAX_LEVEL - 1):
-        stack_tops |= {top + h for top in stack_tops for h in geo.heights.values()}
 
     def on_unseen_stack(n: str, r: Rest) -> bool:
         above = r.xyz[2] - geo.height(n) / 2 - geo.bench_top

@@ -212,7 +212,7 @@ def evidence_figure(
         top.axhline(h * (k + 0.5), color="0.6", lw=0.6, ls=":")
     bottom.axhline(1000 * th.hold_distance, color="0.4", lw=0.8, ls="--")
     for ax in (top, bottom):
-        ax.axvspan(span[0] - t0, span[1] + 0 - t0, color="#f4c7c3", alpha=0.5, lw=0)
+        ax.axvspan(span[0] - t0, span[1] - t0, color="#f4c7c3", alpha=0.5, lw=0)
     top.set_ylabel("centre above bench (mm)\n(dotted: resting on k parts)")
     bottom.set_ylabel("nearest hand (mm)\n(dashed: held within)")
     bottom.set_xlabel("time in the recording (s)")

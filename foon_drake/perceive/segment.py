@@ -44,7 +44,7 @@ from foon_drake.perceive.evidence import (
     Thresholds,
     Transit,
 )
-from foon_drake.perceive.replay import Replay, group_transits
+from foon_drake.perceive.replay import Replay, manipulations
 from foon_drake.perceive.rests import (
     clean_track,
     drop_swapped,
@@ -99,11 +99,10 @@ def segment(
     for hand in recording.hands.values():
         ht, hp, _ = clean_track(hand, th, source)
         hands.append((ht, hp))
-    tracks = dict(recording.parts)
     notes: list[str] = []
     cleaned = {}
     runs = {}
-    for name, track in sorted(tracks.items()):
+    for name, track in sorted(recording.parts.items()):
         t, p, s = cleaned[name] = clean_track(track, th, source)
         still = find_still_runs(name, t, p, s, th, hands)
         runs[name] = [locate(r, geo, th, source) for r in still]
@@ -111,7 +110,7 @@ def segment(
     transits: list[Transit] = []
     runs = drop_swapped(runs, geo, th, notes)
     for name, rests in supported_rests(runs, geo, th, source).items():
-        track = tracks[name]
+        track = recording.parts[name]
         if not rests:
             raise InputError(
                 f"{name} is never seen at rest ({len(track)} samples from "
@@ -125,12 +124,7 @@ def segment(
     replay = Replay(geo, th, source)
     for name, rests in rests_of.items():
         replay.start(name, rests[0])
-    groups = split_reversed(group_transits(transits))
-    # in the order the parts left: a hand lingering over a part it set down (or a dropout)
-    # delays when the arrival is seen, by seconds, but the next step's part leaves after
-    # this one's left whatever the hands do (docs/recordings.md, "Segmentation", step 5)
-    groups.sort(key=lambda g: (min(tr.t_leave for tr in g), max(tr.t_arrive for tr in g)))
-    _together_by_arrival(groups, th)
+    groups = manipulations(transits, th)
     steps = []
     for i, g in enumerate(groups):
         if not g:
@@ -153,32 +147,3 @@ def segment(
         recording.start,
         recording.end,
     )
-
-
-def _together_by_arrival(groups: list[list[Transit]], th: Thresholds) -> None:
-    """Manipulations leaving one cell together (within ``ride_sync``: a stack and a part on
-    it that the tracker sees go elsewhere) in the order they arrived, so the stack's move
-    comes first and the replay can infer what rode along on it."""
-    for i in range(len(groups) - 1):
-        a, b = groups[i], groups[i + 1]
-        if (
-            a[0].source.place == b[0].source.place
-            and abs(min(t.t_leave for t in a) - min(t.t_leave for t in b)) <= th.ride_sync
-            and max(t.t_arrive for t in b) < max(t.t_arrive for t in a)
-        ):
-            groups[i], groups[i + 1] = b, a
-
-
-def split_reversed(groups: list[list[Transit]]) -> list[list[Transit]]:
-    """A multi-part group whose parts land in the reverse height order was two manipulations."""
-    out = []
-    for g in groups:
-        src, dst = g[0].source.place, g[0].target.place
-        if len(g) > 1 and src != dst:
-            by_src = sorted(g, key=lambda tr: tr.source.xyz[2])
-            by_dst = sorted(g, key=lambda tr: tr.target.xyz[2])
-            if [tr.part for tr in by_src] != [tr.part for tr in by_dst]:
-                out += [[tr] for tr in g]
-                continue
-        out.append(g)
-    return out

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from foon_drake.errors import InputError
@@ -28,6 +28,7 @@ def test_rest_to_rest_closed_forms() -> None:
     st.lists(st.floats(-3, 3), min_size=7, max_size=7),
     st.lists(st.floats(-3, 3), min_size=7, max_size=7),
 )
+@example([0.0] * 7, [0.0] * 6 + [5e-324])  # found by hypothesis: v / d overflowed to NaN
 def test_line_trapezoid_never_beats_the_bound(q0, q1) -> None:
     v, a = np.full(7, 3.14), np.array([15, 15.5, 20.5, 20.5, 46.5, 46.5, 46.5])
     lb = segment_lower_bound(np.array(q0), np.array(q1), v, a)

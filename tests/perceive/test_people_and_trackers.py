@@ -211,3 +211,36 @@ def test_a_low_confidence_step_shows_its_evidence(demos, layout):
     page = review_html(shifted, seg, layout)
     assert "Evidence around the low-confidence steps" in page
     assert page.count('alt="step 1"') == 2  # the evidence and the grid view
+
+
+# Recordings of the tune split that each failed before a rule of rests.py or a guarantee of
+# the recorder existed (benchmarks/segment.py --split tune: recording i has seed i * 100003).
+FOUND_WHILE_TUNING = [
+    ("wide", 24, "a carried stack's parts support each other whatever order they land in"),
+    ("wide", 140, "a slow set-down is split where it drifts; only the bottom rests"),
+    ("wide", 329, "an early end shows the final rest for 0.3 s without a long gap"),
+    ("wide", 932, "a swap: away for a moment to where the other part was, and back"),
+    ("wide", 1033, "a late start keeps the first stock rest in view"),
+    ("wide,hands=0", 633, "an unsupported still run in the stock is held"),
+    ("wide,hands=0", 1951, "unseen parts hold a part only at the top of a possible stack"),
+]
+
+
+@pytest.mark.parametrize(("spec", "index", "what"), FOUND_WHILE_TUNING)
+def test_cases_found_while_tuning(layout, spec, index, what):
+    seed = index * 100_003
+    rng = random.Random(seed)
+    demo = random_recordable_demonstration(rng, rng.randint(4, 14), layout, f"tune_{index}")
+    recording, _ = record(demo, layout, Noise.parse(spec), seed=seed)
+    assert _steps(segment(recording, layout)) == [s.as_dict() for s in demo.steps], what
+
+
+def test_a_lift_put_back_under_a_hand_is_still_noted(layout):
+    """Found by hypothesis at the limit preset: after a no-op lift the part was seen only in
+    scraps; they must not be joined across the hand's visit, or the lift goes unreported."""
+    demo = random_recordable_demonstration(random.Random(11), 11, layout)
+    recording, log = record(demo, layout, LIMIT, 11)
+    seg = segment(recording, layout)
+    assert _steps(seg) == [s.as_dict() for s in demo.steps]
+    for part, _ in log.noops:
+        assert any(n.startswith(f"{part} lifted at t=") for n in seg.notes), seg.notes
