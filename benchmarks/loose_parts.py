@@ -28,7 +28,8 @@ def run(layout, friction_limit: bool) -> str:
     from foon_drake.execute.simulate import run_timed
     from foon_drake.motion.config import load_config
     from foon_drake.motion.planner import plan_motions
-    from foon_drake.motion.timed_json import parse_timed, timed_document
+    from foon_drake.timed.reader import parse_timed
+    from foon_drake.timed.writer import timed_document
 
     cfg = load_config()
     cfg = replace(cfg, timing=replace(cfg.timing, carry_friction_limit=friction_limit))

@@ -53,7 +53,7 @@ class NoOp:
 def table(ms) -> str:
     import yaml
 
-    from foon_drake.motion.measure import weight_table_yaml, weights_from_measurements
+    from foon_drake.measure.units import weight_table_yaml, weights_from_measurements
 
     base = yaml.safe_load((REPO / "plans" / "weights" / "paper.yaml").read_text())
     t_ref, weights = weights_from_measurements(ms)
@@ -64,10 +64,10 @@ def run() -> str:
     import ray
 
     from foon_drake.foon.io import load_and_merge
+    from foon_drake.measure.cache import MeasureCache
+    from foon_drake.measure.units import UnitPlanning, measure_units
+    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.motion.config import load_config
-    from foon_drake.motion.measure import UnitPlanning, measure_units
-    from foon_drake.motion.measure_cache import MeasureCache
-    from foon_drake.motion.taught import load_taught
     from foon_drake.runner import LocalPool, RayCluster, Serial, run_items, start_local_ray
     from foon_drake.workcell.layout import load_layout
 
@@ -141,7 +141,7 @@ def run() -> str:
         f"{time.strftime('%Y-%m-%d')}; a shared machine: the load average at the end of each "
         "configuration is in the table, and ratios within one run are what to compare). "
         "The paper's universal FOON (the 6 "
-        f"demonstrations of plans/demos, {n} units), `foon_drake.motion.measure.measure_units`, "
+        f"demonstrations of plans/demos, {n} units), `foon_drake.measure.units.measure_units`, "
         "each configuration from nothing (no cache, new processes), one after another. The "
         "tables of all configurations are byte for byte the serial one (checked by the script).",
         "",

@@ -36,7 +36,7 @@ def task_plan(task: str):
     from foon_drake.foon.io import load_and_merge
     from foon_drake.foon.retrieval import retrieve
     from foon_drake.foon.weights import paper_weights
-    from foon_drake.motion.steps import steps_from_plan
+    from foon_drake.motion.candidates.steps import steps_from_plan
 
     foon = load_and_merge(sorted(glob.glob(str(REPO / "plans" / "demos" / "*.yaml"))))
     goal = load_goal(REPO / f"plans/tasks/{task}.yaml").state

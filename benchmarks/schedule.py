@@ -30,7 +30,8 @@ TARGETS = {"stacking": 0.75, "shape": 0.55}
 
 
 def run(workers: int) -> str:
-    from foon_drake.motion.planner import ScheduleKind, plan_motions
+    from foon_drake.motion.planner import plan_motions
+    from foon_drake.timed.results import ScheduleKind
     from foon_drake.workcell.layout import load_layout
 
     layout = load_layout()

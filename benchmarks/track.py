@@ -36,13 +36,13 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from benchmarks.motion import write_section  # noqa: E402
+from foon_drake.camera.render import record_camera  # noqa: E402
 from foon_drake.foon import load_demonstration  # noqa: E402
 from foon_drake.perceive.calibration import load_camera_settings  # noqa: E402
 from foon_drake.perceive.camformat import read_camera  # noqa: E402
 from foon_drake.perceive.segment import segment  # noqa: E402
 from foon_drake.perceive.tracker import track_frames  # noqa: E402
 from foon_drake.perceive.tracks import Recording, part_type  # noqa: E402
-from foon_drake.workcell.camera import record_camera  # noqa: E402
 from foon_drake.workcell.layout import load_layout  # noqa: E402
 
 DEMOS = ("stacking_1", "stacking_2", "stacking_3", "shape_1", "shape_2", "shape_3")

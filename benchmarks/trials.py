@@ -33,9 +33,9 @@ def _cli(*args: str) -> None:
 def run(trials: int, seed: int, cache: Path, work: Path) -> str:
     import yaml
 
-    from foon_drake.execute.trials import load_randomisation
     from foon_drake.foon.io import load_and_merge
     from foon_drake.foon.weights import load_weight_table
+    from foon_drake.measure.trials import load_randomisation
 
     foon_path, out = work / "U.json", work / "W.yaml"
     demos = sorted(str(p) for p in (REPO / "plans" / "demos").glob("*.yaml"))
@@ -131,11 +131,11 @@ def _trial_seconds(cache: Path, foon, trials: int, seed: int, spec) -> dict:
     """Wall and simulated seconds of the stored trials of this run's units (found under
     their trial keys; each trial records both, measured when it ran)."""
     from foon_drake.execute.config import load_config as sim_config
-    from foon_drake.execute.measure_trials import trial_key
+    from foon_drake.measure.cache import MeasureCache
+    from foon_drake.measure.units import unit_keys
+    from foon_drake.measure.with_trials import trial_key
+    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.motion.config import load_config
-    from foon_drake.motion.measure import unit_keys
-    from foon_drake.motion.measure_cache import MeasureCache
-    from foon_drake.motion.taught import load_taught
     from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
 
     store, sim = MeasureCache(cache), sim_config()

@@ -23,9 +23,11 @@ from foon_drake.interrupts import interrupted, remembering_interrupts
 # Modules that contribute sub-commands, in the order they appear in ``--help``.
 COMMAND_MODULES = (
     "foon_drake.foon.commands",
+    "foon_drake.camera.commands",
     "foon_drake.perceive.commands",
     "foon_drake.workcell.commands",
     "foon_drake.motion.commands",
+    "foon_drake.measure.commands",
     "foon_drake.execute.commands",
 )
 
@@ -53,7 +55,17 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers.required = True
     for name in COMMAND_MODULES:
         importlib.import_module(name).register(subparsers)
+    # the task level's commands read recordings with perception's reader, handed down here
+    # (foon_drake.foon imports no perception: docs/recordings.md)
+    parser.set_defaults(read_recording=read_recording)
     return parser
+
+
+def read_recording(path, layout):
+    """foon_drake.perceive.learn.read_recording, imported when a recording is read."""
+    from foon_drake.perceive.learn import read_recording as read
+
+    return read(path, layout)
 
 
 def configure_logging() -> None:

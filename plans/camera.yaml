@@ -1,7 +1,7 @@
 # The top-view RGB-D camera over the workbench (docs/camera.md): a Kinect-class sensor,
 # 640x480 colour and depth at 30 Hz, 60 deg horizontal field of view, 1 m above the bench top,
 # looking straight down at the grid centre. A 25 mm block is then 14 px wide.
-# Read by foon_drake/perceive/calibration.py; rendered by foon_drake/workcell/camera.py.
+# Read by foon_drake/perceive/calibration.py; rendered by foon_drake/camera/render.py.
 # World frame of plans/workcell.yaml (metres); image up points towards the robot (-x), so
 # the image shows the bench as the human sees it (G1 top left).
 camera:

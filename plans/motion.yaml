@@ -28,15 +28,15 @@ candidates:
   hold_offset: 0.10             # m sideways (towards the holding arm) for that waiting pose
 output:
   rate_hz: 100
-continuous:                     # the arm stops only where the gripper opens or closes (motion/continuous.py)
+continuous:                     # the arm stops only where the gripper opens or closes (motion/continuous/fusing.py)
   enabled: true                 # fuse each run of arm segments between gripper events into one timed path
   corridor_height: 0.04         # m above a grasp / place pose: below it the TCP keeps to the pose's vertical line
   corridor_tolerance: 0.002     # m, the largest horizontal distance from that line there
   blend_radius: 0.3             # rad (joint space), the largest corner blend on a free segment
   control_spacing: 0.02         # rad (joint space) between the fused B-spline's control points
-  link_steps: true              # two-arm schedule: from one step's release straight to the next grasp (motion/links.py)
-  optimise_runs: true           # each fused run re-shaped by one min-time trajectory optimisation (motion/whole_run.py)
+  link_steps: true              # two-arm schedule: from one step's release straight to the next grasp (motion/continuous/links.py)
+  optimise_runs: true           # each fused run re-shaped by one min-time trajectory optimisation (motion/continuous/whole_run.py)
   run_control_points: 16        # its B-spline's control points (order 4)
   run_collision_samples: 24     # its clearance constraints, between the corridors
-  run_tcp_samples: 12           # its constraints on the TCP's speed and acceleration (ABB's limits, motion/tcp_constraint.py)
+  run_tcp_samples: 12           # its constraints on the TCP's speed and acceleration (ABB's limits, motion/segment/tcp_constraint.py)
   run_major_iterations: 40      # its SNOPT "Major iterations limit" (the result is re-timed and checked anyway)

@@ -7,7 +7,7 @@ so that every call with the same arguments, in any test, any module and any pyte
 worker, is planned once per test run and read back by the others.
 
 A result is stored under a content key, SHA-256 over a canonical JSON of everything that
-decides it (the way :mod:`foon_drake.motion.measure_cache` keys a measured unit):
+decides it (the way :mod:`foon_drake.measure.cache` keys a measured unit):
 
 * every argument of ``plan_motions`` that can change what it plans, defaults filled in -
   task, steps (motion, grids), layout (every value, its file name included), goal,
@@ -22,7 +22,7 @@ Left out (:data:`UNKEYED`): ``progress`` (bars on stderr), ``scenes`` (planning 
 before; the planner keys them by content, so the result is the same as with fresh ones) and
 ``source`` (named only by the InputError of an impossible step, and errors are not stored).
 
-Each entry is the pickled :class:`~foon_drake.motion.planner.TimedPlan` as ``plan_motions``
+Each entry is the pickled :class:`~foon_drake.timed.results.TimedPlan` as ``plan_motions``
 returned it; every read unpickles a fresh copy, so no test sees another's changes to it. A
 per-key lock file (``fcntl.flock``) makes a second process that asks for a plan in flight
 wait for it rather than plan it again. An exception is never stored: the next call raises it
@@ -43,7 +43,7 @@ from pathlib import Path
 from typing import Any
 
 from foon_drake.atomic import write_bytes_atomic
-from foon_drake.motion.measure_cache import digest
+from foon_drake.measure.cache import digest
 
 REPO = Path(__file__).resolve().parents[1]
 STORE_FORMAT = 1  # bump when what an entry holds or how a key is made changes
@@ -68,8 +68,8 @@ def code_digest(package: Path = REPO / "foon_drake", model: Path = REPO / "model
 
 def plan_key(code: str, **arguments: Any) -> str:
     """The key of one ``plan_motions`` call (``arguments`` by name, as it takes them)."""
+    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.motion.config import load_config
-    from foon_drake.motion.taught import load_taught
 
     args = dict(arguments)
     for name in UNKEYED:

@@ -9,8 +9,14 @@ from pathlib import Path
 import networkx as nx
 
 PACKAGE = Path(__file__).resolve().parents[1] / "foon_drake"
-# A layer may import itself and the layers listed after it, never those before it.
-LAYERS = ("execute", "motion", "workcell", "foon")
+# A layer may import itself and the layers listed after it, never those before it
+# (README, "Layout"): measuring weights reads the motion and execution levels and writes back
+# to the task level; the TIMED.json contract sits between motion (writes) and execute (reads).
+LAYERS = ("measure", "execute", "motion", "timed", "perceive", "workcell", "foon")
+# The motion level's rooms in pipeline order: a room imports itself, the rooms before it and
+# the motion level's shared modules (settings, failure kinds, limits, bounds: ROOM None).
+MOTION_ROOMS = ("candidates", "segment", "choice", "continuous", "schedule")
+MOTION_TOP = {"planner", "planning", "dual_planner", "commands"}  # above every room
 TOP_LEVEL = {"cli", "__main__"}  # wire the layers together
 
 
@@ -84,6 +90,35 @@ def test_layers_import_only_downwards() -> None:
         if la and b.split(".")[-1] in TOP_LEVEL:
             bad.append(f"{a} -> {b}")
     assert not bad, bad
+
+
+def _room(module: str) -> int | None:
+    """Index of a motion module's place: its room, or len(MOTION_ROOMS) for the planner."""
+    parts = module.split(".")
+    if parts[:2] != ["foon_drake", "motion"] or len(parts) < 3:
+        return None
+    if parts[2] in MOTION_ROOMS:
+        return MOTION_ROOMS.index(parts[2])
+    return len(MOTION_ROOMS) if parts[2] in MOTION_TOP else -1
+
+
+def test_motion_rooms_import_only_earlier_rooms() -> None:
+    bad = [
+        f"{a} -> {b}"
+        for a, b in _graph(module_level_only=False).edges
+        if _room(a) is not None and _room(b) is not None and _room(b) > _room(a)
+    ]
+    assert not bad, bad
+
+
+def test_every_motion_module_has_a_room() -> None:
+    shared = {m for m in MODULES if _room(m) == -1 and m.count(".") == 2}
+    assert shared == {
+        "foon_drake.motion.bounds",
+        "foon_drake.motion.config",
+        "foon_drake.motion.failure",
+        "foon_drake.motion.limits",
+    }, shared
 
 
 def test_no_private_names_of_other_modules() -> None:
@@ -169,3 +204,77 @@ def _dunder_assignment(stmt: ast.stmt) -> bool:
     return isinstance(stmt, ast.Assign) and all(
         isinstance(t, ast.Name) and t.id.startswith("__") for t in stmt.targets
     )
+
+
+MAX_FILE_LINES = 500
+MAX_FUNCTION_LINES = 80
+# Issue 23's remainder, shrinking: a file or function listed here may not grow, one not
+# listed may not pass the limit, and one that is back under it must leave the list.
+OVERSIZE_FILES = {
+    "foon_drake/perceive/human.py": 507,
+    "foon_drake/execute/pipeline.py": 517,
+    "foon_drake/perceive/recorder.py": 525,
+    "foon_drake/execute/clearance.py": 528,
+    "foon_drake/foon/jsonformat.py": 528,
+    "foon_drake/motion/choice/evaluate.py": 538,
+    "foon_drake/foon/textformat.py": 555,
+    "foon_drake/motion/continuous/fusing.py": 565,
+    "foon_drake/execute/simulate.py": 591,
+    "foon_drake/workcell/scene.py": 599,
+    "foon_drake/measure/trials.py": 611,
+    "foon_drake/foon/retrieval.py": 644,
+}
+OVERSIZE_FUNCTIONS = {
+    "foon_drake/execute/diagram.py:build_sim_diagram": 81,
+    "foon_drake/execute/pipeline.py:run_goal": 81,
+    "foon_drake/motion/continuous/fusing.py:check_fused": 84,
+    "foon_drake/perceive/camformat.py:_read_bag": 85,
+    "foon_drake/motion/segment/checks.py:check_segment": 87,
+    "foon_drake/perceive/rests.py:supported_rests": 88,
+    "foon_drake/motion/continuous/whole_run.py:_solve": 89,
+    "foon_drake/motion/continuous/fusing.py:fused_path": 93,
+    "foon_drake/execute/simulate.py:run_timed": 94,
+    "foon_drake/workcell/reach.py:solve_tcp_ik": 95,
+    "foon_drake/measure/with_trials.py:measure_with_trials": 100,
+    "foon_drake/motion/choice/evaluate.py:_plan_uncached": 101,
+    "foon_drake/foon/draw.py:_render": 116,
+    "foon_drake/execute/clearance.py:check_clearance": 121,
+}
+
+
+def _sizes() -> tuple[dict[str, int], dict[str, int]]:
+    files, functions = {}, {}
+    root = PACKAGE.parent
+    for name, tree in TREES.items():
+        rel = MODULES[name].relative_to(root).as_posix()
+        files[rel] = len(MODULES[name].read_text(encoding="utf-8").splitlines())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                key = f"{rel}:{node.name}"
+                functions[key] = max(functions.get(key, 0), node.end_lineno - node.lineno + 1)
+    return files, functions
+
+
+def _over(sizes: dict[str, int], limit: int, known: dict[str, int]) -> list[str]:
+    bad = []
+    for key, n in sorted(sizes.items()):
+        if n > limit and key not in known:
+            bad.append(f"{key}: {n} lines (limit {limit})")
+        elif key in known and n > known[key]:
+            bad.append(f"{key}: grew to {n} lines (at most {known[key]} until it is split)")
+    for key in sorted(known):
+        if sizes.get(key, 0) <= limit:
+            bad.append(f"{key}: now within {limit} lines - remove it from the list")
+    return bad
+
+
+def test_no_file_over_500_lines() -> None:
+    files, _ = _sizes()
+    bad = _over(files, MAX_FILE_LINES, OVERSIZE_FILES)
+    assert not bad, bad
+
+
+def test_no_function_over_80_lines() -> None:
+    _, functions = _sizes()
+    bad = _over(functions, MAX_FUNCTION_LINES, OVERSIZE_FUNCTIONS)
+    assert not bad, bad

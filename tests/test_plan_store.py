@@ -20,8 +20,8 @@ from types import SimpleNamespace
 import pytest
 
 from foon_drake.foon.model import Action, Motion
+from foon_drake.motion.candidates.steps import MotionStep
 from foon_drake.motion.config import load_config
-from foon_drake.motion.steps import MotionStep
 from foon_drake.workcell.layout import load_layout
 
 from .plan_store import REPO, PlanStore, code_digest, plan_key
@@ -90,7 +90,7 @@ def test_the_layout_path_is_only_recorded(tmp_path):
 
 def test_keys_fill_in_the_defaults_as_the_planner_does():
     """``config=None`` is plans/motion.yaml as loaded, ``taught=None`` plans/taught."""
-    from foon_drake.motion.taught import load_taught
+    from foon_drake.motion.candidates.taught import load_taught
 
     layout = load_layout()
     bare = plan_key("c", task="t", steps=[STEP], layout=layout, config=None, taught=None)

@@ -149,7 +149,7 @@ def test_ray_not_installed_is_one_line_exit_2(monkeypatch, tmp_path, capsys) -> 
 
 def _table(ms) -> str:
     """W.yaml as `foon-drake measure` writes it (after its comment lines)."""
-    from foon_drake.motion.measure import weight_table_yaml, weights_from_measurements
+    from foon_drake.measure.units import weight_table_yaml, weights_from_measurements
 
     base = yaml.safe_load((REPO / "plans" / "weights" / "paper.yaml").read_text())
     t_ref, weights = weights_from_measurements(ms)
@@ -160,10 +160,10 @@ def _table(ms) -> str:
 @pytest.mark.drake
 def test_measure_on_ray_with_a_dying_actor_writes_the_serial_table(ray_instance, tmp_path):
     from foon_drake.foon.io import load_and_merge
+    from foon_drake.measure.cache import MeasureCache
+    from foon_drake.measure.units import UnitPlanning, measure_units
+    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.motion.config import load_config
-    from foon_drake.motion.measure import UnitPlanning, measure_units
-    from foon_drake.motion.measure_cache import MeasureCache
-    from foon_drake.motion.taught import load_taught
     from foon_drake.workcell.layout import load_layout
 
     demo = tmp_path / "a.yaml"
@@ -231,10 +231,10 @@ def test_measure_trials_on_ray_gives_the_serial_trials(ray_instance, tmp_path) -
     each trial's conditions depend on (seed, unit, index) only.  Pose errors of up to 8 mm
     make some trials fail, so the comparison is not of all-successes."""
     from foon_drake.execute.config import load_config as load_sim_config
-    from foon_drake.execute.measure_trials import measure_with_trials
-    from foon_drake.execute.trials import load_randomisation
     from foon_drake.foon.io import load_and_merge
-    from foon_drake.motion.measure_cache import MeasureCache
+    from foon_drake.measure.cache import MeasureCache
+    from foon_drake.measure.trials import load_randomisation
+    from foon_drake.measure.with_trials import measure_with_trials
     from foon_drake.workcell.layout import load_layout
     from tests.execute.test_trials import _spec_yaml
 

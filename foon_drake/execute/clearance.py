@@ -60,7 +60,8 @@ from foon_drake.execute.outcome import (
     places_after,
 )
 from foon_drake.interrupts import raise_if_interrupted
-from foon_drake.motion.timed_json import GraspEvent, TimedPlanFile
+from foon_drake.timed.reader import TimedPlanFile
+from foon_drake.timed.results import GraspEvent
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import ARMS, finger_joint_names, tcp_frame_name
 from foon_drake.workcell.scene import add_workcell

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from foon_drake.errors import InputError
+from foon_drake.options import add_schedule_option
 
 EXIT_OK, EXIT_FAILED = 0, 1
 MAX_CHECK_RATE_HZ = 1000.0  # clearance --rate at most (like the motion level's rate_hz)
@@ -77,7 +78,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--kinematic", action="store_true", help="playback instead of physics")
     p.add_argument("--meshcat", action="store_true", help="live Meshcat view on localhost")
     p.add_argument("--config", help="simulation YAML (default plans/simulation.yaml)")
-    _schedule_option(p)
+    add_schedule_option(p)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_run)
 
@@ -89,93 +90,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--kinematic", action="store_true", help="playback instead of physics")
     p.add_argument("--meshcat", action="store_true", help="live Meshcat view on localhost")
     p.add_argument("--config", help="simulation YAML (default plans/simulation.yaml)")
-    _schedule_option(p)
+    add_schedule_option(p)
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_demo)
-    _extend_measure(subparsers)
-
-
-def _extend_measure(subparsers: argparse._SubParsersAction) -> None:
-    """``measure --trials N``: the motion level's ``measure`` command, with W_SR from physics
-    trials of each unit (this layer's simulation; motion does not import execute)."""
-    p = subparsers.choices.get("measure")
-    if p is None:
-        return
-    p.add_argument(
-        "--trials",
-        type=int,
-        default=None,
-        metavar="N",
-        help="execute each executable unit's trajectory N times in physics under randomised "
-        "conditions; W_SR = (k + 1) / (N + 2) (docs/trials.md)",
-    )
-    p.add_argument(
-        "--randomisation",
-        default=None,
-        metavar="YAML",
-        help="the trials' randomised conditions (default plans/trials.yaml)",
-    )
-    p.add_argument(
-        "--seed", type=int, default=None, help="seed of the trials (default: the file's)"
-    )
-    p.add_argument("--sim-config", default=None, help="simulation YAML (plans/simulation.yaml)")
-    p.set_defaults(func=cmd_measure_trials)
-
-
-def cmd_measure_trials(args: argparse.Namespace) -> int:
-    """``measure`` with or without ``--trials`` (without: the motion level's command)."""
-    from foon_drake.motion.commands import cmd_measure
-
-    if args.trials is None:
-        for opt in ("randomisation", "seed", "sim_config"):
-            if getattr(args, opt) is not None:
-                raise InputError(f"--{opt.replace('_', '-')} needs --trials N")
-        return cmd_measure(args)
-    from foon_drake.drakelog import route_drake_logging
-    from foon_drake.execute.config import load_config as load_sim_config
-    from foon_drake.execute.measure_trials import measure_with_trials, trials_table
-    from foon_drake.execute.trials import MAX_TRIALS, load_randomisation
-    from foon_drake.motion.commands import cache_note, measure_inputs, write_weight_table
-
-    if not 1 <= args.trials <= MAX_TRIALS:
-        raise InputError(f"--trials must be 1..{MAX_TRIALS}, not {args.trials}")
-    if args.seed is not None and not 0 <= args.seed < 2**63:
-        raise InputError(f"--seed must be a whole number >= 0, not {args.seed}")
-    spec = load_randomisation(args.randomisation)
-    sim = load_sim_config(args.sim_config)
-    backend, cache, foon, layout, base = measure_inputs(args)
-    seed = spec.seed if args.seed is None else args.seed
-    route_drake_logging()
-    results = measure_with_trials(
-        foon,
-        layout,
-        spec=spec,
-        trials=args.trials,
-        seed=seed,
-        sim=sim,
-        cache=cache,
-        backend=backend,
-        progress=not args.no_progress,
-    )
-    doc, t_ref = trials_table(base, results, args.mapping, spec, seed)
-    header = (
-        "# Measured weights (foon-drake measure --trials): every unit planned alone on the\n"
-        f"# YuMi, its trajectory executed {args.trials} times in physics ({spec.source}, seed "
-        f"{seed});\n# W_SR = (k + 1) / (N + 2), Wilson 95 % interval; W_e from the duration\n"
-        "# (docs/trials.md, docs/motion.md).\n"
-    )
-    write_weight_table(args.output, doc, header)
-    bad = sum(1 for r in results if r.outcome is None)
-    ran = sum(1 for r in results if r.outcome is not None and not r.cached)
-    stored = sum(1 for r in results if r.cached)
-    k = sum(r.outcome.successes for r in results if r.outcome is not None)
-    n = sum(len(r.outcome.trials) for r in results if r.outcome is not None)
-    sys.stderr.write(
-        f"measure: {len(results)} units, {len(results) - bad} executable, {bad} not; "
-        f"{k}/{n} trials succeeded ({ran} units simulated, {stored} from the cache); T_ref = "
-        f"{t_ref if t_ref is None else round(t_ref, 3)} s -> {args.output}{cache_note(cache)}\n"
-    )
-    return 0
 
 
 def resolve_layout(explicit: str | None, from_file: str | None, timed_path: Path):
@@ -208,8 +125,8 @@ def _written(out: Path, names: list[str]) -> None:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     from foon_drake.execute.config import load_config
-    from foon_drake.motion.timed_json import load_timed
     from foon_drake.outputs import check_output_dir, staged_dir
+    from foon_drake.timed.reader import load_timed
 
     path = Path(args.timed)
     out = Path(args.output_dir) if args.output_dir else path.with_name(f"{path.stem}_sim")
@@ -263,7 +180,7 @@ def _check_rate(text: str | None) -> float | None:
 
 
 def cmd_clearance(args: argparse.Namespace) -> int:
-    from foon_drake.motion.timed_json import load_timed
+    from foon_drake.timed.reader import load_timed
 
     rate = _check_rate(args.rate)
     path = Path(args.timed)
@@ -298,29 +215,20 @@ def _check_run_inputs(args: argparse.Namespace, goal: str | None, demos: list[st
 
     if goal is not None:
         from foon_drake.foon.demo import load_goal
-        from foon_drake.foon.io import load_and_merge
         from foon_drake.foon.weights import load_weight_table
+        from foon_drake.perceive.learn import load_inputs
 
         load_goal(goal)
         if args.weights:
             load_weight_table(args.weights)
     layout = load_layout(getattr(args, "layout", None) or DEFAULT_LAYOUT)
     if goal is not None:
-        load_and_merge(demos, layout=layout, report=None)  # reported when run learns them
+        load_inputs(demos, layout=layout, report=None)  # reported when run learns them
     load_config(args.config)
     from foon_drake.drakelog import route_drake_logging
 
     route_drake_logging()
     return out
-
-
-def _schedule_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--schedule",
-        choices=("dual", "sequential"),
-        default="dual",
-        help="dual: both arms at once, least makespan (default); sequential: one step at a time",
-    )
 
 
 def cmd_run(args: argparse.Namespace) -> int:

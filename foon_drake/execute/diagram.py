@@ -31,7 +31,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from foon_drake.execute.config import SimConfig
 from foon_drake.execute.outcome import initial_blocks
-from foon_drake.motion.timed_json import TimedPlanFile
+from foon_drake.timed.reader import TimedPlanFile
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import ARMS, arm_joint_names, finger_joint_names
 from foon_drake.workcell.scene import WorkcellModels, add_workcell, make_parser
@@ -50,7 +50,7 @@ class SimDiagram:
     visualizer: MeshcatVisualizer | None = None
     block_bodies: dict[str, object] = field(default_factory=dict)  # block name -> RigidBody
     # with ``state_offset``: a constant added to the desired state [q; v] (actuator order), a
-    # parameter of the context (an arm's joint calibration error; foon_drake/execute/trials.py)
+    # parameter of the context (an arm's joint calibration error; foon_drake/measure/trials.py)
     state_offset: ConstantVectorSource | None = None
 
 

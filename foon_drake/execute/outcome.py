@@ -18,7 +18,8 @@ import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
 from foon_drake.errors import InputError
-from foon_drake.motion.timed_json import GraspEvent, TimedPlanFile
+from foon_drake.timed.reader import TimedPlanFile
+from foon_drake.timed.results import GraspEvent
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.scene import (
     PlacedBlock,

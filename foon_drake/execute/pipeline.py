@@ -26,7 +26,7 @@ from foon_drake.atomic import write_text_atomic
 from foon_drake.errors import NoPlanError
 from foon_drake.foon.model import AssemblyState
 from foon_drake.interrupts import raise_if_interrupted
-from foon_drake.motion.steps import MotionStep
+from foon_drake.motion.candidates.steps import MotionStep
 
 TASKS = ("stacking", "shape")
 
@@ -37,7 +37,7 @@ class TaskRun:
 
     task: str
     integrated_weight: float | None
-    timed: Any  # foon_drake.motion.timed_json.TimedPlanFile
+    timed: Any  # foon_drake.timed.reader.TimedPlanFile
     timed_path: Path
     sim: Any  # foon_drake.execute.simulate.SimResult
     files: Any  # foon_drake.execute.recording.RunFiles
@@ -317,8 +317,10 @@ def run_task(
     from foon_drake.execute.config import load_config
     from foon_drake.execute.recording import write_run
     from foon_drake.execute.simulate import run_timed
-    from foon_drake.motion.planner import ScheduleKind, plan_motions
-    from foon_drake.motion.timed_json import parse_timed, timed_document
+    from foon_drake.motion.planner import plan_motions
+    from foon_drake.timed.reader import parse_timed
+    from foon_drake.timed.results import ScheduleKind
+    from foon_drake.timed.writer import timed_document
     from foon_drake.workcell.layout import load_layout
 
     layout = load_layout(layout_path) if layout_path else load_layout()
@@ -390,12 +392,12 @@ def run_goal(
     """
     from foon_drake.execute.replan import plan_executable
     from foon_drake.foon.demo import load_goal
-    from foon_drake.foon.io import load_and_merge
     from foon_drake.foon.report import retrieval_json
     from foon_drake.foon.retrieval import retrieve
     from foon_drake.foon.weights import load_weight_table, paper_weights
-    from foon_drake.motion.planner import ScheduleKind
-    from foon_drake.motion.steps import steps_from_plan
+    from foon_drake.motion.candidates.steps import steps_from_plan
+    from foon_drake.perceive.learn import load_inputs
+    from foon_drake.timed.results import ScheduleKind
     from foon_drake.workcell.layout import load_layout
 
     wall0 = time.perf_counter()
@@ -403,7 +405,7 @@ def run_goal(
     goal = load_goal(goal_path)
     table = load_weight_table(weights) if weights else paper_weights()
     cell = load_layout(layout) if layout else load_layout()
-    foon = load_and_merge(demos, layout=cell)  # recordings are segmented on this workcell
+    foon = load_inputs(demos, layout=cell)  # recordings are segmented on this workcell
     first = retrieve(foon, goal.state, table, "exact")
     if first.plan is None:
         raise NoPlanError(first.reason or f"no plan for {goal.task}")
@@ -465,7 +467,7 @@ def run_demo(
     from foon_drake.foon.experiment import format_tables, run_reproduction
     from foon_drake.foon.report import retrieval_json
     from foon_drake.foon.weights import paper_weights
-    from foon_drake.motion.steps import steps_from_plan
+    from foon_drake.motion.candidates.steps import steps_from_plan
     from foon_drake.paths import plans_dir
 
     wall0 = time.perf_counter()

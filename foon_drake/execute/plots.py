@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from foon_drake.atomic import write_bytes_atomic
-from foon_drake.motion.timed_json import TimedPlanFile
+from foon_drake.timed.reader import TimedPlanFile
 from foon_drake.workcell.model import ARMS, Arm, TcpLimits, arm_joint_names, arm_limits
 
 ARM_COLOUR = {"r": "tab:red", "l": "tab:blue"}

@@ -12,10 +12,10 @@ from dataclasses import dataclass, field
 from foon_drake.foon.graph import Foon
 from foon_drake.foon.model import AssemblyState, FunctionalUnit
 from foon_drake.foon.retrieval import RetrievalResult, retrieve
-from foon_drake.foon.weights import UnitWeight, WeightTable
-from foon_drake.motion.measure import UNEXECUTABLE_SR
-from foon_drake.motion.planner import TimedPlan, plan_motions
-from foon_drake.motion.steps import steps_from_plan
+from foon_drake.foon.weights import UNEXECUTABLE_SR, UnitWeight, WeightTable
+from foon_drake.motion.candidates.steps import steps_from_plan
+from foon_drake.motion.planner import plan_motions
+from foon_drake.timed.results import TimedPlan
 from foon_drake.workcell.layout import Workcell
 
 

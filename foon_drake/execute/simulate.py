@@ -39,7 +39,8 @@ from foon_drake.execute.outcome import (
     places_after,
 )
 from foon_drake.interrupts import raise_if_interrupted
-from foon_drake.motion.timed_json import GraspEvent, TimedPlanFile
+from foon_drake.timed.reader import TimedPlanFile
+from foon_drake.timed.results import GraspEvent
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import ARMS, arm_joint_names, finger_joint_names
 from foon_drake.workcell.scene import grasp_depth
@@ -144,7 +145,7 @@ class SimResult:
 
 class SimRun:
     """Shared state of one run (physics or kinematic): the plant's handles and the
-    measurements of the run (also used by the trials of foon_drake/execute/trials.py)."""
+    measurements of the run (also used by the trials of foon_drake/measure/trials.py)."""
 
     def __init__(self, layout: Workcell, timed: TimedPlanFile, cfg: SimConfig, sd: SimDiagram):
         self.layout, self.timed, self.cfg, self.sd = layout, timed, cfg, sd

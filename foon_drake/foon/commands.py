@@ -82,7 +82,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
 
     if args.output:
         _check_foon_output(args.output, WRITE_SUFFIXES)
-    foon = load_and_merge(args.inputs)
+    foon = load_and_merge(args.inputs, read_recording=args.read_recording)
     weights = _weights(args.weights)
     if args.output:
         save_foon(foon, args.output)
@@ -121,7 +121,7 @@ def cmd_convert(args: argparse.Namespace) -> int:
     from foon_drake.foon.io import WRITE_SUFFIXES, load_foon, save_foon
 
     _check_foon_output(args.output, WRITE_SUFFIXES)
-    save_foon(load_foon(args.input), args.output)
+    save_foon(load_foon(args.input, read_recording=args.read_recording), args.output)
     return 0
 
 
@@ -138,7 +138,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     if Path(args.output).suffix.lower() not in (".svg", ".png"):
         raise InputError("the figure must be .svg or .png", args.output)
     check_output(args.output)
-    foon = load_and_merge(args.inputs)
+    foon = load_and_merge(args.inputs, read_recording=args.read_recording)
     title = args.title or ", ".join(Path(p).stem for p in args.inputs)
     draw_foon(foon, args.output, title=title, show_assembly=not args.no_assembly)
     return 0
@@ -156,7 +156,11 @@ def cmd_plan(args: argparse.Namespace) -> int:
         raise InputError(f"--max-trees must be at least 1, not {args.max_trees}")
     goal = load_goal(args.goal)
     weights = _weights(args.weights)
-    foon = load_and_merge(args.demos) if args.demos else load_foon(args.foon)
+    foon = (
+        load_and_merge(args.demos, read_recording=args.read_recording)
+        if args.demos
+        else load_foon(args.foon, read_recording=args.read_recording)
+    )
     limits = {"max_trees": args.max_trees} if args.method == "paper" and args.max_trees else {}
     result = retrieve(foon, goal.state, weights, args.method, **limits)
     data = retrieval_json(goal.task, goal.state, foon, result)

@@ -1,9 +1,10 @@
 """Reading and writing FOONs by file extension.
 
 Inputs: a demonstration (``.yaml``/``.yml``, turned into its subgraph), a recording (a
-``.csv`` file or a ROS 2 bag directory, segmented on the fly by :mod:`foon_drake.perceive`;
-the inferred steps are reported), this project's JSON (``.json``) or the public FOON text
-format (``.txt``). Outputs: ``.json``, ``.txt``, ``.graphml``. Every write is atomic.
+``.csv`` file or a ROS 2 bag directory, read by the ``read_recording`` the caller passes -
+:func:`foon_drake.perceive.learn.read_recording` segments it on the fly - so the task level
+imports no perception), this project's JSON (``.json``) or the public FOON text format
+(``.txt``). Outputs: ``.json``, ``.txt``, ``.graphml``. Every write is atomic.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from typing import TYPE_CHECKING
 
 from foon_drake.errors import InputError
 from foon_drake.foon import jsonformat
-from foon_drake.foon.demo import load_demonstration, subgraph
+from foon_drake.foon.demo import Demonstration, load_demonstration, subgraph
 from foon_drake.foon.graph import Foon, merge
 from foon_drake.limits import MAX_FOON_BYTES
 from foon_drake.outputs import write_output
@@ -24,6 +25,10 @@ from foon_drake.readers import read_text
 
 if TYPE_CHECKING:
     from foon_drake.workcell.layout import Workcell
+
+# (a recording, the workcell to read it in or None) -> (its demonstration, lines that say
+# which steps were inferred and how sure each is)
+RecordingReader = Callable[[Path, "Workcell | None"], tuple[Demonstration, list[str]]]
 
 READ_SUFFIXES = (".yaml", ".yml", ".json", ".txt", ".csv", "a ROS 2 bag directory")
 RECORDING_SUFFIXES = (".csv", ".db3", ".mcap")
@@ -53,21 +58,22 @@ def load_foon(
     *,
     layout: Workcell | None = None,
     report: Callable[[list[str]], None] | None = report_to_stderr,
+    read_recording: RecordingReader | None = None,
 ) -> Foon:
     """Read one input as a FOON (a demonstration becomes its subgraph).
 
-    A recording is segmented with ``layout`` (default plans/workcell.yaml) and ``report``
-    receives the lines saying which steps were inferred (``None``: silent).
+    A recording is read by ``read_recording`` in ``layout`` (default plans/workcell.yaml) and
+    ``report`` receives the lines saying which steps were inferred (``None``: silent).
     """
     p = Path(path)
     suffix = p.suffix.lower()
     if is_recording(p):
-        from foon_drake.perceive.learn import describe_inferred, segment_file
-
-        _, seg = segment_file(p, layout)
+        if read_recording is None:
+            raise InputError("a recording, but no reader of recordings was given", str(p))
+        demonstration, lines = read_recording(p, layout)
         if report is not None:
-            report(describe_inferred(seg))
-        return subgraph(seg.demonstration())
+            report(lines)
+        return subgraph(demonstration)
     if suffix in (".yaml", ".yml"):
         return subgraph(load_demonstration(p))
     if suffix == ".json":
@@ -86,9 +92,12 @@ def load_and_merge(
     *,
     layout: Workcell | None = None,
     report: Callable[[list[str]], None] | None = report_to_stderr,
+    read_recording: RecordingReader | None = None,
 ) -> Foon:
     """Merge the inputs in the order given (Algorithm 1); recordings as in :func:`load_foon`."""
-    return merge(*(load_foon(p, layout=layout, report=report) for p in paths))
+    return merge(
+        *(load_foon(p, layout=layout, report=report, read_recording=read_recording) for p in paths)
+    )
 
 
 def format_foon(foon: Foon, suffix: str) -> str:

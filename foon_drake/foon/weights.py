@@ -47,6 +47,9 @@ STEP_KINDS: tuple[str, ...] = (
     "switch",
 )
 
+# W_SR of a unit the robot cannot execute (measured: no valid trajectory; or the motion level
+# failed on it while planning a retrieved tree, foon_drake.execute.replan)
+UNEXECUTABLE_SR = 0.01
 MATCH_KEYS = ("action", "part", "parts", "from", "to", "onto", "kind", "step_kind")
 
 

@@ -62,7 +62,7 @@ class OutputConfig:
 
 @dataclass(frozen=True)
 class ContinuousConfig:
-    """Continuous motion between gripper events (foon_drake.motion.continuous)."""
+    """Continuous motion between gripper events (foon_drake.motion.continuous.fusing)."""
 
     enabled: bool = False  # plans/motion.yaml turns it on
     corridor_height: float = 0.04  # m above a grasp / place pose where the TCP stays on its
@@ -70,10 +70,10 @@ class ContinuousConfig:
     blend_radius: float = 0.3  # rad (joint space), the largest corner blend on a free piece
     control_spacing: float = 0.02  # rad (joint space) between the fused B-spline's control points
     link_steps: bool = False  # two-arm schedule: an arm goes from step to step without home
-    optimise_runs: bool = False  # one trajectory optimisation over each fused run (whole_run.py)
+    optimise_runs: bool = False  # one trajectory optimisation per fused run (whole_run.py)
     run_control_points: int = 16  # its B-spline's control points
     run_collision_samples: int = 24  # its clearance constraints between the corridors
-    run_tcp_samples: int = 0  # its TCP-limit constraints, 0: none (motion/tcp_constraint.py)
+    run_tcp_samples: int = 0  # its TCP-limit constraints, 0: none (segment/tcp_constraint.py)
     run_major_iterations: int = 100  # its SNOPT "Major iterations limit"
 
 

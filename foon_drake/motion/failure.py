@@ -23,7 +23,7 @@ class FailureKind(enum.StrEnum):
     TCP_SPEED_LIMIT = "TCP speed limit"  # ABB: 1.5 m/s (TCP and carried blocks)
     TCP_ACCELERATION_LIMIT = "TCP acceleration limit"  # ABB: 11 m/s^2
     FRICTION_LIMIT = "friction limit"  # loose carried parts would slide
-    CORRIDOR = "corridor"  # a fused path leaves the vertical line above a block (continuous.py)
+    CORRIDOR = "corridor"  # a fused path leaves the line above a block (continuous/fusing.py)
     ENDPOINT = "endpoint"  # the path misses its end configurations
     ZERO_LENGTH = "zero length"  # nothing to move (TOPPRA cannot time it)
     PRUNED = "pruned"  # cannot beat the best valid candidate: not a failure of the motion

@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Iterable
 
+from foon_drake.foon.demo import Demonstration
+from foon_drake.foon.graph import Foon
+from foon_drake.foon.io import load_and_merge, report_to_stderr
 from foon_drake.perceive.formats import load_recording
 from foon_drake.perceive.segment import LOW_CONFIDENCE, Segmentation, segment
 from foon_drake.perceive.tracks import Recording
@@ -34,3 +38,22 @@ def describe_inferred(seg: Segmentation) -> list[str]:
             f"  {i}. {s.label:<26} t={a:.2f}-{b:.2f} s  confidence {s.confidence:.2f}{flag}"
         )
     return lines
+
+
+def read_recording(
+    path: str | os.PathLike[str], layout: Workcell | None = None
+) -> tuple[Demonstration, list[str]]:
+    """The task level's reader of recordings (foon_drake.foon.io.RecordingReader)."""
+    _, seg = segment_file(path, layout)
+    return seg.demonstration(), describe_inferred(seg)
+
+
+def load_inputs(
+    paths: Iterable[str | os.PathLike[str]],
+    *,
+    layout: Workcell | None = None,
+    report: Callable[[list[str]], None] | None = report_to_stderr,
+) -> Foon:
+    """Demonstrations, recordings and FOON files merged (foon_drake.foon.io.load_and_merge
+    with this package's reader of recordings)."""
+    return load_and_merge(paths, layout=layout, report=report, read_recording=read_recording)

@@ -15,8 +15,9 @@ The file extends plans/taught (docs/recordings.md)::
         match: {action: move, part: O1, to: G5}
         demonstration: {recording: stacking_1.csv, step: 3, span: [12.31, 14.02], hand: right}
 
-``match`` has the keys of foon_drake/motion/taught.py (``part``: the grasped part, the bottom
-of a carried component). Dual-arm switches have no single carried path and are skipped.
+``match`` has the keys of foon_drake/motion/candidates/taught.py (``part``: the grasped
+part, the bottom of a carried component). Dual-arm switches have no single carried path and
+are skipped.
 """
 
 from __future__ import annotations

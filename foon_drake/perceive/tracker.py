@@ -215,7 +215,7 @@ class Detector:
             world = c.to_world(xs, ys, d)
             palm = world[:, 0] <= world[:, 0].min() + s.palm_length  # the end nearest the robot
             centre = np.median(world[palm], axis=0)
-            centre[2] -= 0.015  # the palm's top face -> its centre (workcell/camera.py)
+            centre[2] -= 0.015  # the palm's top face -> its centre (camera/render.py)
             hands.append(centre)
         return sorted(hands, key=lambda p: p[1])[-2:]
 

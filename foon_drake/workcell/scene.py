@@ -233,7 +233,7 @@ def _weld_fingers(
 
 def add_bench(plant: MultibodyPlant, layout: Workcell) -> ModelInstanceIndex:
     """The bench top (collision and visual), its legs, grid lines, slot patches and the
-    cell/slot frames, welded to the world (also the camera scene's, workcell/camera.py)."""
+    cell/slot frames, welded to the world (also the camera scene's, camera/render.py)."""
     bench = plant.AddModelInstance("workbench")
     wb = layout.workbench
     sx, sy, thick = wb.size

@@ -1,4 +1,4 @@
-# Taught via-points (format: foon_drake/motion/taught.py, docs/motion.md).  A user recorded
+# Taught via-points (format: foon_drake/motion/candidates/taught.py, docs/motion.md).  A user recorded
 # this configuration of the right arm: the hand high above the bench in front of the robot,
 # pointing down.  Transfers of O3 to G5 by the right arm get an extra candidate through it.
 taught:

@@ -1,6 +1,6 @@
 # Measured weights (foon-drake measure): every unit planned alone on the YuMi.
 # W_SR = 1 with a valid trajectory, 0.01 without; W_e from the time-optimal duration
-# (docs/motion.md, foon_drake/motion/measure.py).
+# (docs/motion.md, foon_drake/measure/units.py).
 description: 'measured by foon-drake measure: W_SR 1 / 0.01, W_e = exp(-T / tau), tau = T_ref / ln(1 / 0.95) (T_ref = 2.978 s, the fastest pick-and-place)'
 defaults:
   pick_place_to_empty:

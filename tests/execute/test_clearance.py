@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from foon_drake.cli import main
-from foon_drake.motion.timed_json import parse_timed
+from foon_drake.timed.reader import parse_timed
 from foon_drake.workcell.model import arm_joint_names
 
 pytestmark = [pytest.mark.drake, pytest.mark.slow]

@@ -9,7 +9,7 @@ import pytest
 
 from foon_drake.errors import InputError
 from foon_drake.execute.config import load_config
-from foon_drake.motion.timed_json import load_timed, parse_timed
+from foon_drake.timed.reader import load_timed, parse_timed
 from foon_drake.workcell.model import arm_joint_names, finger_joint_names
 
 NAMES = [

@@ -21,7 +21,7 @@ def _stage1_move_steps():
     from foon_drake.foon.io import load_and_merge
     from foon_drake.foon.retrieval import retrieve
     from foon_drake.foon.weights import paper_weights
-    from foon_drake.motion.steps import steps_from_plan
+    from foon_drake.motion.candidates.steps import steps_from_plan
 
     foon = load_and_merge([REPO / "plans" / "demos" / "stacking_1.yaml"])
     goal = load_goal(REPO / "plans" / "tasks" / "stacking.yaml")
@@ -34,7 +34,8 @@ def _carry(layout, friction_limit: bool):
     from foon_drake.execute.simulate import run_timed
     from foon_drake.motion.config import load_config
     from foon_drake.motion.planner import plan_motions
-    from foon_drake.motion.timed_json import parse_timed, timed_document
+    from foon_drake.timed.reader import parse_timed
+    from foon_drake.timed.writer import timed_document
 
     cfg = load_config()
     cfg = replace(cfg, timing=replace(cfg.timing, carry_friction_limit=friction_limit))

@@ -187,7 +187,7 @@ def test_the_report_says_how_many_steps_had_no_return_home():
     from types import SimpleNamespace
 
     from foon_drake.execute.pipeline import schedule_sentence
-    from foon_drake.motion.timed_json import ScheduleSummary
+    from foon_drake.timed.reader import ScheduleSummary
 
     def sentence(linked: int) -> str:
         summary = ScheduleSummary("dual", 8.95, 3.79, linked)

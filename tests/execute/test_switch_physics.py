@@ -14,9 +14,9 @@ pytestmark = [pytest.mark.drake, pytest.mark.slow]
 
 def test_switch_is_built_in_physics(layout, tmp_path):
     from foon_drake.foon.model import Action, AssemblyState, Motion
+    from foon_drake.motion.candidates.steps import MotionStep
     from foon_drake.motion.planner import plan_motions
-    from foon_drake.motion.steps import MotionStep
-    from foon_drake.motion.timed_json import timed_document
+    from foon_drake.timed.writer import timed_document
 
     steps = [
         MotionStep(0, Motion(Action.PICK_PLACE, ("O2",), "stock", "G5")),

@@ -1,4 +1,4 @@
-"""Physics trials of a unit (foon_drake/execute/trials.py, docs/trials.md): real Drake.
+"""Physics trials of a unit (foon_drake/measure/trials.py, docs/trials.md): real Drake.
 
 One unit, ``pick_place O1 stock->G5``, is planned once for the module; its trajectory is then
 executed in physics under a nominal world (succeeds), far-out pose errors (fails: the
@@ -16,12 +16,7 @@ from pathlib import Path
 import pytest
 
 from foon_drake.errors import InputError
-from foon_drake.execute.trials import (
-    Conditions,
-    Dist,
-    estimate,
-    load_randomisation,
-)
+from foon_drake.measure.trials import Conditions, Dist, estimate, load_randomisation
 
 from ..cli import cli
 
@@ -45,10 +40,10 @@ def _spec_yaml(position_mm: float = 2.0, friction: float = 0.2) -> str:
 def unit_doc():
     """The TIMED.json document of the unit's one-step plan (as measure makes it)."""
     from foon_drake.foon.io import load_and_merge
+    from foon_drake.measure.units import plan_unit
+    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.motion.config import load_config
-    from foon_drake.motion.measure import plan_unit
-    from foon_drake.motion.taught import load_taught
-    from foon_drake.motion.timed_json import timed_document
+    from foon_drake.timed.writer import timed_document
     from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
 
     foon = load_and_merge([str(REPO / "plans" / "demos" / "shape_1.yaml")])
@@ -61,7 +56,7 @@ def unit_doc():
 
 def _runner(unit_doc, spec, seed=0):
     from foon_drake.execute.config import load_config
-    from foon_drake.execute.trials import UnitTrials
+    from foon_drake.measure.trials import UnitTrials
 
     label, doc, layout = unit_doc
     return UnitTrials(label, doc, layout, spec, seed, load_config())
@@ -170,7 +165,7 @@ def test_a_bad_randomisation_file_is_one_line_exit_2(tmp_path, text, message) ->
 
 def test_the_trial_key_follows_randomisation_n_and_seed(tmp_path) -> None:
     from foon_drake.execute.config import load_config
-    from foon_drake.execute.measure_trials import trial_key
+    from foon_drake.measure.with_trials import trial_key
 
     sim = load_config()
     a, b, c = (tmp_path / n for n in ("a.yaml", "b.yaml", "c.yaml"))
@@ -236,7 +231,7 @@ def test_measure_trials_through_the_cache_reuses_the_plan(tmp_path) -> None:
 @pytest.mark.drake
 def test_initial_cells_are_read_and_stand_in_the_grid(unit_doc) -> None:
     from foon_drake.execute.outcome import initial_blocks, places_after
-    from foon_drake.motion.timed_json import parse_timed
+    from foon_drake.timed.reader import parse_timed
 
     _label, doc, layout = unit_doc
     assert "initial_cells" not in doc  # an empty grid is not written: task plans unchanged

@@ -15,7 +15,7 @@ import pytest
 from foon_drake.errors import InputError
 from foon_drake.execute.clearance import ARM_ARM
 from foon_drake.foon.order import cells_touched
-from foon_drake.motion.timed_json import parse_timed
+from foon_drake.timed.reader import parse_timed
 from foon_drake.workcell.layout import load_layout
 from foon_drake.workcell.model import ARMS, tcp_limits
 

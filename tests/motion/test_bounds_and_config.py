@@ -13,8 +13,8 @@ from foon_drake.motion.bounds import (
     segment_lower_bound,
     synchronised_trapezoid_time,
 )
+from foon_drake.motion.candidates.taught import load_taught, parse_taught
 from foon_drake.motion.config import load_config
-from foon_drake.motion.taught import load_taught, parse_taught
 
 
 def test_rest_to_rest_closed_forms() -> None:

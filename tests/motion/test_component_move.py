@@ -12,9 +12,9 @@ def test_stage1_component_move_is_planned_with_the_friction_limit() -> None:
     from foon_drake.foon.io import load_and_merge
     from foon_drake.foon.retrieval import retrieve
     from foon_drake.foon.weights import paper_weights
+    from foon_drake.motion.candidates.steps import steps_from_plan
     from foon_drake.motion.planner import plan_motions
-    from foon_drake.motion.steps import steps_from_plan
-    from foon_drake.motion.timed_json import timed_document
+    from foon_drake.timed.writer import timed_document
     from foon_drake.workcell.layout import load_layout
     from foon_drake.workcell.scene import MIN_GRIP_DEPTH, grasp_depth
 

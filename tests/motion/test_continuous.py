@@ -1,4 +1,4 @@
-"""Continuous motion between gripper events (foon_drake/motion/continuous.py), real Drake:
+"""Continuous motion between gripper events (foon_drake/motion/continuous/fusing.py), real Drake:
 the fused paper step is faster than rest to rest and, recomputed here from its trajectory by
 forward kinematics and finite differences, at rest at both ends, in the vertical corridor
 above the blocks, within the joint and TCP limits and collision-free; a blend that cuts the
@@ -41,10 +41,11 @@ def stacking_step_1(setting):
 @pytest.fixture(scope="module")
 def rest_to_rest(setting):
     """The same step's chosen candidate planned rest to rest, with its candidate and planner."""
-    from foon_drake.motion.evaluate import CandidatePlanner, evaluate_candidates
-    from foon_drake.motion.primitives import IkSolver, step_candidates
-    from foon_drake.motion.situation import WorldState
-    from foon_drake.motion.taught import load_taught
+    from foon_drake.motion.candidates.candidate import IkSolver
+    from foon_drake.motion.candidates.primitives import step_candidates
+    from foon_drake.motion.candidates.situation import WorldState
+    from foon_drake.motion.candidates.taught import load_taught
+    from foon_drake.motion.choice.evaluate import CandidatePlanner, evaluate_candidates
 
     layout, config = setting
     _name, _task, _goal, steps = next(iter(cases()))
@@ -71,9 +72,9 @@ def _tcp(scene, ctx, arm: str, q: np.ndarray) -> np.ndarray:
 def test_fused_paper_step_is_faster_and_valid_recomputed_from_its_trajectory(
     stacking_step_1, setting
 ) -> None:
-    from foon_drake.motion.ops import OpKind
-    from foon_drake.motion.segments import PathKind
-    from foon_drake.motion.timed_json import timed_document
+    from foon_drake.motion.candidates.ops import OpKind
+    from foon_drake.motion.segment.segments import PathKind
+    from foon_drake.timed.writer import timed_document
     from foon_drake.workcell.model import arm_limits, tcp_limits
     from foon_drake.workcell.scene import build_planning_scene
 
@@ -134,7 +135,7 @@ def test_fused_paper_step_is_faster_and_valid_recomputed_from_its_trajectory(
 
 
 def test_grasp_events_of_a_fused_step_are_the_gripper_segments_times(stacking_step_1) -> None:
-    from foon_drake.motion.ops import OpKind
+    from foon_drake.motion.candidates.ops import OpKind
 
     (step,) = stacking_step_1.steps
     t, grips = step.start_time, []
@@ -158,10 +159,10 @@ def test_a_blend_that_cuts_the_corridor_is_rejected(rest_to_rest) -> None:
     """Blending the lift -> transfer -> put down corners down to the blocks (not only above
     the corridor) cuts the corridor: the fused check rejects it; the regular fused path, from
     the same pieces, passes."""
-    from foon_drake.motion.continuous import Piece, arm_runs, check_fused, fused_path
+    from foon_drake.motion.continuous.fusing import Piece, arm_runs, check_fused, fused_path
     from foon_drake.motion.failure import FailureKind
     from foon_drake.motion.limits import arm_motion_limits
-    from foon_drake.motion.timing import parameterize
+    from foon_drake.motion.segment.timing import parameterize
 
     planner, cand, res = rest_to_rest
     lift = next(i for i, op in enumerate(cand.ops) if op.label == "lift")
@@ -205,8 +206,8 @@ def test_a_blend_that_cuts_the_corridor_is_rejected(rest_to_rest) -> None:
 
 
 def test_fuse_result_keeps_grips_and_covers_every_op(rest_to_rest) -> None:
-    from foon_drake.motion.ops import OpKind
-    from foon_drake.motion.whole_run import fuse_result
+    from foon_drake.motion.candidates.ops import OpKind
+    from foon_drake.motion.continuous.whole_run import fuse_result
 
     planner, cand, res = rest_to_rest
     fused = fuse_result(planner, cand, res)
@@ -218,7 +219,7 @@ def test_fuse_result_keeps_grips_and_covers_every_op(rest_to_rest) -> None:
 
 
 def test_corridor_deviation_counts_the_path_from_the_pose_until_it_leaves_the_top() -> None:
-    from foon_drake.motion.continuous import Corridor
+    from foon_drake.motion.continuous.fusing import Corridor
 
     pose = np.array([0.3, 0.1, 0.05])
     path = np.array(
@@ -239,14 +240,14 @@ def test_corridor_deviation_counts_the_path_from_the_pose_until_it_leaves_the_to
 
 def test_the_whole_run_optimisation_is_faster_and_keeps_the_corridors(rest_to_rest) -> None:
     """lift + transfer + put down of the paper step: blended (optimise_runs off), then one
-    trajectory optimisation of the whole run (motion/whole_run.py) from it - faster than the
+    trajectory optimisation of the whole run (continuous/whole_run.py) from it - faster than the
     blend, and recomputed here from its trajectory: at rest at both ends, within the joint
     limits (finite differences), the TCP on the vertical line below the corridor height at
     both blocks, the gripper within a few degrees of its pose there."""
-    from foon_drake.motion.continuous import Piece, arm_runs, fuse, run_limits
+    from foon_drake.motion.continuous.fusing import Piece, arm_runs, fuse, run_limits
+    from foon_drake.motion.continuous.whole_run import ORIENTATION_TOLERANCE, optimise_run
     from foon_drake.motion.limits import arm_motion_limits
-    from foon_drake.motion.segments import PathKind, Segment
-    from foon_drake.motion.whole_run import ORIENTATION_TOLERANCE, optimise_run
+    from foon_drake.motion.segment.segments import PathKind, Segment
     from foon_drake.workcell.scene import build_planning_scene
 
     planner, cand, res = rest_to_rest

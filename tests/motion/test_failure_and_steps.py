@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from foon_drake.foon.model import Action, Motion
+from foon_drake.motion.candidates.situation import WorldState
+from foon_drake.motion.candidates.steps import MotionStep, advance, why_not_startable
 from foon_drake.motion.failure import Failure, FailureKind, explain
-from foon_drake.motion.situation import WorldState
-from foon_drake.motion.steps import MotionStep, advance, why_not_startable
 from foon_drake.workcell.layout import load_layout
 
 LAYOUT = load_layout()

@@ -16,11 +16,7 @@ def test_measured_table_loads_and_penalises_the_unexecutable(big_block_layout_pa
     from foon_drake.foon.graph import Foon
     from foon_drake.foon.io import load_and_merge
     from foon_drake.foon.weights import parse_weight_table
-    from foon_drake.motion.measure import (
-        measure_units,
-        weight_table_yaml,
-        weights_from_measurements,
-    )
+    from foon_drake.measure.units import measure_units, weight_table_yaml, weights_from_measurements
     from foon_drake.workcell.layout import load_layout
 
     foon = load_and_merge([REPO / "plans" / "demos" / "stacking_1.yaml"])

@@ -46,8 +46,8 @@ def demos(tmp_path_factory) -> dict[str, Path]:
 def cache_a(demos, tmp_path_factory) -> Path:
     """Demonstration A measured once into a fresh cache (2 units planned)."""
     from foon_drake.foon.io import load_and_merge
-    from foon_drake.motion.measure import measure_units
-    from foon_drake.motion.measure_cache import MeasureCache
+    from foon_drake.measure.cache import MeasureCache
+    from foon_drake.measure.units import measure_units
     from foon_drake.workcell.layout import load_layout
 
     cache = MeasureCache(tmp_path_factory.mktemp("cache") / "measure")
@@ -59,9 +59,9 @@ def cache_a(demos, tmp_path_factory) -> Path:
 
 
 def _keys(foon, layout_path: Path, config=None):
+    from foon_drake.measure.units import unit_keys
+    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.motion.config import load_config
-    from foon_drake.motion.measure import unit_keys
-    from foon_drake.motion.taught import load_taught
     from foon_drake.workcell.layout import load_layout
 
     keys = unit_keys(foon, load_layout(layout_path), config or load_config(), load_taught())
@@ -105,8 +105,8 @@ def test_keys_follow_the_content_of_unit_layout_and_settings(demos, tmp_path) ->
 @pytest.mark.slow
 def test_merging_a_demonstration_plans_only_the_new_units(demos, cache_a, tmp_path) -> None:
     from foon_drake.foon.io import load_and_merge
-    from foon_drake.motion.measure import measure_units
-    from foon_drake.motion.measure_cache import MeasureCache
+    from foon_drake.measure.cache import MeasureCache
+    from foon_drake.measure.units import measure_units
     from foon_drake.workcell.layout import load_layout
 
     shutil.copytree(cache_a, tmp_path / "c")

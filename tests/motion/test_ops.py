@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from foon_drake.motion.bounds import grip_duration, segment_lower_bound
+from foon_drake.motion.candidates.ops import OpBuilder, OpKind, PickedFrom, WorldSpec, lower_bound
 from foon_drake.motion.limits import arm_motion_limits
-from foon_drake.motion.ops import OpBuilder, OpKind, PickedFrom, WorldSpec, lower_bound
 from foon_drake.workcell.layout import load_layout
 from foon_drake.workcell.model import Arm, finger_limits
 

@@ -79,11 +79,12 @@ def test_chosen_is_the_minimum_valid_candidate(timed_two_steps) -> None:
 def test_branch_and_bound_equals_exhaustive_evaluation(two_step_plan) -> None:
     """Every right-arm candidate of the first step (>= 16: slots x grasp yaws x placement
     yaws), planned exhaustively without pruning and by branch and bound: the same choice."""
+    from foon_drake.motion.candidates.candidate import IkSolver
+    from foon_drake.motion.candidates.situation import SceneCache, WorldState
+    from foon_drake.motion.candidates.transfer import transfer_candidates
+    from foon_drake.motion.choice.evaluate import CandidatePlanner, evaluate_candidates
     from foon_drake.motion.commands import read_plan
     from foon_drake.motion.config import load_config
-    from foon_drake.motion.evaluate import CandidatePlanner, evaluate_candidates
-    from foon_drake.motion.primitives import IkSolver, transfer_candidates
-    from foon_drake.motion.situation import SceneCache, WorldState
     from foon_drake.workcell.layout import load_layout
 
     cfg = load_config()
@@ -337,9 +338,9 @@ def test_dual_arm_switch() -> None:
     """Build O2,O1 in G5, then swap them with both arms: A holds O1 aside, B lifts O2, A puts
     O1 down, B puts O2 on top."""
     from foon_drake.foon.model import Action, AssemblyState, Motion
+    from foon_drake.motion.candidates.steps import MotionStep
     from foon_drake.motion.planner import plan_motions
-    from foon_drake.motion.steps import MotionStep
-    from foon_drake.motion.timed_json import timed_document
+    from foon_drake.timed.writer import timed_document
     from foon_drake.workcell.layout import load_layout
 
     steps = [
@@ -371,7 +372,7 @@ def test_independent_recheck_of_the_paper_plans(reference_plans, name) -> None:
     """The stage-3 optima and the stage-1 component move: every 100 Hz sample within joint
     limits (velocity, acceleration 1 %) and ABB's TCP limits (2 %), no collision - recomputed
     from TIMED.json alone."""
-    from foon_drake.motion.timed_json import timed_document
+    from foon_drake.timed.writer import timed_document
 
     timed = timed_document(reference_plans[name])
     assert timed["ok"]

@@ -74,7 +74,8 @@ def test_every_sample_keeps_the_clearance_recomputed_from_timed_json(reference_p
     """The independent check of the output (foon_drake.execute.clearance) on the reference
     plans, from their TIMED.json: no sample closer than the one clearance."""
     from foon_drake.execute.clearance import check_clearance
-    from foon_drake.motion.timed_json import parse_timed, timed_document
+    from foon_drake.timed.reader import parse_timed
+    from foon_drake.timed.writer import timed_document
 
     plan = reference_plans[name]
     report = check_clearance(plan.layout, parse_timed(timed_document(plan), name))

@@ -1,4 +1,4 @@
-"""The dense check refines near obstacles (motion/checks.py): a narrow dip below the
+"""The dense check refines near obstacles (motion/segment/checks.py): a narrow dip below the
 clearance between two samples 5 mm of TCP travel apart is found (the independent re-check
 once found a finger 1.88 mm from the torso that the 5 mm samples had missed)."""
 
@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from foon_drake.motion.checks import CLEARANCE_CAP, refined_clearance
+from foon_drake.motion.segment.checks import CLEARANCE_CAP, refined_clearance
 
 CLEARANCE = 0.002
 

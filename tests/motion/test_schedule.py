@@ -1,4 +1,4 @@
-"""The two-arm schedule search (motion/schedule.py, pure): optimal against brute force,
+"""The two-arm schedule search (motion/schedule/search.py, pure): optimal against brute force,
 every constraint holds in its result, never slower than one step at a time, and its lower
 bound is below every schedule."""
 
@@ -11,16 +11,18 @@ from dataclasses import replace
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from foon_drake.motion.schedule import (
+from foon_drake.motion.schedule.makespan_bound import makespan_lower_bound
+from foon_drake.motion.schedule.model import (
     CellBound,
-    Forbidden,
     Option,
     OptionBound,
     Schedule,
-    forbid,
     linked_successors,
-    makespan_lower_bound,
     option_id,
+)
+from foon_drake.motion.schedule.search import (
+    Forbidden,
+    forbid,
     schedule,
     schedule_resolving,
     sequential_schedule,

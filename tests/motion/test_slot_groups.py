@@ -1,4 +1,4 @@
-"""The stock slots a two-arm schedule plans only when a search uses them (motion/dual.py,
+"""The stock slots a two-arm schedule plans only when a search uses them (schedule/options.py,
 docs/motion.md "Two-arm schedule"): which slots become provisional options, their duration
 (a lower bound), what is left to plan, and which candidates the lower bound counts."""
 
@@ -7,9 +7,9 @@ from __future__ import annotations
 import math
 from types import SimpleNamespace
 
-from foon_drake.motion.dual import provisional_groups
-from foon_drake.motion.evaluate import CandidateResult
+from foon_drake.motion.choice.evaluate import CandidateResult
 from foon_drake.motion.failure import Failure, FailureKind
+from foon_drake.motion.schedule.options import provisional_groups
 from foon_drake.workcell.model import Arm
 
 R = (Arm.RIGHT,)

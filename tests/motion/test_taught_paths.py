@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from foon_drake.errors import InputError
-from foon_drake.motion.taught import parse_taught
+from foon_drake.motion.candidates.taught import parse_taught
 
 CARTESIAN = """
 taught:
@@ -35,9 +35,9 @@ def test_cartesian_paths_parse_and_bad_ones_name_the_key() -> None:
 @pytest.mark.drake
 def test_a_taught_path_is_a_candidate_and_timed_json_names_a_winner() -> None:
     from foon_drake.foon.model import Action, Motion
+    from foon_drake.motion.candidates.steps import MotionStep
     from foon_drake.motion.planner import plan_motions
-    from foon_drake.motion.steps import MotionStep
-    from foon_drake.motion.timed_json import timed_document
+    from foon_drake.timed.writer import timed_document
     from foon_drake.workcell.layout import load_layout
 
     (via,) = parse_taught(CARTESIAN, "t.yaml")
@@ -60,11 +60,12 @@ def test_a_taught_path_wins_when_it_is_the_only_way() -> None:
     """Only taught candidates offered (the direct ones filtered out): the chosen one passes
     through the taught points and TIMED.json says so."""
     from foon_drake.foon.model import Action, Motion
+    from foon_drake.motion.candidates.candidate import IkSolver
+    from foon_drake.motion.candidates.primitives import step_candidates
+    from foon_drake.motion.candidates.situation import SceneCache, WorldState
+    from foon_drake.motion.candidates.steps import MotionStep
+    from foon_drake.motion.choice.evaluate import CandidatePlanner, evaluate_candidates
     from foon_drake.motion.config import load_config
-    from foon_drake.motion.evaluate import CandidatePlanner, evaluate_candidates
-    from foon_drake.motion.primitives import IkSolver, step_candidates
-    from foon_drake.motion.situation import SceneCache, WorldState
-    from foon_drake.motion.steps import MotionStep
     from foon_drake.workcell.layout import load_layout
 
     (via,) = parse_taught(CARTESIAN, "t.yaml")

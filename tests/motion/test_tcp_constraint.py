@@ -1,4 +1,4 @@
-"""The optimiser's Cartesian-limit constraint (motion/tcp_constraint.py) on the real YuMi plant:
+"""The optimiser's Cartesian-limit constraint (segment/tcp_constraint.py) on the real YuMi plant:
 its values are the points' speed and acceleration along the B-spline, its gradient matches
 finite differences, and Drake's AutoDiff path gives the same."""
 
@@ -16,10 +16,10 @@ CONTROL_POINTS = 16
 def setup():
     from pydrake.math import BsplineBasis, KnotVectorType
 
+    from foon_drake.motion.candidates.situation import SceneCache
     from foon_drake.motion.config import load_config
     from foon_drake.motion.limits import arm_motion_limits
-    from foon_drake.motion.situation import SceneCache
-    from foon_drake.motion.timing import CartesianLimit
+    from foon_drake.motion.segment.timing import CartesianLimit
     from foon_drake.workcell.layout import load_layout
 
     cache = SceneCache(load_layout())
@@ -43,7 +43,7 @@ def setup():
 
 
 def _constraint_at(setup, u: float, duration: float):
-    from foon_drake.motion.tcp_constraint import TcpLimitsAt, basis_weights
+    from foon_drake.motion.segment.tcp_constraint import TcpLimitsAt, basis_weights
 
     _cfg, cart, basis, q_home, idx, cps = setup
     active, weights = basis_weights(basis, u)
@@ -97,7 +97,7 @@ def test_the_optimiser_keeps_the_tcp_limits_at_its_samples(setup) -> None:
     from pydrake.solvers import Solve
 
     from foon_drake.motion.limits import arm_motion_limits
-    from foon_drake.motion.tcp_constraint import add_tcp_limits
+    from foon_drake.motion.segment.tcp_constraint import add_tcp_limits
 
     _cfg, cart, _basis, q_home, idx, _cps = setup
     lim = arm_motion_limits("r")

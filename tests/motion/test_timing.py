@@ -12,8 +12,8 @@ pytestmark = pytest.mark.drake
 
 @pytest.fixture(scope="module")
 def setup():
+    from foon_drake.motion.candidates.situation import SceneCache, WorldState
     from foon_drake.motion.config import load_config
-    from foon_drake.motion.situation import SceneCache, WorldState
     from foon_drake.workcell.grasps import cell_grasps, slot_grasps
     from foon_drake.workcell.layout import load_layout
     from foon_drake.workcell.reach import solve_tcp_ik
@@ -46,8 +46,8 @@ def _limits(world):
 
 
 def test_toppra_agrees_with_drake_toppra(setup) -> None:
-    from foon_drake.motion.timing import drake_toppra_duration, gridpoints_for, parameterize
-    from foon_drake.motion.trajopt import line_path, optimize_segment
+    from foon_drake.motion.segment.timing import drake_toppra_duration, gridpoints_for, parameterize
+    from foon_drake.motion.segment.trajopt import line_path, optimize_segment
 
     cfg, _layout, world, qa, qb = setup
     v, a, idx = _limits(world)
@@ -64,9 +64,9 @@ def test_toppra_agrees_with_drake_toppra(setup) -> None:
 
 
 def test_friction_limit_binds_and_holds(setup) -> None:
-    from foon_drake.motion.checks import check_segment
-    from foon_drake.motion.timing import TcpAccelerationLimit, parameterize
-    from foon_drake.motion.trajopt import optimize_segment
+    from foon_drake.motion.segment.checks import check_segment
+    from foon_drake.motion.segment.timing import TcpAccelerationLimit, parameterize
+    from foon_drake.motion.segment.trajopt import optimize_segment
 
     cfg, layout, world, qa, qb = setup
     v, a, idx = _limits(world)

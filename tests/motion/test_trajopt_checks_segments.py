@@ -70,8 +70,8 @@ def _min_distance(plant, ctx, q) -> float:
 def test_trajopt_keeps_clear_of_the_post_at_its_samples(toy) -> None:
     """The optimiser's minimum-distance constraints hold at the path samples it was given
     (between samples a thin obstacle can still slip through: that is why every segment is
-    checked densely and re-solved with samples added, foon_drake.motion.evaluate)."""
-    from foon_drake.motion.trajopt import line_path, optimize_segment
+    checked densely and re-solved with samples added, foon_drake.motion.choice.evaluate)."""
+    from foon_drake.motion.segment.trajopt import line_path, optimize_segment
 
     plant, ctx = toy
     q0, q1 = np.array([0.0, 0.0]), np.array([2.5, 0.0])  # sweeping over +y hits the post
@@ -98,8 +98,8 @@ def test_trajopt_keeps_clear_of_the_post_at_its_samples(toy) -> None:
 
 
 def test_timing_of_a_toy_path_is_time_optimal_within_limits(toy) -> None:
-    from foon_drake.motion.timing import parameterize
-    from foon_drake.motion.trajopt import line_path
+    from foon_drake.motion.segment.timing import parameterize
+    from foon_drake.motion.segment.trajopt import line_path
 
     path = line_path(np.array([0.0, 0.0]), np.array([1.0, -0.5]))
     v, a = np.full(2, 2.0), np.full(2, 8.0)
@@ -114,7 +114,7 @@ def test_timing_of_a_toy_path_is_time_optimal_within_limits(toy) -> None:
 
 @pytest.fixture(scope="module")
 def workcell_world():
-    from foon_drake.motion.situation import SceneCache
+    from foon_drake.motion.candidates.situation import SceneCache
     from foon_drake.workcell.layout import load_layout
 
     layout = load_layout()
@@ -122,8 +122,8 @@ def workcell_world():
 
 
 def test_collision_samples_are_no_further_apart_than_the_tcp_step(workcell_world) -> None:
-    from foon_drake.motion.checks import collision_times
-    from foon_drake.motion.trajopt import line_path
+    from foon_drake.motion.segment.checks import collision_times
+    from foon_drake.motion.segment.trajopt import line_path
 
     q0 = workcell_world.scene.home_positions()
     q1 = q0.copy()
@@ -137,10 +137,10 @@ def test_collision_samples_are_no_further_apart_than_the_tcp_step(workcell_world
 
 def test_check_names_the_colliding_pair(workcell_world) -> None:
     """Driving the right arm's shoulder joint through the bench: a COLLISION with both bodies."""
-    from foon_drake.motion.checks import check_segment
     from foon_drake.motion.limits import arm_motion_limits
-    from foon_drake.motion.timing import parameterize
-    from foon_drake.motion.trajopt import line_path
+    from foon_drake.motion.segment.checks import check_segment
+    from foon_drake.motion.segment.timing import parameterize
+    from foon_drake.motion.segment.trajopt import line_path
 
     w = workcell_world
     q0 = w.scene.home_positions()
@@ -169,11 +169,11 @@ def test_check_names_the_colliding_pair(workcell_world) -> None:
 
 
 def test_segment_survives_pickling_and_rebuilds_its_trajectory(workcell_world) -> None:
+    from foon_drake.motion.candidates.ops import OpKind
     from foon_drake.motion.limits import arm_motion_limits
-    from foon_drake.motion.ops import OpKind
-    from foon_drake.motion.segments import finger_profile, grip_segment, segment_from_timing
-    from foon_drake.motion.timing import parameterize
-    from foon_drake.motion.trajopt import line_path
+    from foon_drake.motion.segment.segments import finger_profile, grip_segment, segment_from_timing
+    from foon_drake.motion.segment.timing import parameterize
+    from foon_drake.motion.segment.trajopt import line_path
     from foon_drake.workcell.model import Arm
 
     q0 = workcell_world.scene.home_positions()

@@ -10,10 +10,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from foon_drake.cli import main
+from foon_drake.errors import InputError
 from foon_drake.foon.io import load_and_merge, load_foon
 from foon_drake.perceive.bagformat import read_bag, write_bag
 from foon_drake.perceive.csvformat import format_csv, parse_csv, read_csv, write_csv
 from foon_drake.perceive.formats import load_recording, save_recording
+from foon_drake.perceive.learn import load_inputs, read_recording
 from foon_drake.perceive.tracks import Recording, Track
 
 from .conftest import PLANS
@@ -82,8 +84,8 @@ def test_recorded_bag_learns_the_same_foon_as_the_csv(tmp_path, capsys, storage)
         args = ["record", str(demo), "-o", str(out), "--seed", "7", "--storage", storage]
         assert main(args) == 0
     assert read_bag(bag).same_as(read_csv(csv_path), tol=1e-6)
-    from_csv = load_foon(csv_path, report=None)
-    from_bag = load_foon(bag, report=None)
+    from_csv = load_foon(csv_path, report=None, read_recording=read_recording)
+    from_bag = load_foon(bag, report=None, read_recording=read_recording)
     assert from_csv == from_bag
     assert from_csv == load_foon(demo)
     capsys.readouterr()
@@ -105,7 +107,7 @@ def test_learn_plan_accept_recordings(tmp_path, capsys):
     assert "move O1,O2 G1->G5" in out  # the stage-1 optimum repeats demonstration 1
     assert err.count("inferred from the recording") == 3
     yaml_foon = load_and_merge(sorted((PLANS / "demos").glob("stacking_*.yaml")))
-    assert load_and_merge(recs, report=None) == yaml_foon
+    assert load_inputs(recs, report=None) == yaml_foon
 
 
 def _recording(draw_tracks) -> Recording:
@@ -153,3 +155,13 @@ def test_bag_round_trip_property(tmp_path_factory, tracks, storage):
     bag = tmp_path_factory.mktemp("bags") / "b"
     save_recording(rec, bag, storage)
     assert load_recording(bag).same_as(rec, tol=1e-9)
+
+
+def test_the_task_level_alone_names_a_recording_it_cannot_read(tmp_path):
+    """foon_drake.foon imports no perception: without a reader a recording is refused in one
+    line naming the file (the CLI and foon_drake.perceive.learn.load_inputs hand one down)."""
+    rec = tmp_path / "stacking_1.csv"
+    assert main(["record", str(PLANS / "demos" / "stacking_1.yaml"), "-o", str(rec)]) == 0
+    with pytest.raises(InputError, match="no reader of recordings") as err:
+        load_and_merge([rec], report=None)
+    assert str(rec) in str(err.value) and "\n" not in str(err.value)

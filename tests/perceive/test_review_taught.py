@@ -19,7 +19,7 @@ from foon_drake.perceive.taught_paths import simplify, taught_paths
 
 from .conftest import PLANS, REPO
 
-TAUGHT_MATCH_KEYS = {"action", "part", "to"}  # foon_drake/motion/taught.py MATCH_KEYS
+TAUGHT_MATCH_KEYS = {"action", "part", "to"}  # foon_drake/motion/candidates/taught.py MATCH_KEYS
 
 
 def test_segment_cli_writes_yaml_review_and_taught(tmp_path, capsys):

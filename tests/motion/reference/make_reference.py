@@ -80,7 +80,7 @@ def cases():
     from foon_drake.foon.io import load_and_merge
     from foon_drake.foon.retrieval import retrieve
     from foon_drake.foon.weights import paper_weights
-    from foon_drake.motion.steps import steps_from_plan
+    from foon_drake.motion.candidates.steps import steps_from_plan
 
     demos = sorted(str(p) for p in (REPO / "plans" / "demos").glob("*.yaml"))
     foon = load_and_merge(demos)

@@ -35,7 +35,7 @@ class WorldState:
     cells: dict[str, list[str]]
     q: np.ndarray
     # blocks that may stand elsewhere while a step runs in a two-arm schedule (obstacles
-    # only; foon_drake.motion.dual)
+    # only; foon_drake.motion.schedule.options)
     extra: tuple[PlacedBlock, ...] = ()
 
     @classmethod

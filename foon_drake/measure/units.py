@@ -12,9 +12,9 @@ execute).  W_e from the time-optimal duration T, two mappings:
 * ``ratio``: W_e = T_ref / T clipped to (0, 1].  Per-unit ratios multiply, so a plan of more,
   individually fast steps can beat a shorter plan (measured: the shape task, docs/motion.md).
 
-With a :class:`~foon_drake.motion.measure_cache.MeasureCache` every unit's result is stored
+With a :class:`~foon_drake.measure.cache.MeasureCache` every unit's result is stored
 the moment it is measured and units measured before under the same key are not planned again
-(the key, resuming: :mod:`foon_drake.motion.measure_cache`).
+(the key, resuming: :mod:`foon_drake.measure.cache`).
 
 The units are planned by :func:`foon_drake.runner.run_items`: in this process, in a local
 pool of processes or on Ray actors, each worker building its planning scenes once
@@ -34,18 +34,18 @@ from typing import TYPE_CHECKING, Any
 
 from foon_drake.foon.graph import Foon
 from foon_drake.foon.model import Action, AssemblyState, FunctionalUnit
+from foon_drake.foon.weights import UNEXECUTABLE_SR
 from foon_drake.foon.world import apply_unit
 from foon_drake.interrupts import raise_if_interrupted
+from foon_drake.measure.cache import CachedResult, MeasureCache, context_digest, unit_key
+from foon_drake.motion.candidates.steps import MotionStep
 from foon_drake.motion.config import MotionConfig
-from foon_drake.motion.measure_cache import CachedResult, MeasureCache, context_digest, unit_key
-from foon_drake.motion.steps import MotionStep
 from foon_drake.runner import Backend, JobFactory, LocalPool, Serial, run_items
 from foon_drake.workcell.layout import Workcell
 
 if TYPE_CHECKING:
-    from foon_drake.motion.planner import TimedPlan
+    from foon_drake.timed.results import TimedPlan
 
-UNEXECUTABLE_SR = 0.01
 MIN_EFFICIENCY = 0.01
 
 
@@ -100,8 +100,8 @@ def measure_units(
     a unit (default :class:`UnitPlanning`; a factory returning a function unit ->
     :class:`CachedResult`).  The result does not depend on the backend or on the order in
     which units finish."""
+    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.motion.config import load_config
-    from foon_drake.motion.taught import load_taught
 
     config = config or load_config()  # once: a bad settings file is an error, not a weight
     taught = load_taught() if taught is None else taught
@@ -149,7 +149,7 @@ class UnitPlanning:
     candidate_workers: int = 1
 
     def __call__(self) -> Callable[[FunctionalUnit], CachedResult]:
-        from foon_drake.motion.situation import SceneCache
+        from foon_drake.motion.candidates.situation import SceneCache
 
         scenes = SceneCache(self.layout)
         scenes.get([])  # the empty scene now (imports, parsing), not in the first unit

@@ -5,7 +5,7 @@ stored under a content key, SHA-256 over a canonical JSON of everything its one-
 depends on:
 
 * the unit: its label (inputs -> motion -> outputs) and the grid before and after the step
-  (:func:`foon_drake.motion.measure.unit_step`);
+  (:func:`foon_drake.measure.units.unit_step`);
 * the workcell as parsed (every value of the layout file, not its name, comments or layout);
 * the motion settings as loaded (``plans/motion.yaml`` with its defaults filled in);
 * the taught via-points as loaded;
@@ -16,7 +16,7 @@ depends on:
 Beside the entries, other documents of a unit can be stored under a key
 (:meth:`MeasureCache.put_doc`, ``DIR/<kind>/<key[:2]>/<key>.json``): the TIMED.json of its
 one-step plan (``timed``, under the unit's key) and the physics trials of ``measure
---trials`` (``trials``, under a key of their own: foon_drake/execute/trials.py).
+--trials`` (``trials``, under a key of their own: foon_drake/measure/trials.py).
 
 Change any of them and every key changes; merge another demonstration into the FOON and the
 old units keep their keys, so only the new ones are planned.  Each entry is written
@@ -126,7 +126,7 @@ def code_digest() -> str:
 
 def unit_key(label: str, before: Mapping, after: Mapping, context: str) -> str:
     """The key of a unit (``FunctionalUnit.label``) planned from grid ``before`` to ``after``
-    (its one-step plan, :func:`foon_drake.motion.measure.unit_step`) in ``context``."""
+    (its one-step plan, :func:`foon_drake.measure.units.unit_step`) in ``context``."""
     return digest({"context": context, "unit": label, "before": before, "after": after})
 
 
@@ -198,7 +198,7 @@ class MeasureCache:
         """The TIMED.json document of the unit planned under ``key`` (``measure --trials``
         simulates it), or None; a stored document that does not parse is None too."""
         from foon_drake.errors import InputError
-        from foon_drake.motion.timed_json import parse_timed
+        from foon_drake.timed.reader import parse_timed
 
         doc = self.get_doc("timed", key)
         if doc is None:

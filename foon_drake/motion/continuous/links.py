@@ -9,7 +9,8 @@ the link replaces ``p``'s ``retreat, home`` and ``o``'s ``approach, descend`` by
 1. a FREE op from the top of ``p``'s retreat (above where ``p`` placed) to the top of ``o``'s
    descent (above what ``o`` takes), planned like every free op (trajectory optimisation with
    collision constraints, the joint-space line tried too) in ``o``'s conservative world
-   (dual.py: it holds every block that may stand while ``o`` runs, ``p``'s block included);
+   (schedule/options.py: it holds every block that may stand while ``o`` runs, ``p``'s block
+   included);
 2. ``p``'s retreat, that op and ``o``'s descent fused into one segment (continuous.fuse:
    one path timed by TOPPRA as a whole, vertical corridors at both blocks, every sample
    checked in the world of its piece).
@@ -22,15 +23,15 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from foon_drake.motion.checks import Checks
-from foon_drake.motion.continuous import Piece
-from foon_drake.motion.evaluate import CandidatePlanner, CandidateResult, worker_planner
+from foon_drake.motion.candidates.candidate import Candidate
+from foon_drake.motion.candidates.ops import Op, OpKind
+from foon_drake.motion.choice.evaluate import CandidatePlanner, CandidateResult, worker_planner
+from foon_drake.motion.continuous.fusing import Piece
+from foon_drake.motion.continuous.whole_run import fuse_run
 from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.limits import arm_motion_limits
-from foon_drake.motion.ops import Op, OpKind
-from foon_drake.motion.primitives import Candidate
-from foon_drake.motion.segments import Segment
-from foon_drake.motion.whole_run import fuse_run
+from foon_drake.motion.segment.checks import Checks
+from foon_drake.motion.segment.segments import Segment
 
 LINK_LABEL = "retreat + link + descend"
 

@@ -1,7 +1,7 @@
 """``foon-drake measure --trials N``: measured weights whose W_SR comes from physics trials.
 
-Per unit (foon_drake/execute/trials.py does the physics): its planning result comes from
-the measurement cache or is planned (:func:`foon_drake.motion.measure.plan_unit`); an
+Per unit (foon_drake/measure/trials.py does the physics): its planning result comes from
+the measurement cache or is planned (:func:`foon_drake.measure.units.plan_unit`); an
 executable unit's trials come from the cache under :func:`trial_key` or are run on its
 one-step TIMED plan (stored in the cache beside the unit's entry, so a new randomisation
 re-runs only the trials, not the planning).  Planning and trials of a unit are one work item
@@ -21,28 +21,34 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from foon_drake.execute.trials import (
+from foon_drake.foon.model import FunctionalUnit
+from foon_drake.interrupts import raise_if_interrupted
+from foon_drake.measure.cache import CachedResult, MeasureCache, digest
+from foon_drake.measure.trials import (
     TRIALS_FORMAT,
     Randomisation,
     TrialJob,
     TrialOutcome,
     run_unit_trials,
 )
-from foon_drake.foon.model import FunctionalUnit
-from foon_drake.interrupts import raise_if_interrupted
-from foon_drake.motion.measure import UnitMeasurement, plan_unit, unit_keys
-from foon_drake.motion.measure_cache import CachedResult, MeasureCache, digest
+from foon_drake.measure.units import UnitMeasurement, plan_unit, unit_keys
 from foon_drake.runner import Backend, LocalPool, Serial, run_items
 
 # The code that decides a trial (its digest is part of every trial key).
-SIM_CODE = ("trials.py", "diagram.py", "simulate.py", "outcome.py", "config.py")
+SIM_CODE = (
+    "measure/trials.py",
+    "execute/diagram.py",
+    "execute/simulate.py",
+    "execute/outcome.py",
+    "execute/config.py",
+)
 
 
 @functools.cache
 def sim_code_digest() -> str:
     """SHA-256 of the simulation code, read once: the code this process runs."""
     h = hashlib.sha256()
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parents[1]  # foon_drake/
     for name in SIM_CODE:
         h.update(name.encode() + b"\0" + (here / name).read_bytes() + b"\0")
     return h.hexdigest()
@@ -91,7 +97,7 @@ class PlannedAndTried:
 class UnitTrialsJob:
     """The job of a worker of ``measure --trials`` (picklable, for
     :func:`foon_drake.runner.run_items`): it builds the planning scenes once (like
-    :class:`~foon_drake.motion.measure.UnitPlanning`); per unit it plans if needed, then runs
+    :class:`~foon_drake.measure.units.UnitPlanning`); per unit it plans if needed, then runs
     the trials on the unit's own physics diagram (:func:`run_unit_trials`)."""
 
     layout: Any
@@ -103,7 +109,7 @@ class UnitTrialsJob:
     sim: Any
 
     def __call__(self) -> Callable[[TrialItem], PlannedAndTried]:
-        from foon_drake.motion.situation import SceneCache
+        from foon_drake.motion.candidates.situation import SceneCache
 
         scenes = SceneCache(self.layout)
         scenes.get([])
@@ -111,7 +117,7 @@ class UnitTrialsJob:
 
 
 def _plan_and_try(job: UnitTrialsJob, scenes: Any, item: TrialItem) -> PlannedAndTried:
-    from foon_drake.motion.timed_json import timed_document
+    from foon_drake.timed.writer import timed_document
 
     result, doc = None, item.timed_doc
     if doc is None:
@@ -148,8 +154,8 @@ def measure_with_trials(
     :class:`TrialItem` per unit, every result stored the moment it arrives."""
     from tqdm import tqdm
 
+    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.motion.config import load_config
-    from foon_drake.motion.taught import load_taught
 
     config = config or load_config()
     taught = load_taught() if taught is None else taught
@@ -231,13 +237,10 @@ def measure_with_trials(
 def trials_table(
     base: dict, results: list[UnitTrialsResult], mapping: str, spec: Randomisation, seed: int
 ) -> tuple[dict[str, Any], float | None]:
-    """The weight table (motion/measure.py's, W_e from the durations) with W_SR from the
+    """The weight table (measure/units.py's, W_e from the durations) with W_SR from the
     trials and a ``trials`` record per unit (read back by foon/weights.py)."""
-    from foon_drake.motion.measure import (
-        UNEXECUTABLE_SR,
-        weight_table_yaml,
-        weights_from_measurements,
-    )
+    from foon_drake.foon.weights import UNEXECUTABLE_SR
+    from foon_drake.measure.units import weight_table_yaml, weights_from_measurements
 
     ms = [r.measurement for r in results]
     t_ref, weights = weights_from_measurements(ms, mapping)

@@ -8,7 +8,9 @@ import pytest
 
 from foon_drake.errors import InputError
 from foon_drake.foon.model import Action
-from foon_drake.motion.timed_json import FORMAT, parse_timed, timed_document
+from foon_drake.timed.reader import parse_timed
+from foon_drake.timed.results import FORMAT
+from foon_drake.timed.writer import timed_document
 from foon_drake.workcell.model import Arm
 
 pytestmark = [pytest.mark.drake, pytest.mark.slow]  # the reference plans

@@ -23,28 +23,24 @@ import numpy as np
 
 from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.motion.bounds import segment_lower_bound, synchronised_trapezoid_time
-from foon_drake.motion.checks import CheckResult, Checks, check_segment
+from foon_drake.motion.candidates.candidate import Candidate, IkSolver, Infeasible
+from foon_drake.motion.candidates.ops import Op, OpKind
+from foon_drake.motion.candidates.situation import SceneCache
+from foon_drake.motion.candidates.transfer import transfer_candidates
 from foon_drake.motion.config import MotionConfig
 from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.limits import ArmMotionLimits, arm_motion_limits
-from foon_drake.motion.ops import Op, OpKind
-from foon_drake.motion.primitives import (
-    Candidate,
-    IkSolver,
-    Infeasible,
-    arms_label,
-    transfer_candidates,
-)
-from foon_drake.motion.segments import PathKind, Segment, grip_segment, segment_from_timing
-from foon_drake.motion.situation import SceneCache
-from foon_drake.motion.timing import (
+from foon_drake.motion.segment.checks import CheckResult, Checks, check_segment
+from foon_drake.motion.segment.segments import PathKind, Segment, grip_segment, segment_from_timing
+from foon_drake.motion.segment.timing import (
     CartesianLimit,
     TcpAccelerationLimit,
     Timing,
     gridpoints_for,
     parameterize,
 )
-from foon_drake.motion.trajopt import line_path, optimize_segment
+from foon_drake.motion.segment.trajopt import line_path, optimize_segment
+from foon_drake.timed.results import arms_label
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import Arm, finger_limits, tcp_limits
 from foon_drake.workcell.scene import held_block_name
@@ -64,7 +60,7 @@ class CandidateResult:
     checks: Checks | None = None  # the worst over the segments, when valid
     planned: bool = False  # its planning started (False: pruned by its bound, or no IK)
     taught: str | None = None  # the taught via-points it passes through
-    rest_to_rest: float | None = None  # fused (continuous.py): its rest-to-rest duration
+    rest_to_rest: float | None = None  # fused (continuous/fusing.py): its rest-to-rest duration
 
     @property
     def valid(self) -> bool:
@@ -73,6 +69,15 @@ class CandidateResult:
     @property
     def pruned(self) -> bool:
         return self.failure is not None and self.failure.kind is FailureKind.PRUNED
+
+    @property
+    def without_ik(self) -> bool:
+        """Built but never planned: no collision-free IK for one of its poses."""
+        return (
+            self.failure is not None
+            and self.failure.kind is FailureKind.UNREACHABLE
+            and not self.planned
+        )
 
     @property
     def reason(self) -> str | None:

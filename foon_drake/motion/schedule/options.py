@@ -13,7 +13,7 @@ check of the step holds in any schedule that keeps the plan's partial order):
   sharing a cell keep their order and serve it one at a time);
 * every other cell holds the union of every stack the plan ever builds there.
 
-The arms are checked against each other over time by :mod:`foon_drake.motion.arm_arm`.
+The arms are checked against each other over time by :mod:`foon_drake.motion.schedule.arm_arm`.
 """
 
 from __future__ import annotations
@@ -26,14 +26,14 @@ import numpy as np
 
 from foon_drake.foon.order import cells_touched
 from foon_drake.motion.bounds import grip_duration, rest_to_rest_time, segment_lower_bound
-from foon_drake.motion.evaluate import CandidateResult
+from foon_drake.motion.candidates.candidate import Candidate
+from foon_drake.motion.candidates.ops import OpKind
+from foon_drake.motion.candidates.situation import WorldState
+from foon_drake.motion.candidates.steps import MotionStep
+from foon_drake.motion.choice.evaluate import CandidateResult
+from foon_drake.motion.continuous.links import linked_result, without_way_home
 from foon_drake.motion.limits import arm_motion_limits
-from foon_drake.motion.links import linked_result, without_way_home
-from foon_drake.motion.ops import OpKind
-from foon_drake.motion.primitives import Candidate
-from foon_drake.motion.schedule import CellBound, Option, OptionBound, base_id, option_id
-from foon_drake.motion.situation import WorldState
-from foon_drake.motion.steps import MotionStep
+from foon_drake.motion.schedule.model import CellBound, Option, OptionBound, base_id, option_id
 from foon_drake.workcell.layout import MAX_LEVEL, Workcell
 from foon_drake.workcell.model import Arm, finger_limits, tcp_limits
 from foon_drake.workcell.scene import PlacedBlock, block_pose_in_cell, cell_block_name
@@ -438,7 +438,7 @@ def linked_option(
     arm_indices: Mapping[Arm, np.ndarray],
     holds_of,
 ) -> PlannedOption:
-    """``nxt`` continuing ``prev`` on the same arm through ``link`` (motion/links.py), as an
+    """``nxt`` continuing ``prev`` on the same arm through ``link`` (continuous/links.py), as an
     option of the schedule: it starts where ``prev``'s gripper opened, ``lead`` s before
     ``prev``'s end (or later, the arm waiting there).  Where the link leaves ``prev``'s cell
     columns later than ``prev``'s own way home did, ``extends`` says when (the schedule then

@@ -1,6 +1,6 @@
 """One trajectory optimisation over a whole run between gripper events.
 
-:func:`foon_drake.motion.continuous.fuse` blends the rest-to-rest pieces of a run (e.g.
+:func:`foon_drake.motion.continuous.fusing.fuse` blends the rest-to-rest pieces of a run (e.g.
 lift + transfer + put down) into one path.  Its blends may only start above the vertical
 corridors, so the arm slows down at every corner: on the paper plans the carrying
 transfers took 1.84x their joint bang-bang bound, with some joint at its acceleration limit
@@ -18,7 +18,7 @@ checked path is the warm start of one ``KinematicTrajectoryOptimization`` of the
 * the clearance (``MinimumDistanceLowerBoundConstraint`` with the optimiser's margin, in the
   free piece's world) at ``run_collision_samples`` samples between the corridors;
 * ABB's TCP speed and acceleration limits at ``run_tcp_samples`` samples
-  (motion/tcp_constraint.py): TOPPRA times the path under them, so a path that ignores them
+  (motion/segment/tcp_constraint.py): TOPPRA times the path under them, so a path that ignores them
   is slowed down afterwards (docs/motion.md, "ABB's Cartesian limits in the optimiser").
 
 The optimiser's path is resampled as an arc-length cubic B-spline (as ``fuse`` does: TOPPRA
@@ -40,8 +40,10 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from foon_drake.motion.checks import Checks
-from foon_drake.motion.continuous import (
+from foon_drake.motion.candidates.candidate import Candidate
+from foon_drake.motion.candidates.ops import OpKind
+from foon_drake.motion.choice.evaluate import CandidatePlanner, CandidateResult, worker_planner
+from foon_drake.motion.continuous.fusing import (
     Corridor,
     FusedPath,
     Piece,
@@ -52,14 +54,12 @@ from foon_drake.motion.continuous import (
     run_limits,
     time_run,
 )
-from foon_drake.motion.evaluate import CandidatePlanner, CandidateResult, worker_planner
 from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.limits import arm_motion_limits
-from foon_drake.motion.ops import OpKind
-from foon_drake.motion.primitives import Candidate
-from foon_drake.motion.segments import Segment
-from foon_drake.motion.tcp_constraint import add_tcp_limits
-from foon_drake.motion.timing import gridpoints_for
+from foon_drake.motion.segment.checks import Checks
+from foon_drake.motion.segment.segments import Segment
+from foon_drake.motion.segment.tcp_constraint import add_tcp_limits
+from foon_drake.motion.segment.timing import gridpoints_for
 
 CORRIDOR_SAMPLES = 6  # TCP constraints per corridor
 ORIENTATION_TOLERANCE = math.radians(5.0)  # the gripper's tilt from its pose in the corridor

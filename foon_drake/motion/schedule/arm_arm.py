@@ -10,7 +10,7 @@ their points move apart, bounded by ``MAX_RELATIVE_SPEED``, so an interval of le
 with end distances ``d0``, ``d1`` is clear when ``(d0 + d1) / 2 - MAX_RELATIVE_SPEED * h / 2``
 exceeds the clearance; otherwise it is halved, down to 0.5 ms (then its middle sample must
 keep the clearance).  Only pairs of bodies of different arms count (the environment is the
-planner's, the same for any schedule: foon_drake.motion.dual).
+planner's, the same for any schedule: foon_drake.motion.schedule.options).
 """
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from foon_drake.motion.dual import PlannedOption
-from foon_drake.motion.situation import SceneCache
+from foon_drake.motion.candidates.situation import SceneCache
+from foon_drake.motion.schedule.options import PlannedOption
 from foon_drake.workcell.model import ARMS, Arm
 
 # A bound on how fast the closest points of the two arms approach each other (m/s): each

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 from foon_drake.foon.model import Action, AssemblyState, Motion
 from foon_drake.foon.process import Plan, PlanStep
-from foon_drake.motion.situation import WorldState
+from foon_drake.motion.candidates.situation import WorldState
 from foon_drake.workcell.layout import MAX_LEVEL, Workcell
 
 

@@ -52,16 +52,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from foon_drake.motion.bounds import segment_lower_bound
-from foon_drake.motion.checks import CheckResult, check_segment, sample_clearance
-from foon_drake.motion.evaluate import (
-    CandidatePlanner,
-    time_and_check,
-)
+from foon_drake.motion.candidates.ops import Op, OpKind
+from foon_drake.motion.choice.evaluate import CandidatePlanner, time_and_check
 from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.limits import arm_motion_limits
-from foon_drake.motion.ops import Op, OpKind
-from foon_drake.motion.segments import PathKind, Segment, segment_from_timing
-from foon_drake.motion.timing import TcpAccelerationLimit
+from foon_drake.motion.segment.checks import CheckResult, check_segment, sample_clearance
+from foon_drake.motion.segment.segments import PathKind, Segment, segment_from_timing
+from foon_drake.motion.segment.timing import TcpAccelerationLimit
 
 BLEND_SCALES = (1.0, 0.5, 0.25)  # tried in turn: each failure shrinks every blend
 LINE_BLEND_SHARE = 0.8  # of a LINE piece's length above the corridor a blend may use
@@ -438,7 +435,7 @@ def fuse(planner: CandidatePlanner, pieces: Sequence[Piece]) -> Segment | Failur
     """One checked segment through ``pieces`` (consecutive FREE / LINE ops of one arm, each
     planned rest to rest), stopping only at the first start and the last end; or the
     failure of the last attempt (the blends shrink on every failure).
-    :func:`foon_drake.motion.whole_run.fuse_run` adds the whole-run optimisation."""
+    :func:`foon_drake.motion.continuous.whole_run.fuse_run` adds the whole-run optimisation."""
     if len(pieces) < 2:
         return Failure(FailureKind.TIMING, "nothing to fuse")
     start = time.perf_counter()

@@ -25,9 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from foon_drake.motion.candidates.situation import PlanningWorld
 from foon_drake.motion.config import ChecksConfig
 from foon_drake.motion.failure import Failure, FailureKind
-from foon_drake.motion.situation import PlanningWorld
 
 CLEARANCE_CAP = 0.05  # m: distances above this are not computed (reported as the cap)
 REFINE_MARGIN = 0.005  # m above the clearance: samples this near something are refined
@@ -220,7 +220,7 @@ def check_segment(
     """Check one timed segment densely (see the module docstring).  ``clearance_of(t, q, cap)``
     replaces the collision check of one sample in ``world`` with ``allowed``: it returns
     what :func:`sample_clearance` does (a fused segment checks each sample in the world of
-    the op it belongs to, foon_drake.motion.continuous)."""
+    the op it belongs to, foon_drake.motion.continuous.fusing)."""
     t0, t1 = traj.start_time(), traj.end_time()
     ts = collision_times(world, traj, arm, config.max_tcp_step)
     if clearance_of is None:

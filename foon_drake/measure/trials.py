@@ -1,7 +1,7 @@
 """Physics trials of one unit's trajectory: W_SR as a measured success rate.
 
 ``foon-drake measure --trials N`` executes the chosen trajectory of every executable unit
-(its one-step TIMED plan, :func:`foon_drake.motion.measure.plan_unit`) N times in the physics
+(its one-step TIMED plan, :func:`foon_drake.measure.units.plan_unit`) N times in the physics
 simulation of :mod:`foon_drake.execute.diagram`, each time under conditions drawn from a
 randomisation file (``plans/trials.yaml``, :func:`load_randomisation`): the blocks stand off
 their nominal poses (the trajectory was planned for the nominal ones), their friction and
@@ -374,7 +374,7 @@ class UnitTrials:
         from foon_drake.execute.diagram import build_sim_diagram
         from foon_drake.execute.outcome import check_stock, places_after
         from foon_drake.execute.simulate import SimRun
-        from foon_drake.motion.timed_json import parse_timed
+        from foon_drake.timed.reader import parse_timed
         from foon_drake.workcell.model import ARMS, arm_joint_names
 
         timed = parse_timed(dict(timed_doc), f"<{unit}>")

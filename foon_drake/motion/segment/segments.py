@@ -1,7 +1,7 @@
 """Picklable timed segments (they cross process boundaries) and their Drake trajectories.
 
 A segment is one rest-to-rest motion of one arm (a B-spline path q(s) and a time scaling
-s(t) from TOPPRA; a fused one covers several ops, ``ops``, foon_drake.motion.continuous), or
+s(t) from TOPPRA; a fused one covers several ops, ``ops``, foon_drake.motion.continuous.fusing), or
 a gripper move (a trapezoid of the finger opening at the gripper's own
 speed).  Paths are stored by their B-spline data and s(t) by its grid (t, s, s-dot), from
 which :meth:`Segment.trajectory` rebuilds the exact Drake trajectory.
@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from foon_drake.motion.bounds import grip_duration
-from foon_drake.motion.checks import Checks
-from foon_drake.motion.ops import OpKind
+from foon_drake.motion.candidates.ops import OpKind
+from foon_drake.motion.segment.checks import Checks
 from foon_drake.workcell.model import Arm
 
 
@@ -25,7 +25,7 @@ class PathKind(enum.StrEnum):
 
     OPTIMISED = "optimised"  # KinematicTrajectoryOptimization's B-spline
     LINE = "line"  # the joint-space straight line between the same configurations
-    FUSED = "fused"  # several ops' paths blended into one (foon_drake.motion.continuous)
+    FUSED = "fused"  # several ops' paths blended into one (foon_drake.motion.continuous.fusing)
 
 
 @dataclass
@@ -59,8 +59,13 @@ class Segment:
     toppra_seconds: float = 0.0
     trajopt_seconds: float = 0.0
     checks: Checks | None = None  # arm segments: what the dense check measured
-    ops: int = 1  # how many of the candidate's ops it covers (> 1: fused, continuous.py)
+    ops: int = 1  # how many of the candidate's ops it covers (> 1: fused, continuous/fusing.py)
     _cache: object = field(default=None, repr=False, compare=False)
+
+    @property
+    def moves_fingers(self) -> bool:
+        """A gripper move (the arm stands still)."""
+        return self.kind is OpKind.GRIP
 
     def __getstate__(self) -> dict:
         state = dict(self.__dict__)

@@ -1,0 +1,50 @@
+"""The command-line options several commands share, each defined once.
+
+``--schedule`` (motion, run, demo), ``--workers`` (motion, measure, run, demo) and the
+workcell ``--layout``: the commands modules of every layer add them from here, so a flag
+means the same everywhere (docs/inputs.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from foon_drake.errors import InputError
+from foon_drake.limits import MAX_WORKERS
+
+SCHEDULES = ("dual", "sequential")
+DEFAULT_LAYOUT_NAME = "plans/workcell.yaml"
+
+
+def add_schedule_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--schedule",
+        choices=SCHEDULES,
+        default="dual",
+        help="dual: both arms at once, least makespan (default); sequential: one step at a "
+        "time in plan order",
+    )
+
+
+def add_workers_option(p: argparse.ArgumentParser, *, default: int | None, help: str) -> None:
+    p.add_argument("--workers", type=int, default=default, help=help)
+
+
+def checked_workers(n: int | None) -> int | None:
+    """``--workers`` within 1..MAX_WORKERS (None: the command's default)."""
+    if n is not None and not 1 <= n <= MAX_WORKERS:
+        raise InputError(f"--workers must be 1..{MAX_WORKERS}, not {n}")
+    return n
+
+
+def add_layout_option(p: argparse.ArgumentParser, help: str | None = None) -> None:
+    p.add_argument(
+        "--layout", default=None, help=help or f"workcell YAML (default {DEFAULT_LAYOUT_NAME})"
+    )
+
+
+def load_layout_option(path: str | None):
+    """(the workcell of ``--layout``, the name it is reported by)."""
+    from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
+
+    return load_layout(path or DEFAULT_LAYOUT), str(path or DEFAULT_LAYOUT_NAME)
