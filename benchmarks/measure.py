@@ -67,13 +67,13 @@ def run() -> str:
     from foon_drake.measure.cache import MeasureCache
     from foon_drake.measure.units import UnitPlanning, measure_units
     from foon_drake.motion.candidates.taught import load_taught
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import load_motion_config
     from foon_drake.runner import LocalPool, RayCluster, Serial, run_items, start_local_ray
     from foon_drake.workcell.layout import load_layout
 
     demos = sorted(glob.glob(str(REPO / "plans" / "demos" / "*.yaml")))
     foon = load_and_merge(demos, report=None)
-    layout, config, taught = load_layout(), load_config(), load_taught()
+    layout, config, taught = load_layout(), load_motion_config(), load_taught()
     n = len(foon.units)
     tmp = Path(tempfile.mkdtemp(prefix="measure-bench-"))
     rows, walls, tables, loads = [], {}, {}, {}

@@ -2,8 +2,8 @@
 
 A refactor of the motion level must leave every plan as it was: durations, makespans and
 every sample (issue 23). This plans the cases of tests/motion/reference/make_reference.py
-(the stage-3 optima of stacking and shape and the stage-1 component move, one worker, one
-step at a time) and the two paper plans with the CLI's two-arm schedule on two workers, and
+(the stage-3 optima of stacking and shape and the stage-1 component move, one step at a
+time) and the two paper plans with the CLI's two-arm schedule, all on one worker, and
 writes each case's TIMED.json document to DIR; ``compare`` asks for every figure to be
 equal (durations, makespans, every trajectory sample, candidates, checks, schedule) except
 the wall-clock ones (planning, solver and TOPPRA seconds):
@@ -42,7 +42,9 @@ def record(out: Path) -> None:
     for name, task, goal, steps in cases():
         runs.append((f"{name}_sequential", task, goal, steps, 1, ScheduleKind.SEQUENTIAL))
         if name != "component_move":
-            runs.append((f"{name}_dual", task, goal, steps, 2, ScheduleKind.DUAL))
+            # one worker: with a pool the candidates pruned beside the chosen one depend on
+            # the order the workers finish in (the chosen ones do not)
+            runs.append((f"{name}_dual", task, goal, steps, 1, ScheduleKind.DUAL))
     for name, task, goal, steps, workers, schedule in runs:
         t0 = time.perf_counter()
         timed = plan_motions(
@@ -78,8 +80,10 @@ def compare(a: Path, b: Path) -> int:
             print(f"{name}: only in {a if pa.exists() else b}")
             differ += 1
             continue
-        same = _plan_only(json.loads(pa.read_text())) == _plan_only(json.loads(pb.read_text()))
-        print(f"{name}: {'identical' if same else 'DIFFERENT'}")
+        da, db = (_plan_only(json.loads(p.read_text())) for p in (pa, pb))
+        same = da == db
+        where = "" if same else " in " + ", ".join(k for k in da if da.get(k) != db.get(k))
+        print(f"{name}: {'identical' if same else 'DIFFERENT' + where}")
         differ += not same
     return 1 if differ or not names else 0
 

@@ -130,16 +130,16 @@ def _spec_line(spec) -> str:
 def _trial_seconds(cache: Path, foon, trials: int, seed: int, spec) -> dict:
     """Wall and simulated seconds of the stored trials of this run's units (found under
     their trial keys; each trial records both, measured when it ran)."""
-    from foon_drake.execute.config import load_config as sim_config
+    from foon_drake.execute.config import load_sim_config as sim_config
     from foon_drake.measure.cache import MeasureCache
     from foon_drake.measure.units import unit_keys
     from foon_drake.measure.with_trials import trial_key
     from foon_drake.motion.candidates.taught import load_taught
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import load_motion_config
     from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
 
     store, sim = MeasureCache(cache), sim_config()
-    keys = unit_keys(foon, load_layout(DEFAULT_LAYOUT), load_config(), load_taught())
+    keys = unit_keys(foon, load_layout(DEFAULT_LAYOUT), load_motion_config(), load_taught())
     wall = simulated = 0.0
     n = 0
     for key in keys.values():

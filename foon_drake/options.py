@@ -1,13 +1,15 @@
 """The command-line options several commands share, each defined once.
 
-``--schedule`` (motion, run, demo), ``--workers`` (motion, measure, run, demo) and the
-workcell ``--layout``: the commands modules of every layer add them from here, so a flag
-means the same everywhere (docs/inputs.md).
+``--schedule`` (motion, run, demo), ``--workers`` (motion, measure, run, demo), the workcell
+``--layout`` and one flag per settings file (``--motion-config`` plans/motion.yaml,
+``--sim-config`` plans/simulation.yaml): the commands modules of every layer add them from
+here, so a flag means the same everywhere (docs/inputs.md).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 
 from foon_drake.errors import InputError
 from foon_drake.limits import MAX_WORKERS
@@ -48,3 +50,26 @@ def load_layout_option(path: str | None):
     from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
 
     return load_layout(path or DEFAULT_LAYOUT), str(path or DEFAULT_LAYOUT_NAME)
+
+
+def add_motion_config_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--motion-config",
+        default=None,
+        metavar="YAML",
+        help="motion settings (default plans/motion.yaml)",
+    )
+
+
+def add_sim_config_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--sim-config",
+        default=None,
+        metavar="YAML",
+        help="simulation settings (default plans/simulation.yaml)",
+    )
+
+
+def default_workers() -> int:
+    """Planning processes when ``--workers`` is not given to run / demo: up to 2."""
+    return max(1, min(2, os.cpu_count() or 1))

@@ -69,13 +69,13 @@ def code_digest(package: Path = REPO / "foon_drake", model: Path = REPO / "model
 def plan_key(code: str, **arguments: Any) -> str:
     """The key of one ``plan_motions`` call (``arguments`` by name, as it takes them)."""
     from foon_drake.motion.candidates.taught import load_taught
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import MotionConfig
 
     args = dict(arguments)
     for name in UNKEYED:
         args.pop(name, None)
     if args.get("config") is None:
-        args["config"] = load_config()
+        args["config"] = MotionConfig()  # what plan_motions plans with
     if args.get("taught") is None:
         args["taught"] = load_taught()
     args["taught"] = list(args["taught"])

@@ -12,7 +12,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "foon_drake"
 # A layer may import itself and the layers listed after it, never those before it
 # (README, "Layout"): measuring weights reads the motion and execution levels and writes back
 # to the task level; the TIMED.json contract sits between motion (writes) and execute (reads).
-LAYERS = ("measure", "execute", "motion", "timed", "perceive", "workcell", "foon")
+LAYERS = ("measure", "execute", "motion", "timed", "camera", "perceive", "workcell", "foon")
 # The motion level's rooms in pipeline order: a room imports itself, the rooms before it and
 # the motion level's shared modules (settings, failure kinds, limits, bounds: ROOM None).
 MOTION_ROOMS = ("candidates", "segment", "choice", "continuous", "schedule")
@@ -212,13 +212,9 @@ MAX_FUNCTION_LINES = 80
 # listed may not pass the limit, and one that is back under it must leave the list.
 OVERSIZE_FILES = {
     "foon_drake/perceive/human.py": 507,
-    "foon_drake/execute/pipeline.py": 517,
     "foon_drake/perceive/recorder.py": 525,
-    "foon_drake/execute/clearance.py": 528,
     "foon_drake/foon/jsonformat.py": 528,
-    "foon_drake/motion/choice/evaluate.py": 538,
     "foon_drake/foon/textformat.py": 555,
-    "foon_drake/motion/continuous/fusing.py": 565,
     "foon_drake/execute/simulate.py": 591,
     "foon_drake/workcell/scene.py": 599,
     "foon_drake/measure/trials.py": 611,
@@ -226,19 +222,12 @@ OVERSIZE_FILES = {
 }
 OVERSIZE_FUNCTIONS = {
     "foon_drake/execute/diagram.py:build_sim_diagram": 81,
-    "foon_drake/execute/pipeline.py:run_goal": 81,
-    "foon_drake/motion/continuous/fusing.py:check_fused": 84,
     "foon_drake/perceive/camformat.py:_read_bag": 85,
-    "foon_drake/motion/segment/checks.py:check_segment": 87,
     "foon_drake/perceive/rests.py:supported_rests": 88,
-    "foon_drake/motion/continuous/whole_run.py:_solve": 89,
-    "foon_drake/motion/continuous/fusing.py:fused_path": 93,
     "foon_drake/execute/simulate.py:run_timed": 94,
     "foon_drake/workcell/reach.py:solve_tcp_ik": 95,
     "foon_drake/measure/with_trials.py:measure_with_trials": 100,
-    "foon_drake/motion/choice/evaluate.py:_plan_uncached": 101,
     "foon_drake/foon/draw.py:_render": 116,
-    "foon_drake/execute/clearance.py:check_clearance": 121,
 }
 
 

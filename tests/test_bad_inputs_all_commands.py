@@ -472,16 +472,16 @@ CASES = [
     ),
     # 6. configuration files
     Case(
-        "demo --config time_step 0",
+        "demo --sim-config time_step 0",
         6,
-        ["demo", "--kinematic", "-o", o("out"), "--config", o("s.yaml")],
+        ["demo", "--kinematic", "-o", o("out"), "--sim-config", o("s.yaml")],
         {"s.yaml": SIMULATION.replace("time_step: 0.002", "time_step: 0")},
         "plant.time_step: must be in (0, 0.01], got 0",
     ),
     Case(
-        "simulate --config publish_rate NaN",
+        "simulate --sim-config publish_rate NaN",
         6,
-        ["simulate", o("t.json"), "-o", o("out"), "--config", o("s.yaml")],
+        ["simulate", o("t.json"), "-o", o("out"), "--sim-config", o("s.yaml")],
         {
             "t.json": timed_json(),
             "s.yaml": SIMULATION.replace("publish_rate: 30.0", "publish_rate: .nan"),
@@ -490,16 +490,16 @@ CASES = [
         names="{d}/s.yaml",
     ),
     Case(
-        "run --config contact model",
+        "run --sim-config contact model",
         6,
-        ["run", STACKING, "--demos", *DEMOS, "-o", o("out"), "--config", o("s.yaml")],
+        ["run", STACKING, "--demos", *DEMOS, "-o", o("out"), "--sim-config", o("s.yaml")],
         {"s.yaml": SIMULATION.replace("contact_model: hydro", "contact_model: magic_hydro")},
         "plant.contact_model",
     ),
     Case(
-        "motion --config max_duration NaN",
+        "motion --motion-config max_duration NaN",
         6,
-        ["motion", o("p.json"), "-o", o("t.json"), "--config", o("m.yaml")],
+        ["motion", o("p.json"), "-o", o("t.json"), "--motion-config", o("m.yaml")],
         {"p.json": plan_json(), "m.yaml": "trajopt: {max_duration: .nan}\n"},
         "trajopt.max_duration",
         names="{d}/m.yaml",

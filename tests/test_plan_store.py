@@ -21,7 +21,7 @@ import pytest
 
 from foon_drake.foon.model import Action, Motion
 from foon_drake.motion.candidates.steps import MotionStep
-from foon_drake.motion.config import load_config
+from foon_drake.motion.config import load_motion_config
 from foon_drake.workcell.layout import load_layout
 
 from .plan_store import REPO, PlanStore, code_digest, plan_key
@@ -50,7 +50,7 @@ def test_the_same_call_is_planned_once_and_a_changed_setting_again(tmp_path):
     calls: list = []
     store = PlanStore(tmp_path, code="c1")
     plan = store.wrap(counting_planner(calls))
-    layout, config = load_layout(), load_config()
+    layout, config = load_layout(), load_motion_config()
 
     first = plan("t", [STEP], layout, workers=2, progress=False)
     again = plan("t", (STEP,), layout, workers=2, progress=True, config=config, source="x.json")
@@ -95,7 +95,12 @@ def test_keys_fill_in_the_defaults_as_the_planner_does():
     layout = load_layout()
     bare = plan_key("c", task="t", steps=[STEP], layout=layout, config=None, taught=None)
     full = plan_key(
-        "c", task="t", steps=[STEP], layout=layout, config=load_config(), taught=load_taught()
+        "c",
+        task="t",
+        steps=[STEP],
+        layout=layout,
+        config=load_motion_config(),
+        taught=load_taught(),
     )
     assert bare == full
     assert plan_key("d", task="t", steps=[STEP], layout=layout) != bare

@@ -163,13 +163,13 @@ def test_measure_on_ray_with_a_dying_actor_writes_the_serial_table(ray_instance,
     from foon_drake.measure.cache import MeasureCache
     from foon_drake.measure.units import UnitPlanning, measure_units
     from foon_drake.motion.candidates.taught import load_taught
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import load_motion_config
     from foon_drake.workcell.layout import load_layout
 
     demo = tmp_path / "a.yaml"
     demo.write_text(DEMO_A)
     foon, layout = load_and_merge([demo], report=None), load_layout()
-    config, taught = load_config(), load_taught()
+    config, taught = load_motion_config(), load_taught()
     serial = measure_units(foon, layout, config=config, taught=taught)
     assert len(serial) == 2 and all(m.ok for m in serial)
 
@@ -230,7 +230,7 @@ def test_measure_trials_on_ray_gives_the_serial_trials(ray_instance, tmp_path) -
     the runner: on Ray (2 actors, one per unit) every trial's outcome is the serial run's -
     each trial's conditions depend on (seed, unit, index) only.  Pose errors of up to 8 mm
     make some trials fail, so the comparison is not of all-successes."""
-    from foon_drake.execute.config import load_config as load_sim_config
+    from foon_drake.execute.config import load_sim_config as load_sim_config
     from foon_drake.foon.io import load_and_merge
     from foon_drake.measure.cache import MeasureCache
     from foon_drake.measure.trials import load_randomisation

@@ -43,7 +43,7 @@ import math
 import re
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, Role
@@ -52,6 +52,16 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
 from foon_drake.errors import InputError
+from foon_drake.execute.clearance_report import (
+    ARM_ARM,
+    ARM_ENV,
+    CLASSES,
+    CONTACT,
+    SELF,
+    ClearanceReport,
+    PairMinimum,
+    Violation,
+)
 from foon_drake.execute.outcome import (
     Place,
     carried_blocks,
@@ -66,145 +76,11 @@ from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import ARMS, finger_joint_names, tcp_frame_name
 from foon_drake.workcell.scene import add_workcell
 
-ARM_ARM, ARM_ENV, SELF, CONTACT = "arm-arm", "arm-environment", "self", "contact"
-CLASSES = (ARM_ARM, ARM_ENV, SELF, CONTACT)
 DEFAULT_CAP = 0.5  # m: large enough that the arms' distance to each other is measured
 BENCH = "workbench"
 ROBOT_BODY = "yumi_body"
 MAX_CHECK_SAMPLES = 2_000_000  # samples at most (rate_hz times the duration)
 _ARM_BODY = re.compile(r"^(?:yumi_link_\d_(?P<a>[rl])|gripper_(?P<b>[rl])_(?P<part>\w+))$")
-
-
-@dataclass(frozen=True)
-class PairMinimum:
-    """The closest pair of one class over the samples (``t`` None: none within the cap)."""
-
-    distance: float  # m
-    t: float | None = None
-    body_a: str | None = None
-    body_b: str | None = None
-
-    @property
-    def measured(self) -> bool:
-        return self.t is not None
-
-    def to_json(self) -> dict:
-        return {
-            "distance_mm": round(self.distance * 1000, 4),
-            "t": None if self.t is None else round(self.t, 4),
-            "bodies": None if self.t is None else [self.body_a, self.body_b],
-        }
-
-
-@dataclass(frozen=True)
-class Violation:
-    """A pair closer than it may be at one sample."""
-
-    kind: str  # one of CLASSES
-    t: float
-    body_a: str
-    body_b: str
-    distance: float  # m (negative: penetration)
-    limit: float  # m: it must stay above this
-
-    def line(self) -> str:
-        if self.kind == CONTACT:
-            need = f"in contact by design, penetration at most {-self.limit * 1000:.2f} mm"
-        else:
-            need = f"{self.kind}, needs more than {self.limit * 1000:.2f} mm"
-        return (
-            f"t={self.t:.3f} s: {self.body_a} / {self.body_b} "
-            f"{self.distance * 1000:.2f} mm ({need})"
-        )
-
-    def to_json(self) -> dict:
-        return {
-            "class": self.kind,
-            "t": round(self.t, 4),
-            "bodies": [self.body_a, self.body_b],
-            "distance_mm": round(self.distance * 1000, 4),
-            "limit_mm": round(self.limit * 1000, 4),
-            "line": self.line(),
-        }
-
-
-@dataclass
-class ClearanceReport:
-    """What :func:`check_clearance` measured."""
-
-    task: str
-    source: str
-    clearance: float  # m, layout.clearance.check
-    contact_tolerance: float  # m
-    cap: float  # m
-    rate_hz: float | None  # None: the file's samples
-    t_start: float
-    t_end: float
-    samples: int
-    minima: dict[str, PairMinimum]
-    violations: int  # samples with at least one violation
-    first_violation: Violation | None
-    seconds: float = 0.0  # wall-clock time of the check
-    plan_ok: bool = True  # the file's own ``ok``
-    violating_times: list[float] = field(default_factory=list, repr=False)
-
-    @property
-    def ok(self) -> bool:
-        return self.first_violation is None
-
-    def first_violation_line(self) -> str:
-        return "" if self.first_violation is None else self.first_violation.line()
-
-    def to_json(self) -> dict:
-        return {
-            "task": self.task,
-            "source": self.source,
-            "ok": self.ok,
-            "clearance_mm": round(self.clearance * 1000, 4),
-            "contact_tolerance_mm": round(self.contact_tolerance * 1000, 4),
-            "cap_mm": round(self.cap * 1000, 4),
-            "rate_hz": self.rate_hz,
-            "t_start": round(self.t_start, 4),
-            "t_end": round(self.t_end, 4),
-            "samples": self.samples,
-            "minima": {k: v.to_json() for k, v in self.minima.items()},
-            "violating_samples": self.violations,
-            "first_violation": None
-            if self.first_violation is None
-            else self.first_violation.to_json(),
-            "seconds": round(self.seconds, 3),
-            "plan_ok": self.plan_ok,
-        }
-
-    def summary_lines(self) -> list[str]:
-        rate = "the file's samples" if self.rate_hz is None else f"{self.rate_hz:g} Hz"
-        out = [
-            f"clearance of {self.task} ({self.source}): {self.samples} samples "
-            f"({rate}, t = {self.t_start:.3f} .. {self.t_end:.3f} s) in {self.seconds:.2f} s; "
-            f"every pair not in contact by design keeps more than {self.clearance * 1000:.1f} mm"
-        ]
-        for kind in CLASSES:
-            m = self.minima[kind]
-            if m.measured:
-                out.append(
-                    f"  {kind:16s} min {m.distance * 1000:8.2f} mm at t={m.t:.3f} s "
-                    f"({m.body_a} / {m.body_b})"
-                )
-            else:
-                out.append(f"  {kind:16s} nothing within {self.cap * 1000:.0f} mm")
-        if not self.plan_ok:
-            out.append("  (the timed plan is incomplete: 'ok' is false; its samples are checked)")
-        if self.ok:
-            out.append("clear")
-        else:
-            out.append(
-                f"VIOLATED at {self.violations} sample(s); first: {self.first_violation_line()}"
-            )
-        return out
-
-
-# --------------------------------------------------------------------------------------------
-# Where the blocks are.
 
 
 @dataclass(frozen=True)
@@ -418,96 +294,24 @@ def check_clearance(
     """Replay ``timed`` kinematically and check every sample's signed distances (module
     docstring).  ``rate_hz`` adds samples between the file's (joints linear in time);
     ``window`` (t0, t1) checks only that time span; ``clearance`` defaults to
-    ``layout.clearance.check`` and ``contact_tolerance`` to plans/motion.yaml's
-    ``checks.contact_tolerance``.  Raises ``InputError`` if the grasps do not fit the
-    workcell."""
+    ``layout.clearance.check`` and ``contact_tolerance`` to the motion settings'
+    ``checks.contact_tolerance`` (the shipped plans/motion.yaml's).  Raises ``InputError``
+    if the grasps do not fit the workcell."""
     wall0 = time.perf_counter()
     if contact_tolerance is None:
-        from foon_drake.motion.config import load_config
+        from foon_drake.motion.config import ChecksConfig
 
-        contact_tolerance = load_config().checks.contact_tolerance
+        contact_tolerance = ChecksConfig().contact_tolerance  # plans/motion.yaml's
     limit = layout.clearance.check if clearance is None else clearance
-    approach = layout.grasp.approach_height
-    scene = _Scene(layout, timed)
-
-    def row_at(t: float) -> np.ndarray:
-        tt = min(max(t, timed.t[0]), timed.t[-1])
-        i = int(np.searchsorted(timed.t, tt))
-        if i < len(timed.t) and timed.t[i] == tt:
-            return timed.q[i]
-        a = (tt - timed.t[i - 1]) / (timed.t[i] - timed.t[i - 1])
-        return (1 - a) * timed.q[i - 1] + a * timed.q[i]
-
-    def tcp_at(arm: str, t: float) -> RigidTransform:
-        scene.set_robot(row_at(t))
-        return scene.tcp_pose(arm)
-
-    schedule = _BlockSchedule(layout, timed, tcp_at)
+    replay = _Replay(layout, timed, cap, limit, contact_tolerance)
     times = sample_times(timed, rate_hz, window)
-    minima = {k: PairMinimum(cap) for k in CLASSES}
     first: Violation | None = None
     bad_times: list[float] = []
-    robot = {}  # body -> (arm, finger) for robot bodies, cached
-
-    def role(body: str, held: dict[str, _Carry]) -> tuple[str | None, bool, _Carry | None]:
-        """(arm group, is a finger, carry) of a body at this sample."""
-        if body not in robot:
-            robot[body] = _robot_arm(body)
-        arm, finger = robot[body]
-        if arm is not None:
-            return arm, finger, None
-        c = held.get(body)
-        return (c.grasp.arm, False, c) if c is not None else (None, False, None)
-
     for t in times:
         raise_if_interrupted()
-        t = float(t)
-        scene.set_robot(row_at(t))
-        places = schedule.places_at(t)
-        held: dict[str, _Carry] = {}
-        poses: dict[str, RigidTransform] = {}
-        tcp = {arm: scene.tcp_pose(arm) for arm in ARMS}
-        for name in scene.block_bodies:
-            c = schedule.holder(name, t)
-            if c is None:
-                scene.set_block(name, places[name].pose)
-            else:
-                held[name] = c
-                poses[name] = tcp[c.grasp.arm] @ c.x_tb
-                scene.set_block(name, poses[name])
-        fingers_on = {arm: schedule.fingers_on(arm, t) for arm in ARMS}
-        worst: Violation | None = None  # this sample's pair with the least margin
-        for d, a, b in scene.distances(cap):
-            arm_a, fin_a, carry_a = role(a, held)
-            arm_b, fin_b, carry_b = role(b, held)
-            if arm_a is None and arm_b is None:
-                continue  # nothing of it moves: standing blocks, bench, robot body
-            if (fin_a and b in fingers_on[arm_a]) or (fin_b and a in fingers_on[arm_b]):
-                continue  # fingers closing on, holding or opening from their grasp's blocks
-            kind, need = ARM_ENV, limit
-            if arm_a is not None and arm_b is not None:
-                if arm_a != arm_b:
-                    kind = ARM_ARM
-                elif fin_a and fin_b:
-                    continue  # the two fingers of one gripper
-                elif carry_a is not None and carry_b is not None and carry_a.group == carry_b.group:
-                    continue  # blocks carried together
-                else:
-                    kind = SELF
-            else:
-                carry, other = (carry_a, b) if arm_a is not None else (carry_b, a)
-                if carry is not None:
-                    x = poses[carry.block].translation()
-                    for support, rest in carry.supports:
-                        if support == other and np.linalg.norm(x - rest.translation()) <= approach:
-                            kind, need = CONTACT, -contact_tolerance
-            if d < minima[kind].distance:
-                minima[kind] = PairMinimum(d, t, a, b)
-            bad = d < need if kind == CONTACT else d <= need
-            if bad and (worst is None or d - need < worst.distance - worst.limit):
-                worst = Violation(kind, t, a, b, d, need)
+        worst = replay.sample(float(t))
         if worst is not None:
-            bad_times.append(t)
+            bad_times.append(float(t))
             first = first or worst
     return ClearanceReport(
         task=timed.task,
@@ -519,10 +323,104 @@ def check_clearance(
         t_start=float(times[0]) if len(times) else 0.0,
         t_end=float(times[-1]) if len(times) else 0.0,
         samples=len(times),
-        minima=minima,
+        minima=replay.minima,
         violations=len(bad_times),
         first_violation=first,
         seconds=time.perf_counter() - wall0,
         plan_ok=timed.ok,
         violating_times=bad_times,
     )
+
+
+class _Replay:
+    """The plan replayed sample by sample: both arms and fingers from the file, the blocks
+    where they stand or in the gripper holding them; the least distance per pair class."""
+
+    def __init__(self, layout: Workcell, timed: TimedPlanFile, cap, limit, contact_tolerance):
+        self.timed, self.cap, self.limit = timed, cap, limit
+        self.contact_tolerance = contact_tolerance
+        self.approach = layout.grasp.approach_height
+        self.scene = _Scene(layout, timed)
+        self.schedule = _BlockSchedule(layout, timed, self.tcp_at)
+        self.minima = {k: PairMinimum(cap) for k in CLASSES}
+        self.robot: dict[str, tuple[str | None, bool]] = {}  # body -> (arm, finger), cached
+
+    def row_at(self, t: float) -> np.ndarray:
+        """The file's joint row at ``t`` (linear between its samples)."""
+        ts, q = self.timed.t, self.timed.q
+        tt = min(max(t, ts[0]), ts[-1])
+        i = int(np.searchsorted(ts, tt))
+        if i < len(ts) and ts[i] == tt:
+            return q[i]
+        a = (tt - ts[i - 1]) / (ts[i] - ts[i - 1])
+        return (1 - a) * q[i - 1] + a * q[i]
+
+    def tcp_at(self, arm: str, t: float) -> RigidTransform:
+        self.scene.set_robot(self.row_at(t))
+        return self.scene.tcp_pose(arm)
+
+    def role(self, body: str, held: dict[str, _Carry]) -> tuple[str | None, bool, _Carry | None]:
+        """(arm group, is a finger, carry) of a body at this sample."""
+        if body not in self.robot:
+            self.robot[body] = _robot_arm(body)
+        arm, finger = self.robot[body]
+        if arm is not None:
+            return arm, finger, None
+        c = held.get(body)
+        return (c.grasp.arm, False, c) if c is not None else (None, False, None)
+
+    def sample(self, t: float) -> Violation | None:
+        """Pose everything at ``t``, measure every pair: the pair with the least margin
+        among those that break their limit (None: all clear)."""
+        scene = self.scene
+        scene.set_robot(self.row_at(t))
+        places = self.schedule.places_at(t)
+        held: dict[str, _Carry] = {}
+        poses: dict[str, RigidTransform] = {}
+        tcp = {arm: scene.tcp_pose(arm) for arm in ARMS}
+        for name in scene.block_bodies:
+            c = self.schedule.holder(name, t)
+            if c is None:
+                scene.set_block(name, places[name].pose)
+            else:
+                held[name] = c
+                poses[name] = tcp[c.grasp.arm] @ c.x_tb
+                scene.set_block(name, poses[name])
+        fingers_on = {arm: self.schedule.fingers_on(arm, t) for arm in ARMS}
+        worst: Violation | None = None  # this sample's pair with the least margin
+        for d, a, b in scene.distances(self.cap):
+            rule = self._rule(a, b, held, poses, fingers_on)
+            if rule is None:
+                continue
+            kind, need = rule
+            if d < self.minima[kind].distance:
+                self.minima[kind] = PairMinimum(d, t, a, b)
+            bad = d < need if kind == CONTACT else d <= need
+            if bad and (worst is None or d - need < worst.distance - worst.limit):
+                worst = Violation(kind, t, a, b, d, need)
+        return worst
+
+    def _rule(self, a: str, b: str, held, poses, fingers_on) -> tuple[str, float] | None:
+        """(pair class, the least distance it must keep) of bodies ``a`` and ``b`` at this
+        sample, or None for a pair that is not checked."""
+        arm_a, fin_a, carry_a = self.role(a, held)
+        arm_b, fin_b, carry_b = self.role(b, held)
+        if arm_a is None and arm_b is None:
+            return None  # nothing of it moves: standing blocks, bench, robot body
+        if (fin_a and b in fingers_on[arm_a]) or (fin_b and a in fingers_on[arm_b]):
+            return None  # fingers closing on, holding or opening from their grasp's blocks
+        if arm_a is not None and arm_b is not None:
+            if arm_a != arm_b:
+                return ARM_ARM, self.limit
+            if fin_a and fin_b:
+                return None  # the two fingers of one gripper
+            if carry_a is not None and carry_b is not None and carry_a.group == carry_b.group:
+                return None  # blocks carried together
+            return SELF, self.limit
+        carry, other = (carry_a, b) if arm_a is not None else (carry_b, a)
+        if carry is not None:
+            x = poses[carry.block].translation()
+            for support, rest in carry.supports:
+                if support == other and np.linalg.norm(x - rest.translation()) <= self.approach:
+                    return CONTACT, -self.contact_tolerance
+        return ARM_ENV, self.limit

@@ -10,7 +10,12 @@ import sys
 from pathlib import Path
 
 from foon_drake.errors import InputError
-from foon_drake.options import add_schedule_option
+from foon_drake.options import (
+    add_schedule_option,
+    add_sim_config_option,
+    add_workers_option,
+    checked_workers,
+)
 
 EXIT_OK, EXIT_FAILED = 0, 1
 MAX_CHECK_RATE_HZ = 1000.0  # clearance --rate at most (like the motion level's rate_hz)
@@ -40,7 +45,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="serve a live Meshcat view on localhost and print its URL",
     )
     p.add_argument("--layout", help="workcell YAML (default: the file's layout or plans/)")
-    p.add_argument("--config", help="simulation YAML (default plans/simulation.yaml)")
+    add_sim_config_option(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_simulate)
 
@@ -77,8 +82,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--layout", help="workcell YAML (default plans/workcell.yaml)")
     p.add_argument("--kinematic", action="store_true", help="playback instead of physics")
     p.add_argument("--meshcat", action="store_true", help="live Meshcat view on localhost")
-    p.add_argument("--config", help="simulation YAML (default plans/simulation.yaml)")
+    add_sim_config_option(p)
     add_schedule_option(p)
+    add_workers_option(p, default=None, help="planning processes (default up to 2)")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_run)
 
@@ -89,8 +95,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output-dir", default="demo_out")
     p.add_argument("--kinematic", action="store_true", help="playback instead of physics")
     p.add_argument("--meshcat", action="store_true", help="live Meshcat view on localhost")
-    p.add_argument("--config", help="simulation YAML (default plans/simulation.yaml)")
+    add_sim_config_option(p)
     add_schedule_option(p)
+    add_workers_option(p, default=None, help="planning processes (default up to 2)")
     p.add_argument("--no-progress", action="store_true")
     p.set_defaults(func=cmd_demo)
 
@@ -114,7 +121,7 @@ def resolve_layout(explicit: str | None, from_file: str | None, timed_path: Path
 def print_result(result, files=None, out=None) -> None:
     """A short human summary of a run, on ``out`` (default: ``sys.stdout`` as it is now, not
     as it was when this module was imported - the CLI also runs in-process, tests/cli.py)."""
-    from foon_drake.execute.pipeline import summary_lines
+    from foon_drake.execute.report import summary_lines
 
     (out or sys.stdout).write("\n".join(summary_lines(result, files)) + "\n")
 
@@ -124,7 +131,7 @@ def _written(out: Path, names: list[str]) -> None:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from foon_drake.execute.config import load_config
+    from foon_drake.execute.config import load_sim_config
     from foon_drake.outputs import check_output_dir, staged_dir
     from foon_drake.timed.reader import load_timed
 
@@ -133,7 +140,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     check_output_dir(out)
     timed = load_timed(path)
     layout = resolve_layout(args.layout, timed.layout, path)
-    cfg = load_config(args.config)
+    cfg = load_sim_config(args.sim_config)
 
     from foon_drake.drakelog import route_drake_logging
 
@@ -203,10 +210,11 @@ def cmd_clearance(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _check_run_inputs(args: argparse.Namespace, goal: str | None, demos: list[str]) -> Path:
+def _check_run_inputs(args: argparse.Namespace, goal: str | None, demos: list[str]):
     """Read every input of ``run``/``demo`` before anything is created (the pipeline reads
-    them again: they are small) and check the output folder; returns it."""
-    from foon_drake.execute.config import load_config
+    the small ones again) and check the output folder: (the folder, the simulation settings,
+    the planning workers)."""
+    from foon_drake.execute.config import load_sim_config
     from foon_drake.outputs import check_output_dir
     from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
 
@@ -224,15 +232,16 @@ def _check_run_inputs(args: argparse.Namespace, goal: str | None, demos: list[st
     layout = load_layout(getattr(args, "layout", None) or DEFAULT_LAYOUT)
     if goal is not None:
         load_inputs(demos, layout=layout, report=None)  # reported when run learns them
-    load_config(args.config)
+    sim = load_sim_config(args.sim_config)
+    workers = checked_workers(args.workers)
     from foon_drake.drakelog import route_drake_logging
 
     route_drake_logging()
-    return out
+    return out, sim, workers
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    out = _check_run_inputs(args, args.goal, args.demos)
+    out, sim, workers = _check_run_inputs(args, args.goal, args.demos)
     from foon_drake.execute.pipeline import run_goal
     from foon_drake.outputs import staged_dir
 
@@ -245,9 +254,10 @@ def cmd_run(args: argparse.Namespace) -> int:
             layout=args.layout,
             kinematic=args.kinematic,
             live=args.meshcat,
-            config=args.config,
+            sim=sim,
             progress=not args.no_progress,
             schedule=args.schedule,
+            workers=workers,
         )
         names = sorted(p.name for p in stage.iterdir())
     return _outcome(out, names, report)
@@ -263,7 +273,7 @@ def _outcome(out: Path, names: list[str], report) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    out = _check_run_inputs(args, None, [])
+    out, sim, workers = _check_run_inputs(args, None, [])
     from foon_drake.execute.pipeline import run_demo
     from foon_drake.outputs import staged_dir
 
@@ -272,9 +282,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
             stage,
             kinematic=args.kinematic,
             live=args.meshcat,
-            config=args.config,
+            sim=sim,
             progress=not args.no_progress,
             schedule=args.schedule,
+            workers=workers,
         )
         names = sorted(p.name for p in stage.iterdir())
     return _outcome(out, names, report)

@@ -1,15 +1,17 @@
-"""Simulation settings: ``plans/simulation.yaml`` loaded into a frozen dataclass."""
+"""Simulation settings: the schema of ``plans/simulation.yaml`` (foon_drake.settings reads it)."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
-from foon_drake.errors import InputError
 from foon_drake.paths import plans_dir
-from foon_drake.readers import read_yaml
+from foon_drake.settings import load_settings, setting
+
+CONTACT_MODELS = ("point", "hydroelastic", "hydroelastic_with_fallback")
+APPROXIMATIONS = ("", "tamsi", "sap", "similar", "lagged")
+DEGREE = math.pi / 180.0  # the file states angles in degrees
 
 
 def default_config_path() -> Path:
@@ -18,145 +20,53 @@ def default_config_path() -> Path:
 
 @dataclass(frozen=True)
 class SimConfig:
-    """Contact, control, recording and outcome settings of a simulation run."""
+    """Contact, control, recording and outcome settings of a simulation run. The defaults
+    are the one source (plans/simulation.yaml states them, with the measurements behind
+    them; tests/execute/test_inputs.py checks that they agree). The ranges keep values out
+    that make Drake fail without a name, divide by zero or simulate nonsense
+    (docs/inputs.md)."""
 
-    time_step: float
-    contact_model: str
-    discrete_contact_approximation: str
-    sap_near_rigid_threshold: float
-    relaxation_time: float
-    arm_kp: tuple[float, ...]
-    arm_kd: tuple[float, ...]
-    finger_kp: float
-    finger_kd: float
-    grip_squeeze: float
-    squeeze_ramp: float
-    settle_time: float
-    publish_rate: float
-    camera_position: tuple[float, float, float]
-    camera_target: tuple[float, float, float]
-    position_tolerance: float
-    angle_tolerance: float  # rad
-    stock_tolerance: float
-    stock_angle_tolerance: float  # rad
-    held_tolerance: float
-
-
-_SECTIONS = {
-    "plant": (
-        "time_step",
-        "contact_model",
-        "discrete_contact_approximation",
-        "sap_near_rigid_threshold",
-        "relaxation_time",
-    ),
-    "control": (
-        "arm_kp",
-        "arm_kd",
-        "finger_kp",
-        "finger_kd",
-        "grip_squeeze",
-        "squeeze_ramp",
-        "settle_time",
-    ),
-    "recording": ("publish_rate", "camera_position", "camera_target"),
-    "outcome": (
-        "position_tolerance",
-        "angle_tolerance_deg",
-        "stock_tolerance",
-        "stock_angle_tolerance_deg",
-        "held_tolerance",
-    ),
-}
-_STRINGS = {
-    "contact_model": ("point", "hydroelastic", "hydroelastic_with_fallback"),
-    "discrete_contact_approximation": ("", "tamsi", "sap", "similar", "lagged"),
-}
-_VECTORS = {"arm_kp": 7, "arm_kd": 7, "camera_position": 3, "camera_target": 3}
-# Allowed ranges (low, high); a low bound in _OPEN_LOW excludes itself. Values outside make
-# Drake fail without a name, divide by zero or simulate nonsense (docs/inputs.md).
-_RANGES: dict[str, tuple[float, float]] = {
-    "time_step": (0.0, 0.01),
-    "sap_near_rigid_threshold": (0.0, 1.0),
-    "relaxation_time": (0.0, 10.0),
-    "arm_kp": (0.0, 1e6),
-    "arm_kd": (0.0, 1e5),
-    "finger_kp": (0.0, 1e6),
-    "finger_kd": (0.0, 1e4),
-    "grip_squeeze": (0.0, 0.025),
-    "squeeze_ramp": (0.0, 1.0),
-    "settle_time": (0.0, 60.0),
-    "publish_rate": (0.0, 1000.0),
-    "camera_position": (-100.0, 100.0),
-    "camera_target": (-100.0, 100.0),
-    "position_tolerance": (0.0, 0.1),
-    "angle_tolerance_deg": (0.0, 180.0),
-    "stock_tolerance": (0.0, 0.1),
-    "stock_angle_tolerance_deg": (0.0, 180.0),
-    "held_tolerance": (0.0, 0.1),
-}
-_OPEN_LOW = {
-    "time_step",
-    "arm_kp",
-    "finger_kp",
-    "squeeze_ramp",
-    "publish_rate",
-    "position_tolerance",
-    "angle_tolerance_deg",
-    "stock_tolerance",
-    "stock_angle_tolerance_deg",
-    "held_tolerance",
-}
+    time_step: float = setting(0.002, section="plant", hi=0.01)
+    contact_model: str = setting(
+        "hydroelastic_with_fallback", section="plant", choices=CONTACT_MODELS
+    )
+    discrete_contact_approximation: str = setting("lagged", section="plant", choices=APPROXIMATIONS)
+    sap_near_rigid_threshold: float = setting(0.1, section="plant", hi=1.0, open_lo=False)
+    relaxation_time: float = setting(0.01, section="plant", hi=10.0, open_lo=False)
+    arm_kp: tuple[float, ...] = setting(
+        (4000.0, 4000.0, 2500.0, 2500.0, 800.0, 800.0, 400.0), section="control", hi=1e6, length=7
+    )
+    arm_kd: tuple[float, ...] = setting(
+        (120.0, 120.0, 80.0, 80.0, 20.0, 20.0, 8.0),
+        section="control",
+        hi=1e5,
+        open_lo=False,
+        length=7,
+    )
+    finger_kp: float = setting(2000.0, section="control", hi=1e6)
+    finger_kd: float = setting(20.0, section="control", hi=1e4, open_lo=False)
+    grip_squeeze: float = setting(0.012, section="control", hi=0.025, open_lo=False)
+    squeeze_ramp: float = setting(0.05, section="control", hi=1.0)
+    settle_time: float = setting(0.5, section="control", hi=60.0, open_lo=False)
+    publish_rate: float = setting(30.0, section="recording", hi=1000.0)
+    camera_position: tuple[float, float, float] = setting(
+        (1.05, -0.62, 1.28), section="recording", lo=-100.0, hi=100.0, open_lo=False, length=3
+    )
+    camera_target: tuple[float, float, float] = setting(
+        (0.30, 0.0, 0.80), section="recording", lo=-100.0, hi=100.0, open_lo=False, length=3
+    )
+    position_tolerance: float = setting(0.005, section="outcome", hi=0.1)
+    angle_tolerance: float = setting(  # rad
+        5.0 * DEGREE, section="outcome", hi=180.0, key="angle_tolerance_deg", scale=DEGREE
+    )
+    stock_tolerance: float = setting(0.005, section="outcome", hi=0.1)
+    stock_angle_tolerance: float = setting(  # rad
+        5.0 * DEGREE, section="outcome", hi=180.0, key="stock_angle_tolerance_deg", scale=DEGREE
+    )
+    held_tolerance: float = setting(0.010, section="outcome", hi=0.1)
 
 
-def load_config(path: str | Path | None = None) -> SimConfig:
+def load_sim_config(path: str | Path | None = None) -> SimConfig:
     """Read and validate a simulation YAML; errors name the file and the key."""
     path = Path(path) if path else default_config_path()
-    source = str(path)
-    data, _ = read_yaml(path, "simulation settings file")
-    if not isinstance(data, dict):
-        raise InputError("expected a mapping of sections", source)
-    values: dict[str, Any] = {}
-    for section, keys in _SECTIONS.items():
-        node = data.get(section)
-        if not isinstance(node, dict):
-            raise InputError("missing section", source, section)
-        unknown = set(node) - set(keys)
-        if unknown:
-            raise InputError(f"unknown key(s) {sorted(unknown)}", source, section)
-        for key in keys:
-            if key not in node:
-                raise InputError("missing key", source, f"{section}.{key}")
-            values[key] = _value(node[key], key, source, f"{section}.{key}")
-    unknown = set(data) - set(_SECTIONS)
-    if unknown:
-        raise InputError(f"unknown section(s) {sorted(unknown)}", source)
-    values["angle_tolerance"] = math.radians(values.pop("angle_tolerance_deg"))
-    values["stock_angle_tolerance"] = math.radians(values.pop("stock_angle_tolerance_deg"))
-    return SimConfig(**values)
-
-
-def _value(raw: Any, key: str, source: str, where: str) -> Any:
-    if key in _STRINGS:
-        if raw not in _STRINGS[key]:
-            known = ", ".join(repr(v) for v in _STRINGS[key])
-            raise InputError(f"expected one of {known}, got {raw!r}", source, where)
-        return raw
-    if key in _VECTORS:
-        n = _VECTORS[key]
-        if not (isinstance(raw, list) and len(raw) == n):
-            raise InputError(f"expected a list of {n} numbers", source, where)
-        return tuple(_number(v, key, source, f"{where}[{i}]") for i, v in enumerate(raw))
-    return _number(raw, key, source, where)
-
-
-def _number(raw: Any, key: str, source: str, where: str) -> float:
-    if isinstance(raw, bool) or not isinstance(raw, int | float):
-        raise InputError(f"expected a number, got {raw!r}", source, where)
-    value = float(raw)
-    low, high = _RANGES[key]
-    open_low = key in _OPEN_LOW
-    if not (math.isfinite(value) and (low < value if open_low else low <= value) and value <= high):
-        bracket = "(" if open_low else "["
-        raise InputError(f"must be in {bracket}{low:g}, {high:g}], got {raw!r}", source, where)
-    return value
+    return load_settings(SimConfig, path, "simulation settings file")

@@ -16,6 +16,7 @@ from foon_drake.drakelog import route_drake_logging
 from foon_drake.errors import InputError
 from foon_drake.options import (
     add_layout_option,
+    add_sim_config_option,
     add_workers_option,
     checked_workers,
     load_layout_option,
@@ -79,7 +80,7 @@ def register(subparsers) -> None:
     p.add_argument(
         "--seed", type=int, default=None, help="seed of the trials (default: the file's)"
     )
-    p.add_argument("--sim-config", default=None, help="simulation YAML (plans/simulation.yaml)")
+    add_sim_config_option(p)
     p.set_defaults(func=cmd_measure)
 
 
@@ -91,7 +92,7 @@ def cmd_measure(args: argparse.Namespace) -> int:
                 raise InputError(f"--{opt.replace('_', '-')} needs --trials N")
         return _measure_by_planning(args)
     from foon_drake.drakelog import route_drake_logging
-    from foon_drake.execute.config import load_config as load_sim_config
+    from foon_drake.execute.config import load_sim_config
     from foon_drake.measure.trials import MAX_TRIALS, load_randomisation
     from foon_drake.measure.with_trials import measure_with_trials, trials_table
 

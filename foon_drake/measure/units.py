@@ -101,9 +101,9 @@ def measure_units(
     :class:`CachedResult`).  The result does not depend on the backend or on the order in
     which units finish."""
     from foon_drake.motion.candidates.taught import load_taught
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import MotionConfig
 
-    config = config or load_config()  # once: a bad settings file is an error, not a weight
+    config = config or MotionConfig()  # the shipped plans/motion.yaml's values
     taught = load_taught() if taught is None else taught
     if backend is None:
         backend = Serial() if workers <= 1 else LocalPool(workers)

@@ -155,9 +155,9 @@ def measure_with_trials(
     from tqdm import tqdm
 
     from foon_drake.motion.candidates.taught import load_taught
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import MotionConfig
 
-    config = config or load_config()
+    config = config or MotionConfig()  # the shipped plans/motion.yaml's values
     taught = load_taught() if taught is None else taught
     if backend is None:
         backend = Serial() if workers <= 1 else LocalPool(workers)

@@ -17,6 +17,7 @@ from foon_drake.foon.model import AssemblyState
 from foon_drake.limits import MAX_PLAN_STEPS
 from foon_drake.options import (
     add_layout_option,
+    add_motion_config_option,
     add_schedule_option,
     add_workers_option,
     checked_workers,
@@ -34,7 +35,7 @@ def register(subparsers) -> None:
     p.add_argument("-o", "--output", required=True, help="TIMED.json to write")
     add_workers_option(p, default=1, help="processes for candidates (default 1)")
     add_layout_option(p)
-    p.add_argument("--config", default=None, help="motion settings (default plans/motion.yaml)")
+    add_motion_config_option(p)
     p.add_argument("--taught", default=None, help="folder of taught via-points (plans/taught)")
     add_schedule_option(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
@@ -94,13 +95,13 @@ def cmd_motion(args: argparse.Namespace) -> int:
     task, goal, steps = read_plan(plan, args.plan)
     route_drake_logging()
     from foon_drake.motion.candidates.taught import load_taught
-    from foon_drake.motion.config import DEFAULT_CONFIG, load_config
+    from foon_drake.motion.config import DEFAULT_CONFIG, load_motion_config
     from foon_drake.motion.planner import plan_motions
     from foon_drake.timed.results import ScheduleKind
     from foon_drake.timed.writer import timed_document
 
     layout, layout_path = load_layout_option(args.layout)
-    config = load_config(args.config or DEFAULT_CONFIG)
+    config = load_motion_config(args.motion_config or DEFAULT_CONFIG)
     timed = plan_motions(
         task,
         steps,

@@ -26,7 +26,7 @@ from foon_drake.motion.choice.evaluate import (
     init_worker,
     warm_up,
 )
-from foon_drake.motion.config import MotionConfig, load_config
+from foon_drake.motion.config import MotionConfig
 from foon_drake.motion.continuous.whole_run import fuse_chosen
 from foon_drake.motion.dual_planner import plan_dual
 from foon_drake.motion.failure import explain
@@ -69,7 +69,7 @@ def plan_motions(
     so the result is the same as with fresh ones.
     """
     start = time.perf_counter()
-    config = config or load_config()
+    config = config or MotionConfig()  # the shipped plans/motion.yaml's values
     taught = load_taught() if taught is None else list(taught)
     cache = scenes if scenes is not None else SceneCache(layout)
     ik = IkSolver(layout, cache, config)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from foon_drake.execute.config import SimConfig, load_config
+from foon_drake.execute.config import SimConfig, load_sim_config
 from foon_drake.workcell.layout import Workcell, load_layout
 
 from ..cli import cli
@@ -23,7 +23,7 @@ def layout() -> Workcell:
 
 @pytest.fixture(scope="session")
 def cfg() -> SimConfig:
-    return load_config()
+    return load_sim_config()
 
 
 def paper_first_step_moves(layout: Workcell):

@@ -8,7 +8,7 @@ import json
 import pytest
 
 from foon_drake.errors import InputError
-from foon_drake.execute.config import load_config
+from foon_drake.execute.config import load_sim_config
 from foon_drake.timed.reader import load_timed, parse_timed
 from foon_drake.workcell.model import arm_joint_names, finger_joint_names
 
@@ -102,17 +102,20 @@ def test_unreadable_and_malformed_files(tmp_path):
 
 
 def test_default_config_loads_and_bad_config_is_named(tmp_path):
-    cfg = load_config()
+    from foon_drake.execute.config import SimConfig
+
+    cfg = load_sim_config()
+    assert cfg == SimConfig()  # one source: the shipped file states the defaults
     assert 0 < cfg.time_step <= 0.002 and cfg.discrete_contact_approximation == "lagged"
     assert cfg.position_tolerance == pytest.approx(0.005)
     text = tmp_path / "s.yaml"
-    raw = load_config.__globals__["default_config_path"]().read_text(encoding="utf-8")
+    raw = load_sim_config.__globals__["default_config_path"]().read_text(encoding="utf-8")
     text.write_text(raw.replace("finger_kp: 2000.0", "finger_kp: lots"), encoding="utf-8")
     with pytest.raises(InputError, match=r"control\.finger_kp"):
-        load_config(text)
+        load_sim_config(text)
     text.write_text(raw.replace("relaxation_time:", "relaxation_tme:"), encoding="utf-8")
     with pytest.raises(InputError, match="unknown key"):
-        load_config(text)
+        load_sim_config(text)
 
 
 def test_cli_bad_input_exits_2(tmp_path):

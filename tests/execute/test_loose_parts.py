@@ -30,14 +30,14 @@ def _stage1_move_steps():
 
 def _carry(layout, friction_limit: bool):
     """Plan O1, O2 to G1 and the move of O1,O2 to G5; simulate it; the rider's report."""
-    from foon_drake.execute.config import load_config as sim_config
+    from foon_drake.execute.config import load_sim_config as sim_config
     from foon_drake.execute.simulate import run_timed
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import load_motion_config
     from foon_drake.motion.planner import plan_motions
     from foon_drake.timed.reader import parse_timed
     from foon_drake.timed.writer import timed_document
 
-    cfg = load_config()
+    cfg = load_motion_config()
     cfg = replace(cfg, timing=replace(cfg.timing, carry_friction_limit=friction_limit))
     timed = plan_motions(
         "stacking", _stage1_move_steps(), layout, config=cfg, workers=2, progress=False

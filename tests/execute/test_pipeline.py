@@ -153,7 +153,7 @@ def test_report_markdown_lists_outcome_and_links(tmp_path):
     rendering alone, from a result whose parts are made up)."""
     from types import SimpleNamespace
 
-    from foon_drake.execute.pipeline import Report, TaskRun, report_markdown
+    from foon_drake.execute.report import Report, TaskRun, report_markdown
 
     sim = SimpleNamespace(
         goal_reached=False,
@@ -186,7 +186,7 @@ def test_the_report_says_how_many_steps_had_no_return_home():
     and the linked steps (only when there are any)."""
     from types import SimpleNamespace
 
-    from foon_drake.execute.pipeline import schedule_sentence
+    from foon_drake.execute.report import schedule_sentence
     from foon_drake.timed.reader import ScheduleSummary
 
     def sentence(linked: int) -> str:

@@ -42,24 +42,24 @@ def unit_doc():
     from foon_drake.foon.io import load_and_merge
     from foon_drake.measure.units import plan_unit
     from foon_drake.motion.candidates.taught import load_taught
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import load_motion_config
     from foon_drake.timed.writer import timed_document
     from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
 
     foon = load_and_merge([str(REPO / "plans" / "demos" / "shape_1.yaml")])
     unit = next(u for u in foon.units if u.motion.label == UNIT)
     layout = load_layout(DEFAULT_LAYOUT)
-    result, timed = plan_unit(unit, layout, config=load_config(), taught=load_taught())
+    result, timed = plan_unit(unit, layout, config=load_motion_config(), taught=load_taught())
     assert result.ok, result.reason
     return unit.label, timed_document(timed), layout
 
 
 def _runner(unit_doc, spec, seed=0):
-    from foon_drake.execute.config import load_config
+    from foon_drake.execute.config import load_sim_config
     from foon_drake.measure.trials import UnitTrials
 
     label, doc, layout = unit_doc
-    return UnitTrials(label, doc, layout, spec, seed, load_config())
+    return UnitTrials(label, doc, layout, spec, seed, load_sim_config())
 
 
 @pytest.mark.slow
@@ -164,10 +164,10 @@ def test_a_bad_randomisation_file_is_one_line_exit_2(tmp_path, text, message) ->
 
 
 def test_the_trial_key_follows_randomisation_n_and_seed(tmp_path) -> None:
-    from foon_drake.execute.config import load_config
+    from foon_drake.execute.config import load_sim_config
     from foon_drake.measure.with_trials import trial_key
 
-    sim = load_config()
+    sim = load_sim_config()
     a, b, c = (tmp_path / n for n in ("a.yaml", "b.yaml", "c.yaml"))
     a.write_text(_spec_yaml())
     b.write_text(

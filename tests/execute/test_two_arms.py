@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from foon_drake.errors import InputError
-from foon_drake.execute.clearance import ARM_ARM
+from foon_drake.execute.clearance_report import ARM_ARM
 from foon_drake.foon.order import cells_touched
 from foon_drake.timed.reader import parse_timed
 from foon_drake.workcell.layout import load_layout
@@ -145,11 +145,11 @@ def test_no_sample_collides_recomputed_from_the_file(dual, task):
 
 @pytest.mark.parametrize("task", ["stacking", "shape"])
 def test_both_plans_build_their_goal_in_physics_with_both_arms(dual, task):
-    from foon_drake.execute.config import load_config
+    from foon_drake.execute.config import load_sim_config
     from foon_drake.execute.simulate import run_timed
 
     _, timed = dual[task]
-    sim, _ = run_timed(load_layout(), timed, load_config(), progress=False)
+    sim, _ = run_timed(load_layout(), timed, load_sim_config(), progress=False)
     assert sim.goal_reached, sim.outcome.reason
     goal_parts = [p for p in sim.outcome.parts if p.goal_part]
     assert goal_parts and all(p.position_error_mm < 5.0 for p in goal_parts)

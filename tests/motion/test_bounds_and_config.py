@@ -14,7 +14,7 @@ from foon_drake.motion.bounds import (
     synchronised_trapezoid_time,
 )
 from foon_drake.motion.candidates.taught import load_taught, parse_taught
-from foon_drake.motion.config import load_config
+from foon_drake.motion.config import load_motion_config
 
 
 def test_rest_to_rest_closed_forms() -> None:
@@ -36,7 +36,7 @@ def test_line_trapezoid_never_beats_the_bound(q0, q1) -> None:
 
 
 def test_shipped_config_and_taught_files_load() -> None:
-    cfg = load_config()
+    cfg = load_motion_config()
     assert 0 < cfg.timing.limit_margin <= 1
     taught = load_taught()
     assert taught and taught[0].arm in ("r", "l") and len(taught[0].q) == 7
@@ -66,21 +66,30 @@ def test_config_rejects_unknown_keys(tmp_path) -> None:
     p = tmp_path / "m.yaml"
     p.write_text("timing: {gridpoint: 3}\n")
     with pytest.raises(InputError, match=r"timing\.gridpoint: unknown key"):
-        load_config(p)
+        load_motion_config(p)
 
 
 @pytest.mark.parametrize(
     ("text", "message"),
     [
         ("continuous: {enabled: 1}", r"continuous\.enabled: expected true or false"),
-        ("continuous: {corridor_height: -0.04}", r"continuous\.corridor_height: must be positive"),
+        (
+            "continuous: {corridor_height: -0.04}",
+            r"continuous\.corridor_height: must be in \(0, 0\.5\], got -0\.04",
+        ),
         (
             "continuous: {corridor_tolerance: 0.5}",
-            r"continuous\.corridor_tolerance: must be finite",
+            r"continuous\.corridor_tolerance: must be in \(0, 0\.05\]",
         ),
+        ("checks: {time_step: .inf}", r"checks\.time_step: must be positive, got inf"),
         ("continuous: {corridor: 0.04}", r"continuous\.corridor: unknown key"),
-        ("continuous: {run_tcp_samples: -1}", r"continuous\.run_tcp_samples: must be at least 0"),
-        ("continuous: {run_control_points: 0}", r"run_control_points: must be positive"),
+        (
+            "continuous: {run_tcp_samples: -1}",
+            r"continuous\.run_tcp_samples: must be in \[0, 1000\]",
+        ),
+        ("continuous: {run_control_points: 0}", r"run_control_points: must be in \(0, 100\]"),
+        ("timing: 3", r"timing: expected a mapping"),
+        ("motion: {}", r"motion: unknown key"),
         ("continuous: {run_major_iterations: 2.5}", r"run_major_iterations: expected an integer"),
     ],
 )
@@ -88,8 +97,8 @@ def test_continuous_settings_are_validated(tmp_path, text: str, message: str) ->
     p = tmp_path / "m.yaml"
     p.write_text(text + "\n")
     with pytest.raises(InputError, match=message):
-        load_config(p)
-    shipped = load_config().continuous
+        load_motion_config(p)
+    shipped = load_motion_config().continuous
     assert shipped.enabled and shipped.corridor_height == 0.04
     assert shipped.corridor_tolerance == 0.002
     assert shipped.run_tcp_samples == 12 and shipped.run_major_iterations == 40
@@ -98,4 +107,12 @@ def test_continuous_settings_are_validated(tmp_path, text: str, message: str) ->
 def test_no_cartesian_constraints_is_a_valid_setting(tmp_path) -> None:
     p = tmp_path / "m.yaml"
     p.write_text("continuous: {run_tcp_samples: 0}\n")
-    assert load_config(p).continuous.run_tcp_samples == 0
+    assert load_motion_config(p).continuous.run_tcp_samples == 0
+
+
+def test_the_shipped_settings_are_the_defaults() -> None:
+    """One source: plans/motion.yaml states the dataclass defaults (a library call without
+    a config plans the same robot as the CLI)."""
+    from foon_drake.motion.config import MotionConfig
+
+    assert load_motion_config() == MotionConfig()

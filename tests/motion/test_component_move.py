@@ -32,9 +32,9 @@ def test_stage1_component_move_is_planned_with_the_friction_limit() -> None:
     # against the same friction limit)
     from dataclasses import replace
 
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import load_motion_config
 
-    cfg = load_config()
+    cfg = load_motion_config()
     cfg = replace(cfg, continuous=replace(cfg.continuous, enabled=False))
     timed = plan_motions("stacking", steps, layout, workers=2, progress=False, config=cfg)
     assert timed.ok, timed.failure_line()

@@ -20,10 +20,10 @@ pytestmark = [pytest.mark.drake, pytest.mark.slow]
 
 @pytest.fixture(scope="module")
 def setting():
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import load_motion_config
     from foon_drake.workcell.layout import load_layout
 
-    config = load_config()
+    config = load_motion_config()
     on = replace(config, continuous=replace(config.continuous, enabled=True))
     return load_layout(), on
 
@@ -159,9 +159,11 @@ def test_a_blend_that_cuts_the_corridor_is_rejected(rest_to_rest) -> None:
     """Blending the lift -> transfer -> put down corners down to the blocks (not only above
     the corridor) cuts the corridor: the fused check rejects it; the regular fused path, from
     the same pieces, passes."""
-    from foon_drake.motion.continuous.fusing import Piece, arm_runs, check_fused, fused_path
+    from foon_drake.motion.continuous.blend import Piece, fused_path
+    from foon_drake.motion.continuous.fusing import arm_runs, check_fused
     from foon_drake.motion.failure import FailureKind
     from foon_drake.motion.limits import arm_motion_limits
+    from foon_drake.motion.segment.segment_limits import SegmentLimits
     from foon_drake.motion.segment.timing import parameterize
 
     planner, cand, res = rest_to_rest
@@ -172,6 +174,14 @@ def test_a_blend_that_cuts_the_corridor_is_rejected(rest_to_rest) -> None:
     v, a = lim.full_velocity, lim.full_acceleration
     world = planner.cache.get(pieces[0].op.world.obstacles, pieces[0].op.world.held)
     plant = world.plant
+    limits = SegmentLimits(  # joint limits and the clearance, no Cartesian or friction limit
+        lim,
+        plant.GetPositionLowerLimits(),
+        plant.GetPositionUpperLimits(),
+        None,
+        None,
+        planner.layout.clearance.check,
+    )
     verdicts = {}
     for name, blend_above in (("regular", None), ("cutting", 0.0)):
         fp = fused_path(planner, pieces, 1.0, blend_above=blend_above)
@@ -187,12 +197,7 @@ def test_a_blend_that_cuts_the_corridor_is_rejected(rest_to_rest) -> None:
                 timing.trajectory,
                 pieces[0].segment.q_start,
                 pieces[-1].segment.q_end,
-                plant.GetPositionLowerLimits(),
-                plant.GetPositionUpperLimits(),
-                v,
-                a,
-                None,
-                None,
+                limits,
                 deviation,
             ),
             deviation[0],
@@ -219,7 +224,7 @@ def test_fuse_result_keeps_grips_and_covers_every_op(rest_to_rest) -> None:
 
 
 def test_corridor_deviation_counts_the_path_from_the_pose_until_it_leaves_the_top() -> None:
-    from foon_drake.motion.continuous.fusing import Corridor
+    from foon_drake.motion.continuous.blend import Corridor
 
     pose = np.array([0.3, 0.1, 0.05])
     path = np.array(
@@ -244,7 +249,8 @@ def test_the_whole_run_optimisation_is_faster_and_keeps_the_corridors(rest_to_re
     blend, and recomputed here from its trajectory: at rest at both ends, within the joint
     limits (finite differences), the TCP on the vertical line below the corridor height at
     both blocks, the gripper within a few degrees of its pose there."""
-    from foon_drake.motion.continuous.fusing import Piece, arm_runs, fuse, run_limits
+    from foon_drake.motion.continuous.blend import Piece
+    from foon_drake.motion.continuous.fusing import arm_runs, fuse, run_limits
     from foon_drake.motion.continuous.whole_run import ORIENTATION_TOLERANCE, optimise_run
     from foon_drake.motion.limits import arm_motion_limits
     from foon_drake.motion.segment.segments import PathKind, Segment

@@ -61,16 +61,16 @@ def cache_a(demos, tmp_path_factory) -> Path:
 def _keys(foon, layout_path: Path, config=None):
     from foon_drake.measure.units import unit_keys
     from foon_drake.motion.candidates.taught import load_taught
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import load_motion_config
     from foon_drake.workcell.layout import load_layout
 
-    keys = unit_keys(foon, load_layout(layout_path), config or load_config(), load_taught())
+    keys = unit_keys(foon, load_layout(layout_path), config or load_motion_config(), load_taught())
     return {u.label: k for u, k in keys.items()}
 
 
 def test_keys_follow_the_content_of_unit_layout_and_settings(demos, tmp_path) -> None:
     from foon_drake.foon.io import load_and_merge
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import load_motion_config
 
     foon = load_and_merge([demos["a"]], report=None)
     layout = REPO / "plans" / "workcell.yaml"
@@ -91,7 +91,7 @@ def test_keys_follow_the_content_of_unit_layout_and_settings(demos, tmp_path) ->
         assert changed.keys() == keys.keys()
         assert not set(changed.values()) & set(keys.values()), other
     # the motion settings as loaded: one value changed, every key changes
-    config = load_config()
+    config = load_motion_config()
     slower = dataclasses.replace(
         config, timing=dataclasses.replace(config.timing, gridpoints=config.timing.gridpoints + 1)
     )

@@ -84,10 +84,10 @@ def test_branch_and_bound_equals_exhaustive_evaluation(two_step_plan) -> None:
     from foon_drake.motion.candidates.transfer import transfer_candidates
     from foon_drake.motion.choice.evaluate import CandidatePlanner, evaluate_candidates
     from foon_drake.motion.commands import read_plan
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import load_motion_config
     from foon_drake.workcell.layout import load_layout
 
-    cfg = load_config()
+    cfg = load_motion_config()
     layout = load_layout()
     cache = SceneCache(layout)
     state = WorldState.initial(layout, cache.get([]).scene.home_positions())

@@ -65,11 +65,11 @@ def test_a_taught_path_wins_when_it_is_the_only_way() -> None:
     from foon_drake.motion.candidates.situation import SceneCache, WorldState
     from foon_drake.motion.candidates.steps import MotionStep
     from foon_drake.motion.choice.evaluate import CandidatePlanner, evaluate_candidates
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import load_motion_config
     from foon_drake.workcell.layout import load_layout
 
     (via,) = parse_taught(CARTESIAN, "t.yaml")
-    layout, cfg = load_layout(), load_config()
+    layout, cfg = load_layout(), load_motion_config()
     cache = SceneCache(layout)
     state = WorldState.initial(layout, cache.get([]).scene.home_positions())
     step = MotionStep(0, Motion(Action.PICK_PLACE, ("O1",), "stock", "G5"))

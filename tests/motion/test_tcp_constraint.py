@@ -17,7 +17,7 @@ def setup():
     from pydrake.math import BsplineBasis, KnotVectorType
 
     from foon_drake.motion.candidates.situation import SceneCache
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import load_motion_config
     from foon_drake.motion.limits import arm_motion_limits
     from foon_drake.motion.segment.timing import CartesianLimit
     from foon_drake.workcell.layout import load_layout
@@ -39,7 +39,7 @@ def setup():
     idx = arm_motion_limits("r").indices
     cps = np.tile(q_home, (CONTROL_POINTS, 1))
     cps[:, idx] += rng.normal(0.0, 0.3, (CONTROL_POINTS, len(idx)))
-    return load_config(), cart, basis, q_home, idx, cps
+    return load_motion_config(), cart, basis, q_home, idx, cps
 
 
 def _constraint_at(setup, u: float, duration: float):

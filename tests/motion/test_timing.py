@@ -13,12 +13,12 @@ pytestmark = pytest.mark.drake
 @pytest.fixture(scope="module")
 def setup():
     from foon_drake.motion.candidates.situation import SceneCache, WorldState
-    from foon_drake.motion.config import load_config
+    from foon_drake.motion.config import load_motion_config
     from foon_drake.workcell.grasps import cell_grasps, slot_grasps
     from foon_drake.workcell.layout import load_layout
     from foon_drake.workcell.reach import solve_tcp_ik
 
-    cfg, layout = load_config(), load_layout()
+    cfg, layout = load_motion_config(), load_layout()
     cache = SceneCache(layout)
     q_home = cache.get([]).scene.home_positions()
     state = WorldState.initial(layout, q_home)
@@ -96,35 +96,13 @@ def test_friction_limit_binds_and_holds(setup) -> None:
     assert not isinstance(free, Failure) and not isinstance(carried, Failure)
     assert carried.duration > 1.05 * free.duration  # the friction limit binds
     lower, upper = world.plant.GetPositionLowerLimits(), world.plant.GetPositionUpperLimits()
-    unlimited = check_segment(
-        world,
-        free.trajectory,
-        "r",
-        qa,
-        qb,
-        lower,
-        upper,
-        v,
-        a,
-        cfg.checks,
-        min_clearance=0.002,
-        tcp_limit=limit,
-    )
+    from foon_drake.motion.limits import arm_motion_limits
+    from foon_drake.motion.segment.segment_limits import SegmentLimits
+
+    limits = SegmentLimits(arm_motion_limits("r"), lower, upper, None, limit, clearance=0.002)
+    unlimited = check_segment(world, free.trajectory, qa, qb, limits, cfg.checks)
     assert unlimited.checks.max_friction_ratio > 1.05  # without it the loose part would slide
-    ok = check_segment(
-        world,
-        carried.trajectory,
-        "r",
-        qa,
-        qb,
-        lower,
-        upper,
-        v,
-        a,
-        cfg.checks,
-        min_clearance=0.002,
-        tcp_limit=limit,
-    )
+    ok = check_segment(world, carried.trajectory, qa, qb, limits, cfg.checks)
     assert ok.checks.max_friction_ratio <= 1.01, ok
     # and the sampled TCP acceleration itself stays inside safety x mu x (g + a_z)
     t = np.linspace(0, carried.duration, 400)

@@ -139,6 +139,7 @@ def test_check_names_the_colliding_pair(workcell_world) -> None:
     """Driving the right arm's shoulder joint through the bench: a COLLISION with both bodies."""
     from foon_drake.motion.limits import arm_motion_limits
     from foon_drake.motion.segment.checks import check_segment
+    from foon_drake.motion.segment.segment_limits import SegmentLimits
     from foon_drake.motion.segment.timing import parameterize
     from foon_drake.motion.segment.trajopt import line_path
 
@@ -150,19 +151,10 @@ def test_check_names_the_colliding_pair(workcell_world) -> None:
     path = line_path(q0, q1)
     timing = parameterize(path, lim.full_velocity, lim.full_acceleration, TimingConfig())
     plant = w.plant
-    result = check_segment(
-        w,
-        timing.trajectory,
-        "r",
-        q0,
-        q1,
-        plant.GetPositionLowerLimits(),
-        plant.GetPositionUpperLimits(),
-        lim.full_velocity,
-        lim.full_acceleration,
-        ChecksConfig(),
-        min_clearance=0.002,
+    limits = SegmentLimits(
+        lim, plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits(), None, None, 0.002
     )
+    result = check_segment(w, timing.trajectory, q0, q1, limits, ChecksConfig())
     assert result.failure is not None and result.failure.kind is FailureKind.COLLISION
     assert result.worst_pair is not None and all(result.worst_pair)
     assert not result.checks.collision_free and result.colliding_t

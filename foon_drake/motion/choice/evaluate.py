@@ -17,7 +17,7 @@ import signal
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -29,21 +29,18 @@ from foon_drake.motion.candidates.situation import SceneCache
 from foon_drake.motion.candidates.transfer import transfer_candidates
 from foon_drake.motion.config import MotionConfig
 from foon_drake.motion.failure import Failure, FailureKind
-from foon_drake.motion.limits import ArmMotionLimits, arm_motion_limits
+from foon_drake.motion.limits import arm_motion_limits
 from foon_drake.motion.segment.checks import CheckResult, Checks, check_segment
+from foon_drake.motion.segment.retime import time_and_check
+from foon_drake.motion.segment.segment_limits import SegmentLimits, segment_limits
 from foon_drake.motion.segment.segments import PathKind, Segment, grip_segment, segment_from_timing
 from foon_drake.motion.segment.timing import (
-    CartesianLimit,
-    TcpAccelerationLimit,
     Timing,
-    gridpoints_for,
-    parameterize,
 )
 from foon_drake.motion.segment.trajopt import line_path, optimize_segment
 from foon_drake.timed.results import arms_label
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import Arm, finger_limits, tcp_limits
-from foon_drake.workcell.scene import held_block_name
 
 
 @dataclass
@@ -143,7 +140,7 @@ class CandidatePlanner:
                 remaining -= segment_lower_bound(
                     q[lim.indices], op.q_end[lim.indices], lim.velocity, lim.acceleration
                 )
-                planned = self.arm_segment(op, q, lim)
+                planned = self.arm_segment(op, q)
                 if isinstance(planned, Failure):
                     return result(failure=planned.prefixed(op.label))
                 seg = planned
@@ -161,17 +158,17 @@ class CandidatePlanner:
         checks = Checks.worst(s.checks for s in segs if s.checks is not None)
         return result(duration=total, checks=checks)
 
-    def arm_segment(self, op: Op, q0: np.ndarray, lim: ArmMotionLimits) -> Segment | Failure:
+    def arm_segment(self, op: Op, q0: np.ndarray) -> Segment | Failure:
         """A checked, timed segment for ``op``.  A free op is optimised (KTO, then TOPPRA);
         the joint-space straight line between the same configurations is timed and checked
         too, and the faster valid one is kept (the line is often within 2 % of the bound,
         while the optimiser's shortest-path cost does not aim at minimum time)."""
         if op.kind is OpKind.LINE:
-            return self._plan(op, q0, lim, as_line=True)
-        opt = self._plan(op, q0, lim, as_line=False)
+            return self._plan(op, q0, as_line=True)
+        opt = self._plan(op, q0, as_line=False)
         if not self.config.trajopt.try_line:
             return opt
-        line = self._plan(op, q0, lim, as_line=True)
+        line = self._plan(op, q0, as_line=True)
         if isinstance(line, Segment) and (isinstance(opt, Failure) or line.duration < opt.duration):
             if isinstance(opt, Segment):
                 line.optimiser_duration = opt.optimiser_duration
@@ -180,51 +177,24 @@ class CandidatePlanner:
             return line
         return opt
 
-    def cartesian_limit(self, world, op: Op) -> CartesianLimit:
-        """ABB's TCP speed and acceleration limits for ``op``'s arm, on the TCP and on the
-        centre of every block it carries (welded in the gripper in ``world``)."""
-        tcp = world.scene.tcp_frame(op.arm)
-        points = [(0.0, 0.0, 0.0)]
-        for i, part in enumerate(op.world.held.get(op.arm, ())):
-            body = world.plant.GetBodyByName(held_block_name(op.arm, i, part))
-            x_tb = body.body_frame().CalcPose(world.plant_context, tcp)
-            points.append(tuple(float(x) for x in x_tb.translation()))
-        return CartesianLimit(
-            world.plant,
-            world.plant_context,
-            tcp,
-            tuple(points),
-            self.tcp.max_speed,
-            self.tcp.max_acceleration,
-        )
+    def limits(self, world, op: Op) -> SegmentLimits:
+        """The limits of ``op``'s arm with its load in ``world`` (built once per op)."""
+        held = op.world.held.get(op.arm, ())
+        return segment_limits(world, op.arm, held, op.carry, self.layout, self.config, self.tcp)
 
-    def _plan(
-        self, op: Op, q0: np.ndarray, lim: ArmMotionLimits, as_line: bool
-    ) -> Segment | Failure:
+    def _plan(self, op: Op, q0: np.ndarray, as_line: bool) -> Segment | Failure:
         world = self.cache.get(op.world.obstacles, op.world.held)
         key = (id(world), as_line, q0.tobytes(), op.q_end.tobytes(), op.allowed)
         if key not in self._memo:  # the world kept with it: its id is not reused meanwhile
-            self._memo[key] = (world, self._plan_uncached(world, op, q0, lim, as_line))
+            limits = self.limits(world, op)
+            self._memo[key] = (world, self._plan_uncached(world, op, q0, limits, as_line))
         return self._memo[key][1]
 
-    def _plan_uncached(self, world, op: Op, q0, lim: ArmMotionLimits, as_line: bool):
+    def _plan_uncached(self, world, op: Op, q0, limits: SegmentLimits, as_line: bool):
+        """Optimise (or take the line), time and check; a collision between the optimiser's
+        samples constrains it there and it solves again (``trajopt.retries`` times)."""
         cfg = self.config
-        v, a, idx = lim.full_velocity, lim.full_acceleration, lim.indices
-        tcp_limit = None
-        if op.carry and cfg.timing.carry_friction_limit:
-            mu = self.layout.part_type(op.world.held[op.arm][0]).friction
-            tcp_limit = TcpAccelerationLimit(
-                world.plant,
-                world.plant_context,
-                world.scene.tcp_frame(op.arm),
-                mu,
-                cfg.timing.friction_safety,
-                cfg.timing.gravity,
-                cfg.timing.friction_polygon_sides,
-            )
-        cartesian = self.cartesian_limit(world, op)
-        lower = world.plant.GetPositionLowerLimits()
-        upper = world.plant.GetPositionUpperLimits()
+        idx, v, a = limits.joints.indices, limits.v, limits.a
         bounds = {
             "lower_bound": segment_lower_bound(q0[idx], op.q_end[idx], v[idx], a[idx]),
             "trapezoid": synchronised_trapezoid_time(q0[idx], op.q_end[idx], v[idx], a[idx]),
@@ -235,127 +205,80 @@ class CandidatePlanner:
         guess = None
         failure = Failure(FailureKind.COLLISION, "no collision-free path")
         for _ in range(1 if as_line else cfg.trajopt.retries + 1):
-            t_opt, t_solve = None, 0.0
-            if as_line:
-                path = line_path(q0, op.q_end)
-            else:
-                res = optimize_segment(
-                    world.plant,
-                    world.plant_context,
-                    q0,
-                    op.q_end,
-                    idx,
-                    v,
-                    a,
-                    cfg.trajopt,
-                    min_distance=self.layout.clearance.check + cfg.trajopt.clearance_margin,
-                    initial_guess=guess,
-                    extra_samples=extra,
-                )
-                path, t_opt, t_solve = res.path, res.duration, res.seconds
+            path, t_opt, t_solve = self._path(world, op, q0, limits, as_line, guess, extra)
 
             def check(timing: Timing) -> CheckResult:
                 return check_segment(
-                    world,
-                    timing.trajectory,
-                    op.arm,
-                    q0,
-                    op.q_end,
-                    lower,
-                    upper,
-                    v,
-                    a,
-                    cfg.checks,
-                    min_clearance=self.layout.clearance.check,
-                    allowed=op.allowed,
-                    tcp_limit=tcp_limit,
-                    cartesian=cartesian,
+                    world, timing.trajectory, q0, op.q_end, limits, cfg.checks, allowed=op.allowed
                 )
 
-            timed = time_and_check(path, v, a, cfg, tcp_limit, cartesian, check)
+            timed = time_and_check(path, limits, cfg, check)
             if isinstance(timed, Failure):
                 failure = timed
                 break
             timing, grid, checked = timed
             if checked.ok:
-                scaling = timing.trajectory.time_scaling()
-                ts = np.asarray(scaling.get_segment_times())
-                sd = np.array([scaling.EvalDerivative(t, 1)[0, 0] for t in ts])
-                return segment_from_timing(
-                    op.arm,
-                    op.kind,
-                    path,
-                    (ts, grid, sd),
-                    label=op.label,
-                    optimiser_duration=t_opt,
-                    path_kind=PathKind.LINE if as_line else PathKind.OPTIMISED,
-                    toppra_seconds=timing.seconds,
-                    trajopt_seconds=t_solve,
-                    checks=checked.checks,
-                    **bounds,
+                return _checked_segment(
+                    op, path, timing, grid, checked, as_line, t_opt, t_solve, bounds
                 )
             failure = checked.failure
             if as_line or not checked.colliding_t:
                 break
             # collided between the optimiser's samples: constrain there and solve again
-            scaling = timing.trajectory.time_scaling()
-            span = path.end_time() - path.start_time()
-            extra += [
-                float(np.clip((scaling.value(t)[0, 0] - path.start_time()) / span, 0.0, 1.0))
-                for t in checked.colliding_t[:: max(1, len(checked.colliding_t) // 6)]
-            ]
+            extra += _colliding_path_parameters(path, timing, checked)
             guess = path
         if failure.kind is FailureKind.COLLISION:
             failure = Failure(failure.kind, f"no collision-free path ({failure.detail})")
         return failure
 
-
-def time_and_check(
-    path, v, a, cfg: MotionConfig, tcp_limit, cartesian, check: Callable, grid_for=gridpoints_for
-):
-    """TOPPRA then the dense check; a curvy path can overshoot between grid points, so on a
-    TOPPRA or limit failure re-time on a 4x finer grid, then with the limits lowered by the
-    overshoot measured there (accelerations scale with the margin), and last with 10 %
-    lower limits (a cusp in the path defeats collocation).  Returns (timing, grid, check
-    result), or the TIMING failure when the last TOPPRA attempt failed.
-    ``grid_for(path, n)``: the grid points (default uniform)."""
-    n0, m0 = cfg.timing.gridpoints, cfg.timing.limit_margin
-    checked = None
-    for n_grid, margin in ((n0, m0), (4 * n0, m0), (4 * n0, None), (4 * n0, 0.9 * m0)):
-        if margin is None:  # the overshoot of the finer grid taken off the limits
-            if checked is None:
-                continue
-            over = _overshoot(checked[2].checks, cartesian)
-            margin = checked[3] * (1.0 + 0.5 * cfg.checks.limit_tolerance) / over
-            if not 0.9 * m0 < margin < checked[3]:
-                continue
-        grid = grid_for(path, n_grid)
-        tcfg = replace(cfg.timing, limit_margin=margin)
-        timing = parameterize(
-            path, v, a, tcfg, tcp_limit=tcp_limit, cartesian=cartesian, gridpoints=grid
+    def _path(self, world, op: Op, q0, limits: SegmentLimits, as_line: bool, guess, extra):
+        """(path, the optimiser's duration or None, its solve seconds)."""
+        if as_line:
+            return line_path(q0, op.q_end), None, 0.0
+        res = optimize_segment(
+            world.plant,
+            world.plant_context,
+            q0,
+            op.q_end,
+            limits.joints.indices,
+            limits.v,
+            limits.a,
+            self.config.trajopt,
+            min_distance=limits.optimiser_clearance,
+            initial_guess=guess,
+            extra_samples=extra,
         )
-        if isinstance(timing, Failure):
-            continue
-        checked = (timing, grid, check(timing), margin)
-        if checked[2].ok or not checked[2].failure.kind.is_limit:
-            break
-    if isinstance(timing, Failure) or checked is None:
-        return timing
-    return checked[:3]
+        return res.path, res.duration, res.seconds
 
 
-def _overshoot(checks: Checks | None, cartesian) -> float:
-    """The largest measured ratio of a limit (joint velocity and acceleration, and with
-    ``cartesian`` the TCP's speed and acceleration) to the limit itself."""
-    if checks is None:
-        return 1.0
-    ratios = [checks.max_velocity_ratio, checks.max_acceleration_ratio]
-    if cartesian is not None:
-        ratios += [
-            checks.max_tcp_speed_m_s / cartesian.max_speed,
-            checks.max_tcp_acceleration_m_s2 / cartesian.max_acceleration,
-        ]
-    return max(1.0, *ratios)
+def _checked_segment(op: Op, path, timing, grid, checked, as_line, t_opt, t_solve, bounds):
+    """The picklable segment of a path that was timed and passed its check."""
+    scaling = timing.trajectory.time_scaling()
+    ts = np.asarray(scaling.get_segment_times())
+    sd = np.array([scaling.EvalDerivative(t, 1)[0, 0] for t in ts])
+    return segment_from_timing(
+        op.arm,
+        op.kind,
+        path,
+        (ts, grid, sd),
+        label=op.label,
+        optimiser_duration=t_opt,
+        path_kind=PathKind.LINE if as_line else PathKind.OPTIMISED,
+        toppra_seconds=timing.seconds,
+        trajopt_seconds=t_solve,
+        checks=checked.checks,
+        **bounds,
+    )
+
+
+def _colliding_path_parameters(path, timing, checked) -> list[float]:
+    """Path parameters in [0, 1] of (at most about six of) the samples that collided."""
+    scaling = timing.trajectory.time_scaling()
+    span = path.end_time() - path.start_time()
+    return [
+        float(np.clip((scaling.value(t)[0, 0] - path.start_time()) / span, 0.0, 1.0))
+        for t in checked.colliding_t[:: max(1, len(checked.colliding_t) // 6)]
+    ]
 
 
 # Worker processes: one planner each, built on first use.

@@ -26,10 +26,9 @@ from dataclasses import replace
 from foon_drake.motion.candidates.candidate import Candidate
 from foon_drake.motion.candidates.ops import Op, OpKind
 from foon_drake.motion.choice.evaluate import CandidatePlanner, CandidateResult, worker_planner
-from foon_drake.motion.continuous.fusing import Piece
+from foon_drake.motion.continuous.blend import Piece
 from foon_drake.motion.continuous.whole_run import fuse_run
 from foon_drake.motion.failure import Failure, FailureKind
-from foon_drake.motion.limits import arm_motion_limits
 from foon_drake.motion.segment.checks import Checks
 from foon_drake.motion.segment.segments import Segment
 
@@ -79,7 +78,7 @@ def plan_link(
     retreat, descend = prev.ops[k + 1], nxt.ops[c - 1]
     above = nxt.ops[0]
     link = Op(arm, OpKind.FREE, above.q_end, above.world, "link")
-    free = planner.arm_segment(link, retreat.q_end, arm_motion_limits(arm))
+    free = planner.arm_segment(link, retreat.q_end)
     if isinstance(free, Failure):
         return free.prefixed("link")
     pieces = [

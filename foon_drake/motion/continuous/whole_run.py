@@ -43,17 +43,8 @@ import numpy as np
 from foon_drake.motion.candidates.candidate import Candidate
 from foon_drake.motion.candidates.ops import OpKind
 from foon_drake.motion.choice.evaluate import CandidatePlanner, CandidateResult, worker_planner
-from foon_drake.motion.continuous.fusing import (
-    Corridor,
-    FusedPath,
-    Piece,
-    RunLimits,
-    arm_runs,
-    block_end,
-    fuse,
-    run_limits,
-    time_run,
-)
+from foon_drake.motion.continuous.blend import Corridor, FusedPath, Piece, block_end
+from foon_drake.motion.continuous.fusing import RunLimits, arm_runs, fuse, run_limits, time_run
 from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.limits import arm_motion_limits
 from foon_drake.motion.segment.checks import Checks
@@ -231,15 +222,9 @@ def _corridor_ends(
 
 def _solve(planner, arm, world, fused: Segment, limits: RunLimits, ends, extra, guess):
     """(the optimiser's path, the guess to warm-start the next solve from)."""
-    from pydrake.math import BsplineBasis, KnotVectorType
-    from pydrake.multibody.inverse_kinematics import (
-        MinimumDistanceLowerBoundConstraint,
-        OrientationConstraint,
-        PositionConstraint,
-    )
+    from pydrake.multibody.inverse_kinematics import MinimumDistanceLowerBoundConstraint
     from pydrake.planning import KinematicTrajectoryOptimization
     from pydrake.solvers import SnoptSolver, SolverOptions
-    from pydrake.trajectories import BsplineTrajectory
 
     cfg = planner.config
     plant, ctx = world.plant, world.plant_context
@@ -247,21 +232,60 @@ def _solve(planner, arm, world, fused: Segment, limits: RunLimits, ends, extra, 
     ncp = cfg.continuous.run_control_points
     m = cfg.timing.limit_margin
     q0, q1 = limits.q0, limits.q1
-    lower, upper = limits.lower.copy(), limits.upper.copy()
+    lower, upper = limits.segment.lower.copy(), limits.segment.upper.copy()
     fixed = np.ones(n, bool)
     fixed[arm_motion_limits(arm).indices] = False
     lower[fixed] = upper[fixed] = q0[fixed]
     kto = KinematicTrajectoryOptimization(n, ncp, 4, fused.duration)
     kto.AddDurationCost(1.0)
     kto.AddPositionBounds(lower, upper)
-    kto.AddVelocityBounds(-limits.v * m, limits.v * m)
-    kto.AddAccelerationBounds(-limits.a * m, limits.a * m)
+    kto.AddVelocityBounds(-limits.segment.v * m, limits.segment.v * m)
+    kto.AddAccelerationBounds(-limits.segment.a * m, limits.segment.a * m)
     kto.AddDurationConstraint(cfg.trajopt.min_duration, fused.duration)
     kto.AddPathPositionConstraint(q0, q0, 0.0)
     kto.AddPathPositionConstraint(q1, q1, 1.0)
     zero = np.zeros(n)
     kto.AddPathVelocityConstraint(zero, zero, 0.0)  # rest to rest (the timing is TOPPRA's)
     kto.AddPathVelocityConstraint(zero, zero, 1.0)
+    _add_corridors(kto, world, arm, ends, cfg)
+    lo_u = max((e.share for e in ends if e.at_start), default=0.0)
+    hi_u = min((1.0 - e.share for e in ends if not e.at_start), default=1.0)
+    clearance = MinimumDistanceLowerBoundConstraint(
+        plant,
+        limits.segment.optimiser_clearance,
+        ctx,
+        None,
+        cfg.trajopt.influence_offset,
+    )
+    m_samples = cfg.continuous.run_collision_samples
+    for u in [*np.linspace(lo_u, hi_u, m_samples + 2)[1:-1], *extra]:
+        kto.AddPathPositionConstraint(clearance, float(u))
+    n_tcp = cfg.continuous.run_tcp_samples
+    if n_tcp:  # ABB's Cartesian limits, which TOPPRA will time the path under
+        samples = np.linspace(0.0, 1.0, n_tcp + 2)[1:-1]
+        # on the TCP only: the optimiser shapes the path, TOPPRA times it under the limits
+        # of the carried blocks too (their centres are a few cm from the TCP)
+        tcp_only = replace(limits.segment.cartesian, points=limits.segment.cartesian.points[:1])
+        add_tcp_limits(kto, tcp_only, q0, arm_motion_limits(arm).indices, samples, m)
+    if guess is None:  # the blended path, fitted to the optimiser's B-spline (least squares)
+        guess = _fitted_guess(fused, ncp, q0, q1)
+    kto.SetInitialGuess(guess)
+    solver = SnoptSolver()
+    options = SolverOptions()
+    options.SetOption(
+        solver.solver_id(), "Major iterations limit", cfg.continuous.run_major_iterations
+    )
+    result = solver.Solve(kto.get_mutable_prog(), None, options)
+    path = kto.ReconstructTrajectory(result)
+    return path, path  # is_success() is not trusted: the dense check decides
+
+
+def _add_corridors(kto, world, arm, ends, cfg) -> None:
+    """At each block end, the TCP on the vertical line above the block (within half the
+    corridor tolerance) and top down, up to the corridor height plus a margin."""
+    from pydrake.multibody.inverse_kinematics import OrientationConstraint, PositionConstraint
+
+    plant, ctx = world.plant, world.plant_context
     frame, wf = world.scene.tcp_frame(arm), plant.world_frame()
     h = cfg.continuous.corridor_height
     tol = 0.5 * cfg.continuous.corridor_tolerance
@@ -283,41 +307,20 @@ def _solve(planner, arm, world, fused: Segment, limits: RunLimits, ends, extra, 
                 ),
                 float(u),
             )
-    lo_u = max((e.share for e in ends if e.at_start), default=0.0)
-    hi_u = min((1.0 - e.share for e in ends if not e.at_start), default=1.0)
-    clearance = MinimumDistanceLowerBoundConstraint(
-        plant,
-        planner.layout.clearance.check + cfg.trajopt.clearance_margin,
-        ctx,
-        None,
-        cfg.trajopt.influence_offset,
-    )
-    m_samples = cfg.continuous.run_collision_samples
-    for u in [*np.linspace(lo_u, hi_u, m_samples + 2)[1:-1], *extra]:
-        kto.AddPathPositionConstraint(clearance, float(u))
-    n_tcp = cfg.continuous.run_tcp_samples
-    if n_tcp:  # ABB's Cartesian limits, which TOPPRA will time the path under
-        samples = np.linspace(0.0, 1.0, n_tcp + 2)[1:-1]
-        # on the TCP only: the optimiser shapes the path, TOPPRA times it under the limits
-        # of the carried blocks too (their centres are a few cm from the TCP)
-        tcp_only = replace(limits.cartesian, points=limits.cartesian.points[:1])
-        add_tcp_limits(kto, tcp_only, q0, arm_motion_limits(arm).indices, samples, m)
-    if guess is None:  # the blended path, fitted to the optimiser's B-spline (least squares)
-        basis = BsplineBasis(4, ncp, KnotVectorType.kClampedUniform, 0.0, fused.duration)
-        tt = np.linspace(0.0, fused.duration, 4 * ncp + 1)
-        design = np.array([[basis.EvaluateBasisFunctionI(j, t) for j in range(ncp)] for t in tt])
-        cps = np.linalg.lstsq(design, fused.positions(tt), rcond=None)[0]
-        cps[0], cps[1], cps[-2], cps[-1] = q0, q0, q1, q1  # at rest at both ends
-        guess = BsplineTrajectory(basis, [c.reshape(-1, 1) for c in cps])
-    kto.SetInitialGuess(guess)
-    solver = SnoptSolver()
-    options = SolverOptions()
-    options.SetOption(
-        solver.solver_id(), "Major iterations limit", cfg.continuous.run_major_iterations
-    )
-    result = solver.Solve(kto.get_mutable_prog(), None, options)
-    path = kto.ReconstructTrajectory(result)
-    return path, path  # is_success() is not trusted: the dense check decides
+
+
+def _fitted_guess(fused: Segment, ncp: int, q0: np.ndarray, q1: np.ndarray):
+    """The blended path fitted to the optimiser's B-spline by least squares, at rest at both
+    ends (the optimiser's first guess)."""
+    from pydrake.math import BsplineBasis, KnotVectorType
+    from pydrake.trajectories import BsplineTrajectory
+
+    basis = BsplineBasis(4, ncp, KnotVectorType.kClampedUniform, 0.0, fused.duration)
+    tt = np.linspace(0.0, fused.duration, 4 * ncp + 1)
+    design = np.array([[basis.EvaluateBasisFunctionI(j, t) for j in range(ncp)] for t in tt])
+    cps = np.linalg.lstsq(design, fused.positions(tt), rcond=None)[0]
+    cps[0], cps[1], cps[-2], cps[-1] = q0, q0, q1, q1  # at rest at both ends
+    return BsplineTrajectory(basis, [c.reshape(-1, 1) for c in cps])
 
 
 def end_grid(path, n: int) -> np.ndarray:

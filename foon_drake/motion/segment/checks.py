@@ -28,6 +28,7 @@ import numpy as np
 from foon_drake.motion.candidates.situation import PlanningWorld
 from foon_drake.motion.config import ChecksConfig
 from foon_drake.motion.failure import Failure, FailureKind
+from foon_drake.motion.segment.segment_limits import SegmentLimits
 
 CLEARANCE_CAP = 0.05  # m: distances above this are not computed (reported as the cap)
 REFINE_MARGIN = 0.005  # m above the clearance: samples this near something are refined
@@ -202,25 +203,22 @@ def refined_clearance(
 def check_segment(
     world: PlanningWorld,
     traj,
-    arm: str,
     q_start: np.ndarray,
     q_end: np.ndarray,
-    q_lower: np.ndarray,
-    q_upper: np.ndarray,
-    v_max: np.ndarray,
-    a_max: np.ndarray,
+    limits: SegmentLimits,
     config: ChecksConfig,
     *,
-    min_clearance: float,
     allowed: Collection[frozenset[str]] = (),
-    tcp_limit=None,
-    cartesian=None,
     clearance_of: Callable[[float, np.ndarray, float], tuple] | None = None,
 ) -> CheckResult:
-    """Check one timed segment densely (see the module docstring).  ``clearance_of(t, q, cap)``
-    replaces the collision check of one sample in ``world`` with ``allowed``: it returns
-    what :func:`sample_clearance` does (a fused segment checks each sample in the world of
-    the op it belongs to, foon_drake.motion.continuous.fusing)."""
+    """Check one timed segment of ``limits.arm`` densely against ``limits`` (see the module
+    docstring).  ``clearance_of(t, q, cap)`` replaces the collision check of one sample in
+    ``world`` with ``allowed``: it returns what :func:`sample_clearance` does (a fused
+    segment checks each sample in the world of the op it belongs to,
+    foon_drake.motion.continuous.fusing)."""
+    arm, min_clearance = limits.arm, limits.clearance
+    q_lower, q_upper, v_max, a_max = limits.lower, limits.upper, limits.v, limits.a
+    tcp_limit, cartesian = limits.friction, limits.cartesian
     t0, t1 = traj.start_time(), traj.end_time()
     ts = collision_times(world, traj, arm, config.max_tcp_step)
     if clearance_of is None:
@@ -255,34 +253,44 @@ def check_segment(
     if cartesian is not None:
         both = np.array([cartesian.ratios(*x) for x in zip(q, v, a, strict=True)])
         speed, accel = (float(x) for x in both.max(axis=0))
-    tol = 1.0 + config.limit_tolerance
-    failure = None
     bad = bool(bad_times)
-    if bad:
-        what = "collision" if clearance <= 0 else f"clearance {clearance * 1000:.1f} mm"
-        failure = Failure(
-            FailureKind.COLLISION, f"{what} ({pair[0]} / {pair[1]})" if pair else what
-        )
-    elif not pos_ok:
-        failure = Failure(FailureKind.POSITION_LIMIT, "joint position limit")
-    elif vr > tol:
-        failure = Failure(FailureKind.VELOCITY_LIMIT, f"velocity limit x{vr:.3f}")
-    elif ar > tol:
-        failure = Failure(FailureKind.ACCELERATION_LIMIT, f"acceleration limit x{ar:.3f}")
-    elif cartesian is not None and speed > tol * cartesian.max_speed:
-        failure = Failure(FailureKind.TCP_SPEED_LIMIT, f"TCP speed {speed:.3f} m/s")
-    elif cartesian is not None and accel > tol * cartesian.max_acceleration:
-        failure = Failure(FailureKind.TCP_ACCELERATION_LIMIT, f"TCP acceleration {accel:.2f} m/s^2")
-    elif end_err > config.endpoint_tolerance:
-        failure = Failure(FailureKind.ENDPOINT, f"endpoint error {end_err:.2e} rad")
-    elif friction is not None and friction > tol:
-        failure = Failure(
-            FailureKind.FRICTION_LIMIT, f"carried parts would slide (x{friction:.3f})"
-        )
+    measured = Checks(not bad, clearance, vr, ar, friction, speed, accel)
+    failure = _first_failure(measured, pair, pos_ok, end_err, cartesian, config)
     return CheckResult(
         failure,
-        Checks(not bad, clearance, vr, ar, friction, speed, accel),
+        measured,
         end_err,
         tuple(bad_times),
         pair,
     )
+
+
+def _first_failure(
+    m: Checks, pair, pos_ok: bool, end_err: float, cartesian, config: ChecksConfig
+) -> Failure | None:
+    """The first limit the measured segment breaks, in the order people fix them:
+    collision, position, velocity, acceleration, TCP speed and acceleration, endpoint,
+    friction (``limit_tolerance`` above each limit allowed)."""
+    tol = 1.0 + config.limit_tolerance
+    if not m.collision_free:
+        clearance = m.min_clearance_m
+        what = "collision" if clearance <= 0 else f"clearance {clearance * 1000:.1f} mm"
+        return Failure(FailureKind.COLLISION, f"{what} ({pair[0]} / {pair[1]})" if pair else what)
+    if not pos_ok:
+        return Failure(FailureKind.POSITION_LIMIT, "joint position limit")
+    if m.max_velocity_ratio > tol:
+        return Failure(FailureKind.VELOCITY_LIMIT, f"velocity limit x{m.max_velocity_ratio:.3f}")
+    if m.max_acceleration_ratio > tol:
+        ar = m.max_acceleration_ratio
+        return Failure(FailureKind.ACCELERATION_LIMIT, f"acceleration limit x{ar:.3f}")
+    speed, accel = m.max_tcp_speed_m_s, m.max_tcp_acceleration_m_s2
+    if cartesian is not None and speed > tol * cartesian.max_speed:
+        return Failure(FailureKind.TCP_SPEED_LIMIT, f"TCP speed {speed:.3f} m/s")
+    if cartesian is not None and accel > tol * cartesian.max_acceleration:
+        return Failure(FailureKind.TCP_ACCELERATION_LIMIT, f"TCP acceleration {accel:.2f} m/s^2")
+    if end_err > config.endpoint_tolerance:
+        return Failure(FailureKind.ENDPOINT, f"endpoint error {end_err:.2e} rad")
+    friction = m.max_friction_ratio
+    if friction is not None and friction > tol:
+        return Failure(FailureKind.FRICTION_LIMIT, f"carried parts would slide (x{friction:.3f})")
+    return None

@@ -1,0 +1,158 @@
+"""One typed loader for the settings files under plans/ (docs/inputs.md, "Settings files").
+
+A settings file's schema is a frozen dataclass: its fields are the keys, their annotations
+the types (``bool``, ``int``, ``float``, ``str``, ``tuple[float, ...]``), their defaults the
+values used when a key is left out (a field without a default must be given), and
+:func:`setting` adds what a type cannot say (bounds, choices, a vector's length, the key's
+name in the file and a unit to convert). A field whose type is a dataclass is a section; a
+field may also name the file's section it is read from (``section=``), so a flat dataclass
+can mirror a file in sections. Everything wrong gives one line naming the file and the key
+(``InputError(message, file, "section.key")``). Drake-free: the task level may use it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, TypeVar
+
+from foon_drake.errors import InputError
+from foon_drake.readers import read_yaml
+
+T = TypeVar("T")
+
+
+def setting(
+    default: Any = dataclasses.MISSING,
+    *,
+    lo: float | None = 0.0,
+    hi: float | None = None,
+    open_lo: bool = True,
+    choices: tuple[str, ...] | None = None,
+    length: int | None = None,
+    section: str | None = None,
+    key: str | None = None,
+    scale: float = 1.0,
+) -> Any:
+    """A dataclass field with its rules: numbers within ``lo`` (excluded when ``open_lo``)
+    and ``hi`` (included; ``None``: no bound), a string one of ``choices``, a vector of
+    ``length`` numbers; read from ``section``/``key`` of the file and multiplied by ``scale``
+    (e.g. degrees in the file, radians in the dataclass)."""
+    rules = {
+        "lo": lo,
+        "hi": hi,
+        "open_lo": open_lo,
+        "choices": choices,
+        "length": length,
+        "section": section,
+        "key": key,
+        "scale": scale,
+    }
+    if default is dataclasses.MISSING:
+        return dataclasses.field(metadata=rules)
+    return dataclasses.field(default=default, metadata=rules)
+
+
+def load_settings(cls: type[T], path: str | Path, what: str) -> T:
+    """Read and validate the settings file ``path`` into ``cls`` (``what`` names the kind of
+    file in a read error: "motion settings file")."""
+    data = read_yaml(path, what)[0]
+    return settings_from(cls, {} if data is None else data, str(path))
+
+
+def settings_from(cls: type[T], data: Any, source: str, where: str = "") -> T:
+    """``cls`` from parsed YAML ``data`` (a mapping of keys and sections)."""
+    if not isinstance(data, Mapping):
+        raise InputError("expected a mapping", source, where or "top level")
+    hints = typing.get_type_hints(cls)
+    fields = dataclasses.fields(cls)
+    sections = {f.metadata.get("section") for f in fields} - {None}
+    known = {_key(f) for f in fields if not f.metadata.get("section")} | sections
+    for name in data:
+        if name not in known:
+            choices = ", ".join(sorted(known))
+            raise InputError(f"unknown key (known: {choices})", source, _join(where, name))
+    values = {}
+    for f in fields:
+        node, at = data, where
+        section = f.metadata.get("section")
+        if section is not None:
+            node, at = data.get(section), _join(where, section)
+            if not isinstance(node, Mapping):
+                raise InputError("missing section" if node is None else "expected a mapping",
+                                 source, at)  # fmt: skip
+            mine = {_key(g) for g in fields if g.metadata.get("section") == section}
+            for name in node:
+                if name not in mine:
+                    known_here = ", ".join(sorted(mine))
+                    raise InputError(f"unknown key (known: {known_here})", source, _join(at, name))
+        key = _key(f)
+        if key not in node:
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+                if not dataclasses.is_dataclass(hints[f.name]):
+                    raise InputError("missing key", source, _join(at, key))
+                values[f.name] = settings_from(hints[f.name], {}, source, _join(at, key))
+            continue
+        values[f.name] = _value(hints[f.name], f, node[key], source, _join(at, key))
+    return cls(**values)
+
+
+def _key(f: dataclasses.Field) -> str:
+    return f.metadata.get("key") or f.name
+
+
+def _join(where: str, key: str) -> str:
+    return f"{where}.{key}" if where else key
+
+
+def _value(kind: Any, f: dataclasses.Field, raw: Any, source: str, where: str) -> Any:
+    if dataclasses.is_dataclass(kind):
+        return settings_from(kind, {} if raw is None else raw, source, where)
+    rules = f.metadata
+    if kind is bool:
+        if not isinstance(raw, bool):
+            raise InputError(f"expected true or false, got {raw!r}", source, where)
+        return raw
+    if kind is str:
+        choices = rules.get("choices")
+        if not isinstance(raw, str) or (choices is not None and raw not in choices):
+            known = ", ".join(repr(c) for c in choices or ())
+            raise InputError(f"expected one of {known}, got {raw!r}", source, where)
+        return raw
+    if typing.get_origin(kind) is tuple:
+        n = rules.get("length")
+        if not isinstance(raw, list) or (n is not None and len(raw) != n):
+            raise InputError(f"expected a list of {n} numbers", source, where)
+        return tuple(_number(float, rules, v, source, f"{where}[{i}]") for i, v in enumerate(raw))
+    return _number(kind, rules, raw, source, where)
+
+
+def _number(kind: type, rules: Mapping, raw: Any, source: str, where: str) -> float | int:
+    if isinstance(raw, bool) or not isinstance(raw, int | float):
+        raise InputError(f"expected a number, got {raw!r}", source, where)
+    if kind is int and (not math.isfinite(raw) or int(raw) != raw):
+        raise InputError(f"expected an integer, got {raw!r}", source, where)
+    lo, hi, open_lo = rules.get("lo", 0.0), rules.get("hi"), rules.get("open_lo", True)
+    inside = math.isfinite(raw) and (
+        lo is None or (raw > lo if open_lo else raw >= lo)
+    ) and (hi is None or raw <= hi)  # fmt: skip
+    if not inside:
+        raise InputError(f"{_allowed(lo, hi, open_lo)}, got {raw!r}", source, where)
+    if kind is int:
+        return int(raw)
+    return float(raw) * rules.get("scale", 1.0)
+
+
+def _allowed(lo: float | None, hi: float | None, open_lo: bool) -> str:
+    """``must be in (0, 0.01]``, ``must be positive``, ``must be at least 0`` (all finite)."""
+    if hi is not None:
+        low = "(-inf" if lo is None else f"{'(' if open_lo else '['}{lo:g}"
+        return f"must be in {low}, {hi:g}]"
+    if lo is None:
+        return "must be finite"
+    if lo == 0:
+        return "must be positive" if open_lo else "must be at least 0"
+    return f"must be {'more than' if open_lo else 'at least'} {lo:g}"
