@@ -39,7 +39,8 @@ from pathlib import Path
 
 from foon_drake.errors import InputError
 from foon_drake.perceive.csvformat import read_csv, write_csv
-from foon_drake.perceive.recorder import Noise, random_recordable_demonstration, record
+from foon_drake.perceive.random_demos import random_recordable_demonstration
+from foon_drake.perceive.recorder import Noise, record
 from foon_drake.perceive.segment import segment
 from foon_drake.workcell.layout import MAX_LEVEL, load_layout
 

@@ -35,7 +35,7 @@ def run(trials: int, seed: int, cache: Path, work: Path) -> str:
 
     from foon_drake.foon.io import load_and_merge
     from foon_drake.foon.weights import load_weight_table
-    from foon_drake.measure.trials import load_randomisation
+    from foon_drake.measure.randomisation import load_randomisation
 
     foon_path, out = work / "U.json", work / "W.yaml"
     demos = sorted(str(p) for p in (REPO / "plans" / "demos").glob("*.yaml"))

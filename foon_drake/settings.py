@@ -36,6 +36,7 @@ def setting(
     section: str | None = None,
     key: str | None = None,
     scale: float = 1.0,
+    internal: bool = False,
 ) -> Any:
     """A dataclass field with its rules: numbers within ``lo`` (excluded when ``open_lo``)
     and ``hi`` (included; ``None``: no bound), a string one of ``choices``, a vector of
@@ -50,6 +51,7 @@ def setting(
         "section": section,
         "key": key,
         "scale": scale,
+        "internal": internal,
     }
     if default is dataclasses.MISSING:
         return dataclasses.field(metadata=rules)
@@ -70,6 +72,7 @@ def settings_from(cls: type[T], data: Any, source: str, where: str = "") -> T:
     hints = typing.get_type_hints(cls)
     fields = dataclasses.fields(cls)
     sections = {f.metadata.get("section") for f in fields} - {None}
+    fields = [f for f in fields if not f.metadata.get("internal")]  # set by the caller
     known = {_key(f) for f in fields if not f.metadata.get("section")} | sections
     for name in data:
         if name not in known:
@@ -109,6 +112,9 @@ def _join(where: str, key: str) -> str:
 
 
 def _value(kind: Any, f: dataclasses.Field, raw: Any, source: str, where: str) -> Any:
+    hook = getattr(kind, "from_setting", None)
+    if hook is not None:  # a type that reads its own value (e.g. a tagged union)
+        return hook(raw, f.metadata, source, where)
     if dataclasses.is_dataclass(kind):
         return settings_from(kind, {} if raw is None else raw, source, where)
     rules = f.metadata

@@ -208,30 +208,10 @@ def _dunder_assignment(stmt: ast.stmt) -> bool:
 
 MAX_FILE_LINES = 500
 MAX_FUNCTION_LINES = 80
-# Issue 23's remainder, shrinking: a file or function listed here may not grow, one not
-# listed may not pass the limit, and one that is back under it must leave the list.
-OVERSIZE_FILES = {
-    "foon_drake/perceive/human.py": 507,
-    "foon_drake/perceive/recorder.py": 525,
-    "foon_drake/foon/jsonformat.py": 528,
-    "foon_drake/foon/textformat.py": 555,
-    "foon_drake/execute/simulate.py": 591,
-    "foon_drake/workcell/scene.py": 599,
-    "foon_drake/measure/trials.py": 611,
-    "foon_drake/foon/retrieval.py": 644,
-}
-OVERSIZE_FUNCTIONS = {
-    "foon_drake/execute/diagram.py:build_sim_diagram": 81,
-    "foon_drake/perceive/camformat.py:_read_bag": 85,
-    "foon_drake/perceive/rests.py:supported_rests": 88,
-    "foon_drake/execute/simulate.py:run_timed": 94,
-    "foon_drake/workcell/reach.py:solve_tcp_ik": 95,
-    "foon_drake/measure/with_trials.py:measure_with_trials": 100,
-    "foon_drake/foon/draw.py:_render": 116,
-}
 
 
 def _sizes() -> tuple[dict[str, int], dict[str, int]]:
+    """Lines of every file of foon_drake, and of every function (by file and name)."""
     files, functions = {}, {}
     root = PACKAGE.parent
     for name, tree in TREES.items():
@@ -244,26 +224,13 @@ def _sizes() -> tuple[dict[str, int], dict[str, int]]:
     return files, functions
 
 
-def _over(sizes: dict[str, int], limit: int, known: dict[str, int]) -> list[str]:
-    bad = []
-    for key, n in sorted(sizes.items()):
-        if n > limit and key not in known:
-            bad.append(f"{key}: {n} lines (limit {limit})")
-        elif key in known and n > known[key]:
-            bad.append(f"{key}: grew to {n} lines (at most {known[key]} until it is split)")
-    for key in sorted(known):
-        if sizes.get(key, 0) <= limit:
-            bad.append(f"{key}: now within {limit} lines - remove it from the list")
-    return bad
-
-
 def test_no_file_over_500_lines() -> None:
     files, _ = _sizes()
-    bad = _over(files, MAX_FILE_LINES, OVERSIZE_FILES)
-    assert not bad, bad
+    bad = {k: n for k, n in files.items() if n > MAX_FILE_LINES}
+    assert not bad, f"split these (at most {MAX_FILE_LINES} lines a file): {bad}"
 
 
 def test_no_function_over_80_lines() -> None:
     _, functions = _sizes()
-    bad = _over(functions, MAX_FUNCTION_LINES, OVERSIZE_FUNCTIONS)
-    assert not bad, bad
+    bad = {k: n for k, n in functions.items() if n > MAX_FUNCTION_LINES}
+    assert not bad, f"split these (at most {MAX_FUNCTION_LINES} lines a function): {bad}"

@@ -233,7 +233,7 @@ def test_measure_trials_on_ray_gives_the_serial_trials(ray_instance, tmp_path) -
     from foon_drake.execute.config import load_sim_config as load_sim_config
     from foon_drake.foon.io import load_and_merge
     from foon_drake.measure.cache import MeasureCache
-    from foon_drake.measure.trials import load_randomisation
+    from foon_drake.measure.randomisation import load_randomisation
     from foon_drake.measure.with_trials import measure_with_trials
     from foon_drake.workcell.layout import load_layout
     from tests.execute.test_trials import _spec_yaml

@@ -44,8 +44,9 @@ from foon_drake.perceive.camformat import camera_writer
 from foon_drake.perceive.csvformat import format_csv
 from foon_drake.perceive.recorder import Noise, RecorderLog, record
 from foon_drake.perceive.tracks import Recording, part_type
+from foon_drake.workcell.blocks import add_block_body
 from foon_drake.workcell.layout import Workcell
-from foon_drake.workcell.scene import add_bench, add_block_body
+from foon_drake.workcell.scene import add_bench
 
 RENDERER = "foon_drake_vtk"
 GLOVE_COLOUR = (0.93, 0.93, 0.90, 1.0)  # white gloves: unsaturated, unlike every part colour

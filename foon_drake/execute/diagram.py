@@ -146,15 +146,7 @@ def build_sim_diagram(
     models = add_workcell(
         plant, layout, parser=make_parser(plant), blocks=initial_blocks(layout, timed)
     )
-    gains = {}
-    for arm in ARMS:
-        for name, kp, kd in zip(arm_joint_names(arm), cfg.arm_kp, cfg.arm_kd, strict=True):
-            gains[name] = (kp, kd)
-        gains[finger_joint_names(arm)[0]] = (cfg.finger_kp, cfg.finger_kd)
-    for index in plant.GetJointActuatorIndices():
-        actuator = plant.get_joint_actuator(index)
-        kp, kd = gains[actuator.joint().name()]
-        actuator.set_controller_gains(PdControllerGains(p=kp, d=kd))
+    _set_pd_gains(plant, cfg)
     plant.Finalize()
     _contact_properties(plant, scene_graph, cfg)
     actuated = [
@@ -165,24 +157,9 @@ def build_sim_diagram(
     traj = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
         timed.t, qd.T, np.zeros(len(actuated)), np.zeros(len(actuated))
     )
+    offset = None
     if not kinematic:
-        source = builder.AddSystem(TrajectorySource(traj, 1, True))
-        source.set_name("desired_state")
-        desired = source.get_output_port()
-        if state_offset:
-            n = 2 * len(actuated)
-            offset = builder.AddSystem(ConstantVectorSource(np.zeros(n)))
-            offset.set_name("desired_state_offset")
-            adder = builder.AddSystem(Adder(2, n))
-            builder.Connect(desired, adder.get_input_port(0))
-            builder.Connect(offset.get_output_port(), adder.get_input_port(1))
-            desired = adder.get_output_port()
-        builder.Connect(desired, plant.get_desired_state_input_port(models.yumi))
-        times = np.arange(timed.t[0], timed.t[-1] + 0.02, 0.02)
-        u = _feedforward(plant, models.yumi, actuated, traj, times)
-        ff = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(times, u.T)))
-        ff.set_name("feedforward")
-        builder.Connect(ff.get_output_port(), plant.get_actuation_input_port(models.yumi))
+        offset = _add_tracking(builder, plant, models, actuated, traj, timed, state_offset)
     visualizer = None
     if meshcat is not None:
         params = MeshcatVisualizerParams(
@@ -201,5 +178,43 @@ def build_sim_diagram(
         traj,
         visualizer,
         bodies,
-        offset if not kinematic and state_offset else None,
+        offset,
     )
+
+
+def _set_pd_gains(plant, cfg: SimConfig) -> None:
+    """The arms' and fingers' PD gains on their actuators (the plant's own, implicit in SAP)."""
+    gains = {}
+    for arm in ARMS:
+        for name, kp, kd in zip(arm_joint_names(arm), cfg.arm_kp, cfg.arm_kd, strict=True):
+            gains[name] = (kp, kd)
+        gains[finger_joint_names(arm)[0]] = (cfg.finger_kp, cfg.finger_kd)
+    for index in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(index)
+        kp, kd = gains[actuator.joint().name()]
+        actuator.set_controller_gains(PdControllerGains(p=kp, d=kd))
+
+
+def _add_tracking(builder, plant, models, actuated, traj, timed, state_offset: bool):
+    """The desired state (``traj``, plus a constant offset source when ``state_offset``) into
+    the PD controllers, and the inverse-dynamics feed-forward along it; the offset source or
+    None."""
+    source = builder.AddSystem(TrajectorySource(traj, 1, True))
+    source.set_name("desired_state")
+    desired = source.get_output_port()
+    offset = None
+    if state_offset:
+        n = 2 * len(actuated)
+        offset = builder.AddSystem(ConstantVectorSource(np.zeros(n)))
+        offset.set_name("desired_state_offset")
+        adder = builder.AddSystem(Adder(2, n))
+        builder.Connect(desired, adder.get_input_port(0))
+        builder.Connect(offset.get_output_port(), adder.get_input_port(1))
+        desired = adder.get_output_port()
+    builder.Connect(desired, plant.get_desired_state_input_port(models.yumi))
+    times = np.arange(timed.t[0], timed.t[-1] + 0.02, 0.02)
+    u = _feedforward(plant, models.yumi, actuated, traj, times)
+    ff = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(times, u.T)))
+    ff.set_name("feedforward")
+    builder.Connect(ff.get_output_port(), plant.get_actuation_input_port(models.yumi))
+    return offset

@@ -20,13 +20,13 @@ from pydrake.math import RigidTransform, RotationMatrix
 from foon_drake.errors import InputError
 from foon_drake.timed.reader import TimedPlanFile
 from foon_drake.timed.results import GraspEvent
-from foon_drake.workcell.layout import Workcell
-from foon_drake.workcell.scene import (
+from foon_drake.workcell.blocks import (
     PlacedBlock,
     block_pose_in_cell,
     block_pose_in_slot,
     stock_blocks,
 )
+from foon_drake.workcell.layout import Workcell
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ from pydrake.geometry import Meshcat
 
 from foon_drake.atomic import write_text_atomic
 from foon_drake.execute.plots import plot_joints, plot_tcp, plot_timeline
-from foon_drake.execute.simulate import SimResult
+from foon_drake.execute.sim_result import SimResult
 from foon_drake.timed.reader import TimedPlanFile
 from foon_drake.workcell.model import tcp_limits
 

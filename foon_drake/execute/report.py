@@ -22,7 +22,7 @@ class TaskRun:
     integrated_weight: float | None
     timed: Any  # foon_drake.timed.reader.TimedPlanFile
     timed_path: Path
-    sim: Any  # foon_drake.execute.simulate.SimResult
+    sim: Any  # foon_drake.execute.sim_result.SimResult
     files: Any  # foon_drake.execute.recording.RunFiles
     motion_wall_seconds: float
     planning_seconds: float | None

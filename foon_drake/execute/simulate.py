@@ -12,10 +12,8 @@ gripper; no physics decides anything.
 
 from __future__ import annotations
 
-import math
 import sys
 import time
-from dataclasses import asdict, dataclass, field
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatParams
@@ -38,12 +36,14 @@ from foon_drake.execute.outcome import (
     observed_grid,
     places_after,
 )
+from foon_drake.execute.riders import RiderMonitor
+from foon_drake.execute.sim_result import CarriedPart, GraspReport, SimResult, Tracking
 from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.timed.reader import TimedPlanFile
 from foon_drake.timed.results import GraspEvent
+from foon_drake.workcell.blocks import grasp_depth
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import ARMS, arm_joint_names, finger_joint_names
-from foon_drake.workcell.scene import grasp_depth
 
 MONITOR_PERIOD = 0.01  # s between the runner's checks
 
@@ -51,96 +51,6 @@ MONITOR_PERIOD = 0.01  # s between the runner's checks
 def make_meshcat() -> Meshcat:
     """A Meshcat server bound to loopback only (never every interface)."""
     return Meshcat(MeshcatParams(host="localhost"))
-
-
-@dataclass
-class GraspReport:
-    """How one grasp went: was the block still in the gripper half-way through the carry?"""
-
-    step: str
-    arm: str
-    part: str
-    block: str
-    t_close: float
-    t_check: float
-    held: bool
-    offset_mm: float  # block centre to where the grasp should hold it
-    finger_forces_n: list[float]  # contact force magnitude, each finger pad on the block
-    grip_force_n: float  # their mean
-
-
-@dataclass
-class Tracking:
-    """Arm tracking error (physics mode) over the whole run."""
-
-    arm: str
-    max_joint_error_deg: float
-    rms_joint_error_deg: float
-    max_tcp_error_mm: float
-
-
-@dataclass
-class CarriedPart:
-    """A part riding on a grasped block (a carried component): did the fingers (pads or
-    the recessed finger above them) touch it, and how far did it slide on the grasped block
-    between closing and opening?  Measured from contact results and poses in physics."""
-
-    step: str
-    arm: str
-    part: str
-    block: str
-    on: str  # the grasped block it stands on (directly or on other riders)
-    fingers_touch: bool  # any contact force between a finger of this arm and the part
-    max_finger_force_n: float
-    slip_mm: float  # largest displacement of the part in the grasped block's frame
-    fell: bool  # it ended off the grasped block (more than half a block width away)
-
-
-@dataclass
-class SimResult:
-    task: str
-    mode: str  # "physics" | "kinematic (playback, no physics)"
-    simulated_seconds: float
-    wall_seconds: float
-    outcome: Outcome
-    grasps: list[GraspReport]
-    tracking: list[Tracking]
-    step_checks: list[dict]  # per step: number of parts out of place after it
-    carried: list[CarriedPart] = field(default_factory=list)  # physics: loose carried parts
-    samples_t: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
-    samples_q: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 14)))
-    samples_v: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 14)))
-    planned_tcp_speed: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 2)))
-    planned_tcp_acceleration: np.ndarray = field(
-        repr=False, default_factory=lambda: np.zeros((0, 2))
-    )
-    html: str | None = None
-
-    @property
-    def goal_reached(self) -> bool:
-        return self.outcome.goal_reached
-
-    @property
-    def speed(self) -> float:
-        """Simulated seconds per wall-clock second."""
-        return self.simulated_seconds / self.wall_seconds if self.wall_seconds > 0 else math.inf
-
-    def to_json(self) -> dict:
-        return {
-            "task": self.task,
-            "mode": self.mode,
-            "goal_reached": self.goal_reached,
-            "reason": self.outcome.reason,
-            "simulated_seconds": round(self.simulated_seconds, 3),
-            "wall_seconds": round(self.wall_seconds, 3),
-            "speed_sim_s_per_wall_s": round(self.speed, 3),
-            "parts": [p.to_json() for p in self.outcome.parts],
-            "grasps": [asdict(g) for g in self.grasps],
-            "tracking": [asdict(t) for t in self.tracking],
-            "step_checks": self.step_checks,
-            "carried": [asdict(c) for c in self.carried],
-            "html": self.html,
-        }
 
 
 class SimRun:
@@ -310,44 +220,12 @@ def run_timed(
     else:
         reports, step_checks, failure = _physics(run, checks, t_end, progress)
     wall = time.perf_counter() - wall0
-    ctx = run.ctx
     if sd.visualizer is not None and record:
         sd.visualizer.PublishRecording()
-    places = places_after(layout, timed)
-    final = check_poses(
-        layout,
-        timed,
-        run.block_poses(ctx),
-        places,
-        position_tolerance=cfg.position_tolerance,
-        angle_tolerance=cfg.angle_tolerance,
-        stock_tolerance=cfg.stock_tolerance,
-        stock_angle_tolerance=cfg.stock_angle_tolerance,
-    )
-    reached = all(p.ok for p in final) and failure is None
-    reason = ""
-    if not reached:
-        reason = failure or _final_reason(final)
-    elif timed.goal is not None:  # the plan went as planned: but does it build the goal?
-        grid = observed_grid(
-            layout, run.block_poses(ctx), {name: place.part for name, place in places.items()}
-        )
-        reason = goal_mismatch(timed.goal.as_dict(), grid)
-        reached = not reason
+    final, reached, reason = _outcome(run, layout, timed, cfg, failure)
     if meshcat is not None:
         _camera(meshcat, cfg)
-    tracking = []
-    if not kinematic:
-        for arm in ARMS:
-            e = np.degrees(np.array(run.errors[arm]))
-            tracking.append(
-                Tracking(
-                    arm,
-                    round(float(e.max()), 4),
-                    round(float(np.sqrt(np.mean(e**2))), 4),
-                    round(float(np.max(run.tcp_errors[arm])) * 1000, 3),
-                )
-            )
+    tracking = [] if kinematic else _tracking(run)
     tcp_speed, tcp_acc = run.planned_tcp()
     result = SimResult(
         task=timed.task,
@@ -368,50 +246,47 @@ def run_timed(
     return result, meshcat
 
 
-class _RiderMonitor:
-    """Watches the parts riding on grasped blocks during their carries (physics only)."""
+def _outcome(run: SimRun, layout: Workcell, timed: TimedPlanFile, cfg: SimConfig, failure):
+    """(every part's final check, goal reached, the reason if not): the poses at the end
+    against the plan's places, then the observed grid against the plan's goal."""
+    places = places_after(layout, timed)
+    final = check_poses(
+        layout,
+        timed,
+        run.block_poses(run.ctx),
+        places,
+        position_tolerance=cfg.position_tolerance,
+        angle_tolerance=cfg.angle_tolerance,
+        stock_tolerance=cfg.stock_tolerance,
+        stock_angle_tolerance=cfg.stock_angle_tolerance,
+    )
+    reached = all(p.ok for p in final) and failure is None
+    reason = ""
+    if not reached:
+        reason = failure or _final_reason(final)
+    elif timed.goal is not None:  # the plan went as planned: but does it build the goal?
+        grid = observed_grid(
+            layout, run.block_poses(run.ctx), {name: place.part for name, place in places.items()}
+        )
+        reason = goal_mismatch(timed.goal.as_dict(), grid)
+        reached = not reason
+    return final, reached, reason
 
-    def __init__(self, run: SimRun):
-        self.run = run
-        self.watch = []  # (grasp, grasped block, rider block)
-        for g, blocks in carried_blocks(run.layout, run.timed).items():
-            self.watch += [(g, blocks[0], rider) for rider in blocks[1:]]
-        self.ref: dict[int, np.ndarray] = {}
-        self.slip = [0.0] * len(self.watch)
-        self.force = [0.0] * len(self.watch)
-        self.last = [np.zeros(3)] * len(self.watch)
 
-    def update(self, t: float, ctx) -> None:
-        for i, (g, base, rider) in enumerate(self.watch):
-            if not g.t_grip <= t <= g.t_open:
-                continue
-            rel = self.run.relative_position(ctx, rider, base)
-            ref = self.ref.setdefault(i, rel)
-            self.slip[i] = max(self.slip[i], float(np.linalg.norm(rel - ref)))
-            self.last[i] = rel - ref
-            self.force[i] = max(self.force[i], sum(self.run.finger_forces(ctx, g.arm, rider)))
-
-    def results(self) -> list[CarriedPart]:
-        out = []
-        places = places_after(self.run.layout, self.run.timed)
-        part_of = {name: place.part for name, place in places.items()}
-        for i, (g, base, rider) in enumerate(self.watch):
-            step = self.run.timed.steps[g.step]
-            width = self.run.layout.part_type(g.part).size[0]
-            out.append(
-                CarriedPart(
-                    step.label(),
-                    g.arm,
-                    part_of[rider],
-                    rider,
-                    base,
-                    self.force[i] > 0.0,
-                    round(self.force[i], 3),
-                    round(self.slip[i] * 1000, 3),
-                    bool(np.linalg.norm(self.last[i][:2]) > width / 2),
-                )
+def _tracking(run: SimRun) -> list[Tracking]:
+    """Each arm's joint (degrees) and TCP (mm) tracking error over the physics run."""
+    out = []
+    for arm in ARMS:
+        e = np.degrees(np.array(run.errors[arm]))
+        out.append(
+            Tracking(
+                arm,
+                round(float(e.max()), 4),
+                round(float(np.sqrt(np.mean(e**2))), 4),
+                round(float(np.max(run.tcp_errors[arm])) * 1000, 3),
             )
-        return out
+        )
+    return out
 
 
 def _final_reason(final: list[PartResult]) -> str:
@@ -510,7 +385,7 @@ def _physics(run: SimRun, checks, t_end: float, progress: bool):
     )
     t = 0.0
     run.log(0.0, ctx, True)
-    riders = _RiderMonitor(run)
+    riders = RiderMonitor(run)
     while t < t_end - 1e-9:
         raise_if_interrupted()
         t_next = min(t + MONITOR_PERIOD, t_end)

@@ -260,20 +260,7 @@ def _render(
     boxes = _boxes(g, highlight)
     dag, back = _break_cycles(g)
     layers = _ordering(dag, _layering(dag))
-    x = _x_positions(dag, layers, boxes)
-    heights = [max((boxes[n].height for n in nodes), default=0.5) for nodes in layers]
-    title_h = 0.45 if title else 0.0
-    height = sum(heights) + LAYER_GAP * max(len(layers) - 1, 0) + 2 * MARGIN + title_h
-    lefts = [x[n] - boxes[n].width / 2 for n in x]
-    rights = [x[n] + boxes[n].width / 2 for n in x]
-    shift = MARGIN - min(lefts, default=0.0)
-    width = max(max(rights, default=0.0) + shift + MARGIN, 3.0)
-    pos: dict[tuple, tuple[float, float]] = {}
-    top = height - MARGIN - title_h
-    for nodes, h in zip(layers, heights, strict=True):
-        for n in nodes:
-            pos[n] = (x[n] + shift, top - h / 2)
-        top -= h + LAYER_GAP
+    pos, width, height, title_h = _placed(dag, layers, boxes, title)
 
     fig = Figure(figsize=(width, height))
     ax = fig.add_axes((0, 0, 1, 1))
@@ -292,7 +279,40 @@ def _render(
         )
     if not len(g):
         ax.text(width / 2, height / 2, "empty FOON", ha="center", va="center", fontsize=FONT)
+    _draw_edges(ax, g, pos, boxes, back)
+    for node, box in boxes.items():
+        _draw_node(ax, node, box, pos[node])
+    dpi = min(dpi, 30000 / max(width, height))
+    buffer = io.BytesIO()
+    rc = {"svg.fonttype": "none", "svg.hashsalt": "foon-drake"}
+    metadata = {"Date": None} if fmt == "svg" else None
+    with matplotlib.rc_context(rc):
+        fig.savefig(buffer, format=fmt, dpi=dpi, metadata=metadata)
+    return buffer.getvalue()
 
+
+def _placed(dag, layers, boxes, title):
+    """(centre of every node, figure width, height, title height): layers top down, each
+    as tall as its tallest box, the figure as wide as the widest layer plus margins."""
+    x = _x_positions(dag, layers, boxes)
+    heights = [max((boxes[n].height for n in nodes), default=0.5) for nodes in layers]
+    title_h = 0.45 if title else 0.0
+    height = sum(heights) + LAYER_GAP * max(len(layers) - 1, 0) + 2 * MARGIN + title_h
+    lefts = [x[n] - boxes[n].width / 2 for n in x]
+    rights = [x[n] + boxes[n].width / 2 for n in x]
+    shift = MARGIN - min(lefts, default=0.0)
+    width = max(max(rights, default=0.0) + shift + MARGIN, 3.0)
+    pos: dict[tuple, tuple[float, float]] = {}
+    top = height - MARGIN - title_h
+    for nodes, h in zip(layers, heights, strict=True):
+        for n in nodes:
+            pos[n] = (x[n] + shift, top - h / 2)
+        top -= h + LAYER_GAP
+    return pos, width, height, title_h
+
+
+def _draw_edges(ax, g, pos, boxes, back) -> None:
+    """Every edge as an arrow between box borders; edges that close a cycle curved, dashed."""
     for a, b in g.edges:
         start = _edge_point(pos[a], boxes[a], pos[b])
         end = _edge_point(pos[b], boxes[b], pos[a])
@@ -313,55 +333,51 @@ def _render(
                 zorder=1,
             )
         )
-    for node, box in boxes.items():
-        cx, cy = pos[node]
-        face, edge = COLORS["highlight" if box.highlight else box.kind]
-        if box.kind == "object":
-            ax.add_patch(
-                Ellipse(
-                    (cx, cy),
-                    box.width,
-                    box.height,
-                    facecolor=face,
-                    edgecolor=edge,
-                    linewidth=1.0,
-                    zorder=2,
-                )
-            )
-        else:
-            ax.add_patch(
-                FancyBboxPatch(
-                    (cx - box.width / 2, cy - box.height / 2),
-                    box.width,
-                    box.height,
-                    boxstyle="round,pad=0,rounding_size=0.06",
-                    facecolor=face,
-                    edgecolor=edge,
-                    linewidth=2.0 if box.highlight else 1.0,
-                    zorder=2,
-                )
-            )
-        if box.kind == "assembly":
-            _draw_grid_glyph(ax, (cx, cy), box, node[1])
-        else:
-            ax.text(
-                cx,
-                cy,
-                box.label,
-                ha="center",
-                va="center",
-                fontsize=FONT,
-                zorder=3,
-                linespacing=1.2,
-            )
 
-    dpi = min(dpi, 30000 / max(width, height))
-    buffer = io.BytesIO()
-    rc = {"svg.fonttype": "none", "svg.hashsalt": "foon-drake"}
-    metadata = {"Date": None} if fmt == "svg" else None
-    with matplotlib.rc_context(rc):
-        fig.savefig(buffer, format=fmt, dpi=dpi, metadata=metadata)
-    return buffer.getvalue()
+
+def _draw_node(ax, node, box, centre) -> None:
+    """An object as an ellipse, a motion or assembly node as a rounded box (an assembly
+    state with its grid glyph), with its label."""
+    cx, cy = centre
+    face, edge = COLORS["highlight" if box.highlight else box.kind]
+    if box.kind == "object":
+        ax.add_patch(
+            Ellipse(
+                (cx, cy),
+                box.width,
+                box.height,
+                facecolor=face,
+                edgecolor=edge,
+                linewidth=1.0,
+                zorder=2,
+            )
+        )
+    else:
+        ax.add_patch(
+            FancyBboxPatch(
+                (cx - box.width / 2, cy - box.height / 2),
+                box.width,
+                box.height,
+                boxstyle="round,pad=0,rounding_size=0.06",
+                facecolor=face,
+                edgecolor=edge,
+                linewidth=2.0 if box.highlight else 1.0,
+                zorder=2,
+            )
+        )
+    if box.kind == "assembly":
+        _draw_grid_glyph(ax, (cx, cy), box, node[1])
+    else:
+        ax.text(
+            cx,
+            cy,
+            box.label,
+            ha="center",
+            va="center",
+            fontsize=FONT,
+            zorder=3,
+            linespacing=1.2,
+        )
 
 
 def draw_foon(

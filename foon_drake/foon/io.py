@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from foon_drake.errors import InputError
-from foon_drake.foon import jsonformat
+from foon_drake.foon import jsonformat, jsonwriter
 from foon_drake.foon.demo import Demonstration, load_demonstration, subgraph
 from foon_drake.foon.graph import Foon, merge
 from foon_drake.limits import MAX_FOON_BYTES
@@ -103,9 +103,9 @@ def load_and_merge(
 def format_foon(foon: Foon, suffix: str) -> str:
     suffix = suffix.lower()
     if suffix == ".json":
-        return jsonformat.dumps(foon)
+        return jsonwriter.dumps(foon)
     if suffix == ".txt":
-        from foon_drake.foon.textformat import dumps_text
+        from foon_drake.foon.textwriter import dumps_text
 
         return dumps_text(foon)
     if suffix == ".graphml":

@@ -25,17 +25,17 @@ checked when the unit's observations are first used, e.g. by ``learn`` or ``conv
 retrieval does not need them, and checking a large FOON's hundreds of thousands of grids
 would take longer than loading its units; see :mod:`foon_drake.foon.graph`).
 
-A version-2 file in exactly the layout :func:`dumps` writes is read by a fast path
-(:func:`_fast_units`): one regular expression per line, and each unit's observations kept as
-the file's text until first used, when their JSON is parsed as strictly as the rest and
-checked (so a broken observation - its JSON syntax included - is reported then, naming the
-unit).  Anything else (another layout, a unit listed twice, any doubtful value) is read by the
-general path, which reports the first problem; both give the same FOON (property-tested).
+A version-2 file in exactly the layout the writer (foon_drake.foon.jsonwriter) writes is
+read by a fast path (:func:`_fast_units`): one regular expression per line, and each unit's
+observations kept as the file's text until first used, when their JSON is parsed as
+strictly as the rest and checked (so a broken observation - its JSON syntax included - is
+reported then, naming the unit).  Anything else (another layout, a unit listed twice, any
+doubtful value) is read by the general path, which reports the first problem; both give
+the same FOON (property-tested).
 """
 
 from __future__ import annotations
 
-import json
 import re
 from collections.abc import Callable, Iterator
 from functools import partial
@@ -91,52 +91,6 @@ def _grid_from_label(label: str) -> AssemblyState:
         cell, _, comp = item.partition(":")
         cells.append((cell, tuple(comp.split(","))))
     return AssemblyState(tuple(cells))
-
-
-def unit_to_json(unit: FunctionalUnit) -> dict[str, Any]:
-    m = unit.motion
-    return {
-        "motion": {
-            "action": m.action.value,
-            "parts": list(m.parts),
-            "from": m.source,
-            "to": m.target,
-            "onto": list(m.onto),
-            "kind": m.kind.value,
-        },
-        "inputs": [n.label for n in sorted(unit.inputs)],
-        "outputs": [n.label for n in sorted(unit.outputs)],
-    }
-
-
-def _unit_entry(unit: FunctionalUnit, observations: Observations) -> dict[str, Any]:
-    entry = unit_to_json(unit)
-    entry["observations"] = [
-        [o.demo, o.step, grid_label(o.before), grid_label(o.after)] for o in sorted(observations)
-    ]
-    return entry
-
-
-def foon_to_json(foon: Foon) -> dict[str, Any]:
-    """The file's content as one JSON value (version 2)."""
-    return {
-        "format": FORMAT_NAME,
-        "version": FORMAT_VERSION,
-        "counts": foon.counts(),
-        "units": [_unit_entry(unit, obs) for unit, obs in foon.items()],
-    }
-
-
-def dumps(foon: Foon) -> str:
-    """Version 2 text: a short header, then one compact line per unit."""
-    head = json.dumps(
-        {"format": FORMAT_NAME, "version": FORMAT_VERSION, "counts": foon.counts()}, indent=1
-    )
-    lines = [json.dumps(_unit_entry(unit, obs)) for unit, obs in foon.items()]
-    body = ",\n".join(lines)
-    return (
-        f'{head[:-2]},\n "units": [\n{body}\n]}}\n' if lines else f'{head[:-2]},\n "units": []}}\n'
-    )
 
 
 class _Reader:
@@ -245,7 +199,7 @@ class _Reader:
         return frozenset(built)
 
 
-# The writer's own layout of version 2 (:func:`dumps`): the fast path of :func:`loads`.
+# The writer's own layout of version 2 (jsonwriter.dumps): the fast path of :func:`loads`.
 _UNITS_START = ',\n "units": [\n'
 _UNITS_END = "\n]}\n"
 # a list's items: strings without escapes or newlines (so a line's head is on the line)

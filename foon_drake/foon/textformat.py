@@ -33,7 +33,8 @@ Encoding choices (all readable by public tools, which skip ``#`` lines):
   Object and state ids are file-local: equal nodes get equal ids in one written file.
 * **Motions.** The motion label is :attr:`Motion.label` (``pick_place O3 stock->G5 onto
   O1,O2``, ``move O1,O2 G1->G5``, ``switch O1,O2 at G5``), which names action, parts, from,
-  to and onto; times are ``<Assumed>``. :func:`dumps_text` can append ``Robot <rate>``.
+  to and onto; times are ``<Assumed>``. The writer (foon_drake.foon.textwriter) can append
+  ``Robot <rate>``.
 * **Observations** (provenance) are comment lines before their unit:
   ``# observed<TAB>demo<TAB>step<TAB>before<TAB>after``, grids written as
   :attr:`AssemblyState.label` (``G1:O1,O2 G5:O3`` or ``empty grid``). Backslash, tab, CR and
@@ -59,7 +60,6 @@ observations, as :func:`~foon_drake.foon.graph.merge` does.
 from __future__ import annotations
 
 import re
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from foon_drake.errors import InputError
@@ -76,7 +76,6 @@ from foon_drake.foon.model import (
     Motion,
     ObjectState,
     Observation,
-    paper_name,
 )
 from foon_drake.foon.world import StepImpossible, observe_step, rebuild_unit
 from foon_drake.limits import MAX_FOON_UNITS
@@ -85,14 +84,9 @@ OBSERVED = "# observed"
 ASSUMED = "<Assumed>"
 ENTITY = "Robot"
 
-# -- writing ---------------------------------------------------------------------------------
+# -- reading ---------------------------------------------------------------------------------
 
-_ESCAPES = {"\\": "\\\\", "\t": "\\t", "\n": "\\n", "\r": "\\r"}
 _UNESCAPES = {"\\": "\\", "t": "\t", "n": "\n", "r": "\r"}
-
-
-def _escape(text: str) -> str:
-    return "".join(_ESCAPES.get(ch, ch) for ch in text)
 
 
 def _unescape(text: str) -> str:
@@ -108,56 +102,6 @@ def _unescape(text: str) -> str:
         out.append(_UNESCAPES[nxt])
     return "".join(out)
 
-
-def _object_states(node: ObjectState) -> list[tuple[str, str]]:
-    where = ("in", f"[{STOCK}]") if node.in_stock else ("at", f"[{node.location}]")
-    return [where, ("contains", "{" + ",".join(node.component) + "}")]
-
-
-def dumps_text(foon: Foon, weights: Mapping[FunctionalUnit, float] | None = None) -> str:
-    """Write ``foon`` in the public FOON text format (see the module docstring).
-
-    ``weights`` (unit -> success rate), if given, are written as ``Robot <rate>`` after the
-    motion times. Raises :class:`ValueError` for a unit that is not a consistent
-    manipulation, since no reader could take it back.
-    """
-    object_ids: dict[ObjectState, int] = {}
-    state_ids: dict[tuple[str, str], int] = {}
-    c = foon.counts()
-    lines = [
-        "# foon-drake assembly FOON (public FOON text format)",
-        f"# functional units: {c['functional_units']}\tobject state nodes: "
-        f"{c['object_state_nodes']}\tassembly state nodes: {c['assembly_state_nodes']}",
-    ]
-
-    def write_object(node: ObjectState, moved: bool) -> None:
-        oid = object_ids.setdefault(node, len(object_ids) + 1)
-        lines.append(f"O{oid}\t{paper_name(node.component)}\t{int(moved)}")
-        for label, extra in _object_states(node):
-            sid = state_ids.setdefault((label, extra), len(state_ids) + 1)
-            lines.append(f"S{sid}\t{label}\t{extra}")
-
-    for index, (unit, observations) in enumerate(foon.items(), start=1):
-        if rebuild_unit(unit) != unit:
-            raise ValueError(f"unit {unit.label!r} is not a consistent manipulation")
-        for o in sorted(observations):
-            lines.append(
-                f"{OBSERVED}\t{_escape(o.demo)}\t{o.step}\t{o.before.label}\t{o.after.label}"
-            )
-        m = unit.motion
-        for node in sorted(unit.inputs):
-            write_object(node, node.location == m.source)
-        motion = f"M{index}\t{m.label}\t{ASSUMED}\t{ASSUMED}"
-        if weights is not None and unit in weights:
-            motion += f"\t{ENTITY}\t{float(weights[unit])!r}"
-        lines.append(motion)
-        for node in sorted(unit.outputs):
-            write_object(node, node.location == m.target)
-        lines.append("//")
-    return "\n".join(lines) + "\n"
-
-
-# -- reading ---------------------------------------------------------------------------------
 
 _TAG_RE = re.compile(r"^([OSM])([0-9]*)$")
 _STATE_RE = re.compile(r"^(?P<label>[^{\[]*?)\s*(?P<extra>[{\[].*)?$")

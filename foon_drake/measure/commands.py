@@ -93,7 +93,8 @@ def cmd_measure(args: argparse.Namespace) -> int:
         return _measure_by_planning(args)
     from foon_drake.drakelog import route_drake_logging
     from foon_drake.execute.config import load_sim_config
-    from foon_drake.measure.trials import MAX_TRIALS, load_randomisation
+    from foon_drake.measure.randomisation import load_randomisation
+    from foon_drake.measure.trials import MAX_TRIALS
     from foon_drake.measure.with_trials import measure_with_trials, trials_table
 
     if not 1 <= args.trials <= MAX_TRIALS:

@@ -27,14 +27,12 @@ import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass, replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from foon_drake.errors import FoonError, InputError
-from foon_drake.paths import plans_dir
-from foon_drake.readers import read_yaml
+from foon_drake.measure.randomisation import Randomisation
 
 TRIALS_FORMAT = 1  # bump when what a stored trial outcome means changes
 MAX_TRIALS = 10_000
@@ -50,122 +48,6 @@ CAUSES = (
     "goal",  # the grid is not the unit's output state
     "physics",  # the simulation itself failed
 )
-
-
-# --------------------------------------------------------------------------------------------
-# The randomisation file.
-
-
-@dataclass(frozen=True)
-class Dist:
-    """A zero-mean distribution: ``uniform`` on [-scale, scale], ``normal`` with sigma =
-    ``scale`` (cut at 3 sigma, so nothing absurd is drawn), or ``none`` (always 0)."""
-
-    kind: str
-    scale: float
-
-    def draw(self, rng: np.random.Generator, size: int) -> np.ndarray:
-        if self.kind == "none" or self.scale == 0.0:
-            return np.zeros(size)
-        if self.kind == "uniform":
-            return rng.uniform(-self.scale, self.scale, size)
-        return np.clip(rng.normal(0.0, self.scale, size), -3 * self.scale, 3 * self.scale)
-
-
-@dataclass(frozen=True)
-class Randomisation:
-    """The randomised conditions of a trial (SI units: m, rad; factors relative)."""
-
-    position: Dist  # each block's x and y offset from its nominal pose (m)
-    yaw: Dist  # each block's rotation about z (rad)
-    friction: Dist  # each block's friction coefficient x (1 + draw)
-    mass: Dist  # each block's mass x (1 + draw)
-    joint_offset: Dist  # each arm joint's calibration offset (rad), constant in a trial
-    gain: Dist  # each arm's PD gains x (1 + draw)
-    seed: int = 0  # the default seed (``--seed`` overrides)
-    source: str = ""
-
-    def digest(self) -> str:
-        """SHA-256 of the distributions as parsed (not the file's comments, name or seed)."""
-        body = {k: asdict(v) for k in DIST_FIELDS for v in [getattr(self, k)]}
-        text = repr(sorted((k, sorted(v.items())) for k, v in body.items()))
-        return hashlib.sha256(text.encode()).hexdigest()
-
-
-DIST_FIELDS = ("position", "yaw", "friction", "mass", "joint_offset", "gain")
-
-
-def default_randomisation_path() -> Path:
-    return plans_dir() / "trials.yaml"
-
-
-# key -> (unit in the file, factor to SI, the largest scale allowed)
-_ENTRIES: dict[str, tuple[str, str, float, float]] = {
-    "position": ("pose", "position_mm", 1e-3, 20.0),
-    "yaw": ("pose", "yaw_deg", math.pi / 180, 45.0),
-    "friction": ("blocks", "friction", 1.0, 0.9),
-    "mass": ("blocks", "mass", 1.0, 0.9),
-    "joint_offset": ("arms", "joint_offset_deg", math.pi / 180, 2.0),
-    "gain": ("arms", "gain", 1.0, 0.9),
-}
-_SECTIONS = {"pose": ("position_mm", "yaw_deg"), "blocks": ("friction", "mass")}
-_SECTIONS["arms"] = ("joint_offset_deg", "gain")
-
-
-def load_randomisation(path: str | Path | None = None) -> Randomisation:
-    """Read and validate a randomisation YAML (format: plans/trials.yaml, docs/trials.md);
-    every error is one InputError naming the file and the key."""
-    path = Path(path) if path else default_randomisation_path()
-    source = str(path)
-    data, _ = read_yaml(path, "randomisation file")
-    if not isinstance(data, dict):
-        raise InputError("expected a mapping with pose, blocks, arms (and seed)", source)
-    unknown = sorted(set(map(str, data)) - {*_SECTIONS, "seed", "description"})
-    if unknown:
-        raise InputError(f"unknown key {unknown[0]!r}", source)
-    seed = data.get("seed", 0)
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
-        raise InputError(f"expected a whole number >= 0, got {seed!r}", source, "seed")
-    values: dict[str, Dist] = {}
-    for name, (section, key, factor, largest) in _ENTRIES.items():
-        node = data.get(section)
-        if not isinstance(node, dict):
-            raise InputError("missing section (a mapping)", source, section)
-        extra = sorted(map(str, set(node) - set(_SECTIONS[section])))
-        if extra:
-            raise InputError(f"unknown key {extra[0]!r}", source, section)
-        values[name] = _dist(node.get(key), source, f"{section}.{key}", factor, largest)
-    return Randomisation(**values, seed=seed, source=source)
-
-
-def _dist(raw: Any, source: str, where: str, factor: float, largest: float) -> Dist:
-    if raw is None:
-        raise InputError("missing key", source, where)
-    if not isinstance(raw, dict) or "distribution" not in raw:
-        raise InputError(
-            "expected {distribution: uniform, half_width: x} or {distribution: normal, "
-            "sigma: x} or {distribution: none}",
-            source,
-            where,
-        )
-    kind = raw["distribution"]
-    keys = {"uniform": "half_width", "normal": "sigma", "none": None}
-    if kind not in keys:
-        raise InputError(
-            f"distribution must be uniform, normal or none, got {kind!r}", source, where
-        )
-    want = {"distribution"} | ({keys[kind]} if keys[kind] else set())
-    if set(raw) != want:
-        raise InputError(f"expected the keys {sorted(want)}, got {sorted(raw)}", source, where)
-    if kind == "none":
-        return Dist("none", 0.0)
-    value = raw[keys[kind]]
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise InputError(f"{keys[kind]} must be a number, got {value!r}", source, where)
-    cap = largest / 3 if kind == "normal" else largest  # a normal draw is cut at 3 sigma
-    if not 0 <= value <= cap:
-        raise InputError(f"{keys[kind]} must be in [0, {cap:g}], got {value!r}", source, where)
-    return Dist(kind, float(value) * factor)
 
 
 # --------------------------------------------------------------------------------------------

@@ -24,21 +24,18 @@ from typing import Any
 from foon_drake.foon.model import FunctionalUnit
 from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.measure.cache import CachedResult, MeasureCache, digest
-from foon_drake.measure.trials import (
-    TRIALS_FORMAT,
-    Randomisation,
-    TrialJob,
-    TrialOutcome,
-    run_unit_trials,
-)
+from foon_drake.measure.randomisation import Randomisation
+from foon_drake.measure.trials import TRIALS_FORMAT, TrialJob, TrialOutcome, run_unit_trials
 from foon_drake.measure.units import UnitMeasurement, plan_unit, unit_keys
 from foon_drake.runner import Backend, LocalPool, Serial, run_items
 
 # The code that decides a trial (its digest is part of every trial key).
 SIM_CODE = (
     "measure/trials.py",
+    "measure/randomisation.py",
     "execute/diagram.py",
     "execute/simulate.py",
+    "execute/riders.py",
     "execute/outcome.py",
     "execute/config.py",
 )
@@ -163,38 +160,8 @@ def measure_with_trials(
         backend = Serial() if workers <= 1 else LocalPool(workers)
     keys = unit_keys(foon, layout, config, taught)
     units = sorted(foon.units)
-    plans: dict[FunctionalUnit, CachedResult] = {}
-    outcomes: dict[FunctionalUnit, TrialOutcome | None] = {}
-    from_cache: set[FunctionalUnit] = set()  # plans taken from the cache
-    tried_before: set[FunctionalUnit] = set()  # trials taken from the cache
-    todo: list[TrialItem] = []
-    for unit in units:
-        key = keys[unit]
-        plan = cache.get(key) if cache is not None else None
-        if plan is not None and not plan.ok:  # nothing to try
-            plans[unit], outcomes[unit] = plan, None
-            from_cache.add(unit)
-            continue
-        stored = None
-        if plan is not None and cache is not None:
-            stored = TrialOutcome.from_json(
-                cache.get_doc("trials", trial_key(key, spec, trials, seed, sim))
-            )
-            if stored is not None and (stored.unit != unit.label or len(stored.trials) != trials):
-                stored = None
-        if stored is not None:
-            plans[unit], outcomes[unit] = plan, stored
-            from_cache.add(unit)
-            tried_before.add(unit)
-            continue
-        doc = cache.get_timed(key) if plan is not None and cache is not None else None
-        if plan is not None and doc is None:
-            cache.hits -= 1  # planned again below, for its trajectory
-            plan = None
-        if plan is not None:
-            plans[unit] = plan
-            from_cache.add(unit)
-        todo.append(TrialItem(unit, doc))
+    ledger = _Ledger(cache, spec, trials, seed, sim)
+    todo = [item for unit in units if (item := ledger.look_up(unit, keys[unit])) is not None]
     raise_if_interrupted()
     job = UnitTrialsJob(layout, config, tuple(taught), spec, trials, seed, sim)
     bar = tqdm(total=len(todo), unit="unit", file=sys.stderr, disable=not progress, desc="trials")
@@ -202,36 +169,84 @@ def measure_with_trials(
         with contextlib.closing(run_items(job, todo, backend)) as finished:
             for i, done in finished:
                 unit = todo[i].unit
-                key = keys[unit]
-                if done.result is not None:
-                    plans[unit] = done.result
-                    if cache is not None:  # the plan first: an entry always has its plan
-                        if done.timed_doc is not None:
-                            cache.put_timed(key, done.timed_doc)
-                        cache.put(key, unit.label, done.result)
-                outcomes[unit] = done.outcome
-                if cache is not None and done.outcome is not None:
-                    tkey = trial_key(key, spec, trials, seed, sim)
-                    cache.put_doc("trials", tkey, done.outcome.to_json())
+                ledger.store(unit, keys[unit], done)
                 bar.update(1)
     finally:
         bar.close()
-    return [
-        UnitTrialsResult(
+    return [ledger.result(unit) for unit in units]
+
+
+class _Ledger:
+    """What is known of every unit: its plan and trial outcome, and which of them came
+    from the cache; every result stored in the cache the moment it arrives."""
+
+    def __init__(self, cache: MeasureCache | None, spec, trials: int, seed: int, sim):
+        self.cache, self.spec, self.trials, self.seed, self.sim = cache, spec, trials, seed, sim
+        self.plans: dict[FunctionalUnit, CachedResult] = {}
+        self.outcomes: dict[FunctionalUnit, TrialOutcome | None] = {}
+        self.from_cache: set[FunctionalUnit] = set()  # plans taken from the cache
+        self.tried_before: set[FunctionalUnit] = set()  # trials taken from the cache
+
+    def _trial_key(self, key: str) -> str:
+        return trial_key(key, self.spec, self.trials, self.seed, self.sim)
+
+    def look_up(self, unit: FunctionalUnit, key: str) -> TrialItem | None:
+        """The cache's plan and trials of ``unit``; the work item for what is missing."""
+        cache = self.cache
+        plan = cache.get(key) if cache is not None else None
+        if plan is not None and not plan.ok:  # nothing to try
+            self.plans[unit], self.outcomes[unit] = plan, None
+            self.from_cache.add(unit)
+            return None
+        stored = None
+        if plan is not None and cache is not None:
+            stored = TrialOutcome.from_json(cache.get_doc("trials", self._trial_key(key)))
+            if stored is not None and (
+                stored.unit != unit.label or len(stored.trials) != self.trials
+            ):
+                stored = None
+        if stored is not None:
+            self.plans[unit], self.outcomes[unit] = plan, stored
+            self.from_cache.add(unit)
+            self.tried_before.add(unit)
+            return None
+        doc = cache.get_timed(key) if plan is not None and cache is not None else None
+        if plan is not None and doc is None:
+            cache.hits -= 1  # planned again below, for its trajectory
+            plan = None
+        if plan is not None:
+            self.plans[unit] = plan
+            self.from_cache.add(unit)
+        return TrialItem(unit, doc)
+
+    def store(self, unit: FunctionalUnit, key: str, done) -> None:
+        """A finished work item: its plan (if planned now) and its outcome."""
+        cache = self.cache
+        if done.result is not None:
+            self.plans[unit] = done.result
+            if cache is not None:  # the plan first: an entry always has its plan
+                if done.timed_doc is not None:
+                    cache.put_timed(key, done.timed_doc)
+                cache.put(key, unit.label, done.result)
+        self.outcomes[unit] = done.outcome
+        if cache is not None and done.outcome is not None:
+            cache.put_doc("trials", self._trial_key(key), done.outcome.to_json())
+
+    def result(self, unit: FunctionalUnit) -> UnitTrialsResult:
+        plan = self.plans[unit]
+        return UnitTrialsResult(
             UnitMeasurement(
                 unit,
-                plans[unit].ok,
-                plans[unit].duration if plans[unit].ok else None,
-                plans[unit].reason,
-                plans[unit].planning_seconds,
-                plans[unit].chosen,
-                unit in from_cache,
+                plan.ok,
+                plan.duration if plan.ok else None,
+                plan.reason,
+                plan.planning_seconds,
+                plan.chosen,
+                unit in self.from_cache,
             ),
-            outcomes[unit],
-            cached=unit in tried_before,
+            self.outcomes[unit],
+            cached=unit in self.tried_before,
         )
-        for unit in units
-    ]
 
 
 def trials_table(

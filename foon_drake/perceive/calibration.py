@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any
 
@@ -25,6 +25,7 @@ import numpy as np
 from foon_drake.errors import InputError
 from foon_drake.paths import plans_dir
 from foon_drake.readers import parse_yaml, read_text
+from foon_drake.settings import load_settings, setting
 
 DEFAULT_CAMERA = plans_dir() / "camera.yaml"
 DEPTH_UNIT = 0.001  # m per unit of a 16-bit depth image (millimetres, as Kinect drivers)
@@ -122,9 +123,25 @@ def look_at(position: Sequence[float], target: Sequence[float], up: Sequence[flo
 class SensorNoise:
     """What the simulated sensor adds: depth noise grows with depth squared (Kinect-like)."""
 
-    depth_sigma: float = 0.002  # m at 1 m depth (per pixel, Gaussian)
-    colour_sigma: float = 2.0  # 8-bit levels (per pixel and channel, Gaussian)
-    blur_sigma_px: float = 0.5  # Gaussian blur of the colour image (0: none)
+    depth_sigma: float = setting(0.002, hi=1e3, open_lo=False)  # m at 1 m depth, Gaussian
+    colour_sigma: float = setting(2.0, hi=1e3, open_lo=False)  # 8-bit levels, Gaussian
+    blur_sigma_px: float = setting(0.5, hi=1e3, open_lo=False)  # colour blur (0: none)
+
+
+@dataclass(frozen=True)
+class CameraFile:
+    """plans/camera.yaml as written (read by foon_drake.settings): the camera's image size,
+    field of view, rate and pose, and the sensor noise."""
+
+    width: int = setting(section="camera", hi=100_000)  # px
+    height: int = setting(section="camera", hi=100_000)
+    horizontal_fov_deg: float = setting(section="camera", hi=170.0)
+    rate_hz: float = setting(section="camera", hi=1000.0)
+    position: tuple[float, float, float] = setting(section="camera", lo=None, length=3)
+    look_at: tuple[float, float, float] = setting(section="camera", lo=None, length=3)
+    up: tuple[float, float, float] = setting((-1.0, 0.0, 0.0), section="camera", lo=None, length=3)
+    depth_range: tuple[float, float] = setting((0.3, 4.0), section="camera", length=2)  # m
+    noise: SensorNoise = field(default_factory=SensorNoise)
 
 
 @dataclass(frozen=True)
@@ -167,40 +184,19 @@ def load_camera_settings(path: str | os.PathLike[str] | None = None) -> CameraSe
     """Read plans/camera.yaml (or another file in its format)."""
     path = DEFAULT_CAMERA if path is None else path
     source = str(path)
-    data, _ = parse_yaml(read_text(path, "camera file"), source)
-    cam = _get(data, "camera", source, "")
-    w = int(_positive(_get(cam, "width", source, "camera."), "camera.width", source, True))
-    h = int(_positive(_get(cam, "height", source, "camera."), "camera.height", source, True))
-    fov = _positive(_get(cam, "horizontal_fov_deg", source, "camera."), "fov", source)
-    if fov >= 170:
-        raise InputError(f"camera.horizontal_fov_deg must be below 170, got {fov}", source)
-    pos = _floats(_get(cam, "position", source, "camera."), 3, "camera.position", source)
-    target = _floats(_get(cam, "look_at", source, "camera."), 3, "camera.look_at", source)
-    up = _floats(cam.get("up", [-1.0, 0.0, 0.0]), 3, "camera.up", source)
+    cam = load_settings(CameraFile, path, "camera file")
     try:
-        rotation = look_at(pos, target, up)
+        rotation = look_at(cam.position, cam.look_at, cam.up)
     except ValueError as exc:
         raise InputError(f"camera pose: {exc}", source) from None
-    f = (w / 2) / math.tan(math.radians(fov) / 2)
-    calib = Calibration(w, h, f, f, (w - 1) / 2, (h - 1) / 2, rotation, np.array(pos), source)
-    rate = float(_positive(_get(cam, "rate_hz", source, "camera."), "camera.rate_hz", source))
-    near, far = _floats(cam.get("depth_range", [0.3, 4.0]), 2, "camera.depth_range", source)
-    if not 0 < near < far:
-        raise InputError("camera.depth_range must be [near, far] with 0 < near < far", source)
-    raw = data.get("noise", {}) or {}
-    if not isinstance(raw, Mapping):
-        raise InputError("noise must be a mapping", source)
-    noise = SensorNoise()
-    values = {}
-    for key in ("depth_sigma", "colour_sigma", "blur_sigma_px"):
-        v = raw.get(key, getattr(noise, key))
-        if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v < 1e3:
-            raise InputError(f"noise.{key} must be a number >= 0, got {v!r}", source)
-        values[key] = float(v)
-    unknown = set(raw) - set(values)
-    if unknown:
-        raise InputError(f"unknown noise key(s) {sorted(unknown)}", source)
-    return CameraSettings(calib, rate, (near, far), SensorNoise(**values), source)
+    w, h = cam.width, cam.height
+    f = (w / 2) / math.tan(math.radians(cam.horizontal_fov_deg) / 2)
+    pos = np.array(cam.position)
+    calib = Calibration(w, h, f, f, (w - 1) / 2, (h - 1) / 2, rotation, pos, source)
+    near, far = cam.depth_range
+    if not near < far:
+        raise InputError("must be [near, far] with 0 < near < far", source, "camera.depth_range")
+    return CameraSettings(calib, cam.rate_hz, (near, far), cam.noise, source)
 
 
 def parse_calibration(text: str, source: str) -> Calibration:

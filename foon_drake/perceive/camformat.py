@@ -352,12 +352,21 @@ def _image_array(msg, source: str, where: str) -> np.ndarray:
 
 
 def _read_bag(path: Path) -> CameraRecording:
-    from rosbags.rosbag2 import Reader
-
-    from foon_drake.perceive.rotations import matrix_from_quaternion
-
     source = str(path)
     store = _typestore()
+    info, tf, count = _bag_calibration_messages(path, store, source)
+    calib = _bag_calibration(info, tf, source)
+
+    def frames() -> Iterator[Frame]:
+        yield from _bag_frames(path, store, calib, source)
+
+    return CameraRecording(source, calib, count, frames)
+
+
+def _bag_calibration_messages(path: Path, store, source: str):
+    """(the first camera_info, the first transform from 'world', the frame count)."""
+    from rosbags.rosbag2 import Reader
+
     try:
         with Reader(path) as reader:
             topics = {c.topic: c for c in reader.connections}
@@ -379,6 +388,13 @@ def _read_bag(path: Path) -> CameraRecording:
         raise
     except Exception as exc:  # rosbags' storage plugins raise assorted errors
         raise InputError(f"unreadable bag ({exc.__class__.__name__})", source) from None
+    return info, tf, count
+
+
+def _bag_calibration(info, tf, source: str) -> Calibration:
+    """The pinhole calibration of a bag's camera_info and world transform."""
+    from foon_drake.perceive.rotations import matrix_from_quaternion
+
     if info is None:
         raise InputError(f"missing camera calibration: no {INFO_TOPIC} message", source)
     if tf is None:
@@ -403,39 +419,42 @@ def _read_bag(path: Path) -> CameraRecording:
     )
     if calib.fx <= 0 or calib.fy <= 0:
         raise InputError("missing camera calibration: camera_info K is empty", source)
+    return calib
 
-    def frames() -> Iterator[Frame]:
-        pending: dict[int, dict[str, np.ndarray]] = {}
-        index = 0
-        try:
-            with Reader(path) as reader:
-                conns = [c for c in reader.connections if c.topic in (COLOR_TOPIC, DEPTH_TOPIC)]
-                for conn, _, raw in reader.messages(connections=conns):
-                    msg = store.deserialize_cdr(raw, conn.msgtype)
-                    ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
-                    where = f"topic {conn.topic} t={ns * 1e-9:.3f}"
-                    img = _image_array(msg, source, where)
-                    if img.shape[:2] != (calib.height, calib.width):
-                        raise InputError(
-                            f"image is {img.shape[1]}x{img.shape[0]}, camera_info says "
-                            f"{calib.width}x{calib.height}",
-                            source,
-                            where,
-                        )
-                    slot = pending.setdefault(ns, {})
-                    slot["rgb" if conn.topic == COLOR_TOPIC else "depth"] = img
-                    if len(slot) == 2:
-                        del pending[ns]
-                        yield Frame(index, ns * 1e-9, slot["rgb"], slot["depth"], where)
-                        index += 1
-        except InputError:
-            raise
-        except Exception as exc:
-            raise InputError(
-                f"unreadable or truncated bag ({exc.__class__.__name__})", source
-            ) from None
 
-    return CameraRecording(source, calib, count, frames)
+def _bag_frames(path: Path, store, calib: Calibration, source: str) -> Iterator[Frame]:
+    """The bag's colour and depth images paired by stamp, in order."""
+    from rosbags.rosbag2 import Reader
+
+    pending: dict[int, dict[str, np.ndarray]] = {}
+    index = 0
+    try:
+        with Reader(path) as reader:
+            conns = [c for c in reader.connections if c.topic in (COLOR_TOPIC, DEPTH_TOPIC)]
+            for conn, _, raw in reader.messages(connections=conns):
+                msg = store.deserialize_cdr(raw, conn.msgtype)
+                ns = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+                where = f"topic {conn.topic} t={ns * 1e-9:.3f}"
+                img = _image_array(msg, source, where)
+                if img.shape[:2] != (calib.height, calib.width):
+                    raise InputError(
+                        f"image is {img.shape[1]}x{img.shape[0]}, camera_info says "
+                        f"{calib.width}x{calib.height}",
+                        source,
+                        where,
+                    )
+                slot = pending.setdefault(ns, {})
+                slot["rgb" if conn.topic == COLOR_TOPIC else "depth"] = img
+                if len(slot) == 2:
+                    del pending[ns]
+                    yield Frame(index, ns * 1e-9, slot["rgb"], slot["depth"], where)
+                    index += 1
+    except InputError:
+        raise
+    except Exception as exc:
+        raise InputError(
+            f"unreadable or truncated bag ({exc.__class__.__name__})", source
+        ) from None
 
 
 # -- entry points ----------------------------------------------------------------------------

@@ -6,14 +6,13 @@ lifts. :mod:`foon_drake.perceive.recorder` turns this into what a tracker record
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from foon_drake.foon.demo import Demonstration
 from foon_drake.foon.model import Action
+from foon_drake.perceive.hand_paths import Timeline, carry_arc
 from foon_drake.workcell.layout import Workcell
 
 if TYPE_CHECKING:
@@ -26,86 +25,6 @@ MAX_NUDGED_OFFSET = 0.025  # a nudge never pushes a stack farther than this off 
 TYPICAL_CARRY = 1.3  # s: today's human carries a part across the bench in about this long
 REST_SEEN = 0.35  # s a part set down stays untouched with no hand over it before the next
 HOVER_HEIGHT = (0.04, 0.075)  # a hovering or lingering hand: this far above the part's centre
-
-
-# -- paths -----------------------------------------------------------------------------------
-
-
-def _min_jerk(u: np.ndarray) -> np.ndarray:
-    u = np.clip(u, 0.0, 1.0)
-    return u * u * u * (10 - 15 * u + 6 * u * u)
-
-
-def _arc(p0, p1, lift: float, warp: float) -> Callable[[np.ndarray], np.ndarray]:
-    """A smooth carry: up first, then across, then down; ``warp`` varies the speed."""
-    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
-
-    def at(u: np.ndarray) -> np.ndarray:
-        u = u + warp * np.sin(2 * np.pi * u) / (2 * np.pi)
-        across = _min_jerk((u - 0.2) / 0.6)[:, None]
-        out = p0 + (p1 - p0) * across
-        out[:, 2] = p0[2] + (p1[2] - p0[2]) * _min_jerk(u) + lift * np.sin(np.pi * u)
-        return out
-
-    return at
-
-
-@dataclass(frozen=True)
-class _Piece:
-    t0: float
-    t1: float
-    path: Callable[[np.ndarray], np.ndarray]  # u in [0, 1] -> (n, 3)
-    u0: float
-    u1: float
-    yaw0: float
-    yaw1: float
-
-
-class _Timeline:
-    """Where every part and hand is over time, built piece by piece."""
-
-    def __init__(self):
-        self.pieces: dict[str, list[_Piece]] = {}
-        self.now: dict[str, float] = {}
-        self.pos: dict[str, np.ndarray] = {}
-        self.yaw: dict[str, float] = {}
-        self.held: dict[str, list[tuple[float, float]]] = {}
-
-    def place(self, name: str, t: float, pos, yaw: float = 0.0) -> None:
-        self.pieces[name], self.now[name] = [], t
-        self.pos[name], self.yaw[name] = np.asarray(pos, float), yaw
-        self.held[name] = []
-
-    def wait(self, name: str, t: float) -> None:
-        if t > self.now[name] + 1e-12:
-            p = self.pos[name].copy()
-            self._add(name, t, lambda u, p=p: np.broadcast_to(p, (len(u), 3)), 0, 1, None)
-
-    def _add(self, name, t1, path, u0, u1, yaw1) -> None:
-        y0 = self.yaw[name]
-        self.pieces[name].append(
-            _Piece(self.now[name], t1, path, u0, u1, y0, y0 if yaw1 is None else yaw1)
-        )
-        self.now[name] = t1
-        self.pos[name] = np.asarray(path(np.array([u1]))[0], float).copy()
-        if yaw1 is not None:
-            self.yaw[name] = yaw1
-
-    def go(self, name, t0, t1, path, u0=0.0, u1=1.0, yaw1=None) -> None:
-        self.wait(name, t0)
-        self._add(name, t1, path, u0, u1, yaw1)
-
-    def evaluate(self, name: str, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        xyz = np.repeat(self.pos[name][None, :], len(times), axis=0)
-        yaw = np.full(len(times), self.yaw[name])
-        for pc in self.pieces[name]:
-            m = (times >= pc.t0) & (times < pc.t1)
-            if not m.any():
-                continue
-            f = (times[m] - pc.t0) / max(pc.t1 - pc.t0, 1e-9)
-            xyz[m] = pc.path(pc.u0 + (pc.u1 - pc.u0) * f)
-            yaw[m] = pc.yaw0 + (pc.yaw1 - pc.yaw0) * _min_jerk(f)
-        return xyz, yaw
 
 
 # -- the human -------------------------------------------------------------------------------
@@ -127,7 +46,7 @@ class Human:
         # settings off a seed gives exactly the tracks it always gave
         self.wide = wide_rng
         self.demo = demo
-        self.tl = _Timeline()
+        self.tl = Timeline()
         self.clock = float(rng.uniform(1.0, 2.0))
         self.bench = layout.bench_top
         self.stock: dict[str, list[str]] = {}  # part type -> instances still in the stock
@@ -219,21 +138,21 @@ class Human:
         if not hover and not self.person.side_approach:
             reach = self.reach_time(tl.pos[h], grasp_at)
             warp = self.u(-0.3, 0.3) if warp is None else warp
-            tl.go(h, start, start + reach, _arc(tl.pos[h], grasp_at, 0.04, warp))
+            tl.go(h, start, start + reach, carry_arc(tl.pos[h], grasp_at, 0.04, warp))
             return start + reach
         t = start
         if hover:
             above = self.over(top_part)
             reach = self.reach_time(tl.pos[h], above)
-            tl.go(h, t, t + reach, _arc(tl.pos[h], above, 0.04, 0.0))
+            tl.go(h, t, t + reach, carry_arc(tl.pos[h], above, 0.04, 0.0))
             t += reach + hover
             tl.wait(h, t)
         pre = grasp_at + 0.05 * np.asarray(direction)
         reach = self.reach_time(tl.pos[h], pre)
-        tl.go(h, t, t + reach, _arc(tl.pos[h], pre, 0.02, 0.0))
+        tl.go(h, t, t + reach, carry_arc(tl.pos[h], pre, 0.02, 0.0))
         t += reach
         inward = float(self.wide.uniform(0.15, 0.3)) * self.person.tempo
-        tl.go(h, t, t + inward, _arc(pre, grasp_at, 0.0, 0.0))
+        tl.go(h, t, t + inward, carry_arc(pre, grasp_at, 0.0, 0.0))
         return t + inward
 
     def leave(self, h: str, hand: str, done: float, direction, top_part: str) -> None:
@@ -244,18 +163,18 @@ class Human:
         if self.person.side_approach:
             out = tl.pos[h] + 0.05 * np.asarray(direction)
             back = float(self.wide.uniform(0.15, 0.3)) * self.person.tempo
-            tl.go(h, t, t + back, _arc(tl.pos[h], out, 0.0, 0.0))
+            tl.go(h, t, t + back, carry_arc(tl.pos[h], out, 0.0, 0.0))
             t += back
         linger = self.wide_duration(self.noise.linger)
         if linger:
             above = self.over(top_part)
             rise = float(self.wide.uniform(0.15, 0.4)) * self.person.tempo
-            tl.go(h, t, t + rise, _arc(tl.pos[h], above, 0.0, 0.0))
+            tl.go(h, t, t + rise, carry_arc(tl.pos[h], above, 0.0, 0.0))
             t += rise + linger
             tl.wait(h, t)
         home = np.array(HAND_HOME[hand]) + np.array([0, 0, self.bench])
         reach = self.reach_time(tl.pos[h], home)
-        tl.go(h, t, t + reach, _arc(tl.pos[h], home, 0.03, 0.0))
+        tl.go(h, t, t + reach, carry_arc(tl.pos[h], home, 0.03, 0.0))
         self.free[top_part] = t + min(reach, 0.5) + REST_SEEN
 
     def touchable(self, parts) -> float:
@@ -291,10 +210,10 @@ class Human:
         warp = self.u(-0.4, 0.4)
         hesitate = self.d(0.2, 0.8) if self.rng.uniform() < 0.3 else 0.0
         for p, target in zip(parts, targets, strict=True):
-            path = _arc(tl.pos[p], target, lift, warp)
+            path = carry_arc(tl.pos[p], target, lift, warp)
             yaw1 = tl.yaw[p] + yaw
             self._carry(p, t, carry, hesitate, path, yaw1)
-        hand_path = _arc(grasp_at, targets[0] + grip, lift, warp)
+        hand_path = carry_arc(grasp_at, targets[0] + grip, lift, warp)
         self._carry(h, t, carry, hesitate, hand_path, None)
         release = t + carry + hesitate
         done = release + self.d(0.15, 0.35)
@@ -369,7 +288,7 @@ class Human:
         aside1 = tl.pos[upper] + np.array([*aside, top - tl.pos[upper][2] + 0.06])
         up1 = self.d(0.5, 0.8)
         for name, off in ((upper, 0), (h1, grip)):
-            tl.go(name, t1, t1 + up1, _arc(tl.pos[name], aside1 + off, 0.02, 0.0))
+            tl.go(name, t1, t1 + up1, carry_arc(tl.pos[name], aside1 + off, 0.02, 0.0))
         # second hand: take the lower part out, aside the other way
         t2 = max(t1 + up1, tl.now[h2])
         grasp2 = self.approach(h2, t2, tl.pos[lower] + grip, up, lower, warp=0.0)
@@ -377,7 +296,7 @@ class Human:
         aside2 = tl.pos[lower] + np.array([*-aside, top - tl.pos[lower][2] + 0.03])
         up2 = self.d(0.5, 0.8)
         for name, off in ((lower, 0), (h2, grip)):
-            tl.go(name, t3, t3 + up2, _arc(tl.pos[name], aside2 + off, 0.02, 0.0))
+            tl.go(name, t3, t3 + up2, carry_arc(tl.pos[name], aside2 + off, 0.02, 0.0))
         # the first hand sets the upper part down at the lower level
         t4 = t3 + up2 + self.d(0.1, 0.3)
         xy = self.target_xy(cell, rest)
@@ -385,7 +304,7 @@ class Human:
         d1 = self.d(0.5, 0.9)
         yaw = self.set_down_yaw()
         for name, off, y in ((upper, 0, tl.yaw[upper] + yaw), (h1, grip, None)):
-            tl.go(name, t4, t4 + d1, _arc(tl.pos[name], low + off, 0.0, 0.0), yaw1=y)
+            tl.go(name, t4, t4 + d1, carry_arc(tl.pos[name], low + off, 0.0, 0.0), yaw1=y)
         rel1 = t4 + d1 + self.d(0.15, 0.3)
         tl.held[upper].append((grasp1, rel1))
         tl.wait(h1, rel1)
@@ -396,7 +315,7 @@ class Human:
         high = np.array([*xy2, low[2] + self.height(upper) / 2 + self.height(lower) / 2])
         d2 = self.d(0.5, 0.9)
         for name, off, y in ((lower, 0, tl.yaw[lower] + yaw), (h2, grip, None)):
-            tl.go(name, t5, t5 + d2, _arc(tl.pos[name], high + off, 0.0, 0.0), yaw1=y)
+            tl.go(name, t5, t5 + d2, carry_arc(tl.pos[name], high + off, 0.0, 0.0), yaw1=y)
         rel2 = t5 + d2 + self.d(0.15, 0.3)
         tl.held[lower].append((grasp2, rel2))
         tl.wait(h2, rel2)
@@ -439,19 +358,19 @@ class Human:
         side = np.array([*(-push / max(np.linalg.norm(push), 1e-9) * 0.045), 0.02])
         touch = base + side
         reach = self.reach_time(tl.pos[h], touch)
-        tl.go(h, t, t + reach, _arc(tl.pos[h], touch, 0.04, 0.0))
+        tl.go(h, t, t + reach, carry_arc(tl.pos[h], touch, 0.04, 0.0))
         t += reach
         slide = self.d(0.3, 0.5)
         shift = np.array([*push, 0.0])
         for name in [h, *group]:
             p0 = tl.pos[name]
-            tl.go(name, t, t + slide, _arc(p0, p0 + shift, 0.0, 0.0))
+            tl.go(name, t, t + slide, carry_arc(p0, p0 + shift, 0.0, 0.0))
         home = np.array(HAND_HOME[hand]) + np.array([0, 0, self.bench])
         tl.go(
             h,
             t + slide,
             t + slide + self.reach_time(tl.pos[h], home),
-            _arc(tl.pos[h], home, 0.03, 0.0),
+            carry_arc(tl.pos[h], home, 0.03, 0.0),
         )
         self.nudges.append((place, t))
         self.clock = t + slide + self.d(0.4, 1.0)
@@ -466,21 +385,23 @@ class Human:
         grip = np.array([0, 0, HAND_ABOVE])
         p0 = tl.pos[part].copy()
         reach = self.reach_time(tl.pos[h], p0 + grip)
-        tl.go(h, t, t + reach, _arc(tl.pos[h], p0 + grip, 0.04, 0.0))
+        tl.go(h, t, t + reach, carry_arc(tl.pos[h], p0 + grip, 0.04, 0.0))
         t1 = t + reach + self.d(0.15, 0.3)
         up = p0 + np.array([0, 0, self.u(0.03, 0.08)])
         back = p0 + np.array([*self._disc(0.003), 0.0])
         d = self.d(0.4, 0.7)
         hold = self.d(0.2, 0.6)
         for name, off in ((part, 0), (h, grip)):
-            tl.go(name, t1, t1 + d, _arc(tl.pos[name], up + off, 0.0, 0.0))
+            tl.go(name, t1, t1 + d, carry_arc(tl.pos[name], up + off, 0.0, 0.0))
             tl.wait(name, t1 + d + hold)
-            tl.go(name, t1 + d + hold, t1 + 2 * d + hold, _arc(up + off, back + off, 0.0, 0.0))
+            tl.go(name, t1 + d + hold, t1 + 2 * d + hold, carry_arc(up + off, back + off, 0.0, 0.0))
         done = t1 + 2 * d + hold + self.d(0.15, 0.3)
         tl.held[part].append((t + reach, done))
         tl.wait(h, done)
         home = np.array(HAND_HOME[hand]) + np.array([0, 0, self.bench])
-        tl.go(h, done, done + self.reach_time(tl.pos[h], home), _arc(tl.pos[h], home, 0.03, 0.0))
+        tl.go(
+            h, done, done + self.reach_time(tl.pos[h], home), carry_arc(tl.pos[h], home, 0.03, 0.0)
+        )
         self.noops.append((part, t1))
         self.clock = done + self.d(0.4, 1.0)
 

@@ -319,77 +319,21 @@ def supported_rests(
     be there) is the part held still if a hand stayed at it or the part was seen being
     carried into or out of it; otherwise it stands on something unseen, which the replay
     infers or reports (docs/recordings.md, "Segmentation")."""
-    ends: dict[int, float] = {}  # id(run) -> when its part may have left (its next run)
-    for rs in runs.values():
-        for r, nxt in itertools.zip_longest(rs, rs[1:]):
-            ends[id(r)] = nxt.t_start if nxt is not None else math.inf
-    accepted: set[int] = set()
-    # a part stands on at most MAX_LEVEL - 1 others, seen or not: the tops of such stacks
-    stack_tops = {0.0}
-    for _ in range(MAX_LEVEL - 1):
-        stack_tops |= {top + h for top in stack_tops for h in geo.heights.values()}
-    highest = geo.bench_top + max(stack_tops)
-    located = [(name, r) for name, rs in runs.items() for r in rs if r.place is not None]
-
-    support: dict[int, str] = {}  # id(run) -> what it stands on: "bench" or a part
-
-    def standing_on(name: str, run: Rest) -> str | None:
-        h = geo.height(name)
-        bottom, tol = run.xyz[2] - h / 2, th.level_tolerance * h
-        if abs(bottom - geo.bench_top) <= tol:
-            return "bench"
-        if run.place.in_stock:  # the stock holds parts on the bench only
-            return None
-        if bottom > highest + tol:  # no stack is taller than the layout's levels
-            return None
-        return next(
-            (
-                q
-                for q, r in located
-                if id(r) in accepted
-                and q != name
-                and r.place == run.place
-                and abs(bottom - (r.xyz[2] + geo.height(q) / 2)) <= tol
-                and math.dist(r.xyz[:2], run.xyz[:2]) <= th.support_offset * geo.width(q)
-                and r.t_start <= run.t_end
-                and ends[id(r)] >= run.t_start
-            ),
-            None,
-        )
-
-    def settle(candidates: list[tuple[str, Rest]]) -> list[tuple[str, Rest]]:
-        """Accept what is supported until nothing more is; return the rest."""
-        while True:
-            now = {}
-            for n, r in candidates:
-                below = standing_on(n, r)
-                if below is not None:
-                    now[id(r)] = below
-            if not now:
-                return candidates
-            accepted.update(now)
-            support.update(now)
-            candidates = [(n, r) for n, r in candidates if id(r) not in now]
-
-    left = settle(located)
-
-    def on_unseen_stack(n: str, r: Rest) -> bool:
-        above = r.xyz[2] - geo.height(n) / 2 - geo.bench_top
-        return min(abs(above - top) for top in stack_tops) <= th.level_tolerance * geo.height(n)
-
+    sup = _Support(runs, geo, th)
+    left = sup.settle(sup.located)
     unseen_support = [
         (n, r)
         for n, r in left
-        if not (r.hand_held or r.seen_carried or r.place.in_stock) and on_unseen_stack(n, r)
+        if not (r.hand_held or r.seen_carried or r.place.in_stock) and sup.on_unseen_stack(n, r)
     ]
-    accepted.update(id(r) for _, r in unseen_support)
-    settle([(n, r) for n, r in left if id(r) not in accepted])
+    sup.accepted.update(id(r) for _, r in unseen_support)
+    sup.settle([(n, r) for n, r in left if id(r) not in sup.accepted])
     rests = {
-        name: [replace(r, support=support.get(id(r))) for r in rs if id(r) in accepted]
+        name: [replace(r, support=sup.support.get(id(r))) for r in rs if id(r) in sup.accepted]
         for name, rs in runs.items()
     }
     for name, rs in runs.items():
-        if rs and id(rs[-1]) not in accepted:
+        if rs and id(rs[-1]) not in sup.accepted:
             last = rs[-1]
             x, y, z = last.xyz
             raise InputError(
@@ -398,6 +342,73 @@ def supported_rests(
                 source,
             )
     return rests
+
+
+class _Support:
+    """The fixed point of physical support over the located still runs: which are accepted
+    as rests, and what each stands on ("bench" or a part)."""
+
+    def __init__(self, runs: Mapping[str, Sequence[Rest]], geo: Geometry, th: Thresholds):
+        self.geo, self.th = geo, th
+        self.ends: dict[int, float] = {}  # id(run) -> when its part may have left (next run)
+        for rs in runs.values():
+            for r, nxt in itertools.zip_longest(rs, rs[1:]):
+                self.ends[id(r)] = nxt.t_start if nxt is not None else math.inf
+        self.accepted: set[int] = set()
+        # a part stands on at most MAX_LEVEL - 1 others, seen or not: the tops of such stacks
+        tops = {0.0}
+        for _ in range(MAX_LEVEL - 1):
+            tops |= {top + h for top in tops for h in geo.heights.values()}
+        self.stack_tops = tops
+        self.highest = geo.bench_top + max(tops)
+        self.located = [(name, r) for name, rs in runs.items() for r in rs if r.place is not None]
+        self.support: dict[int, str] = {}  # id(run) -> what it stands on
+
+    def standing_on(self, name: str, run: Rest) -> str | None:
+        """The bench or the accepted part run ``run`` of ``name`` stands on, or None."""
+        geo, th = self.geo, self.th
+        h = geo.height(name)
+        bottom, tol = run.xyz[2] - h / 2, th.level_tolerance * h
+        if abs(bottom - geo.bench_top) <= tol:
+            return "bench"
+        if run.place.in_stock:  # the stock holds parts on the bench only
+            return None
+        if bottom > self.highest + tol:  # no stack is taller than the layout's levels
+            return None
+        return next(
+            (
+                q
+                for q, r in self.located
+                if id(r) in self.accepted
+                and q != name
+                and r.place == run.place
+                and abs(bottom - (r.xyz[2] + geo.height(q) / 2)) <= tol
+                and math.dist(r.xyz[:2], run.xyz[:2]) <= th.support_offset * geo.width(q)
+                and r.t_start <= run.t_end
+                and self.ends[id(r)] >= run.t_start
+            ),
+            None,
+        )
+
+    def settle(self, candidates: list[tuple[str, Rest]]) -> list[tuple[str, Rest]]:
+        """Accept what is supported until nothing more is; return the rest."""
+        while True:
+            now = {}
+            for n, r in candidates:
+                below = self.standing_on(n, r)
+                if below is not None:
+                    now[id(r)] = below
+            if not now:
+                return candidates
+            self.accepted.update(now)
+            self.support.update(now)
+            candidates = [(n, r) for n, r in candidates if id(r) not in now]
+
+    def on_unseen_stack(self, n: str, r: Rest) -> bool:
+        """Its bottom at the top of some stack of at most MAX_LEVEL - 1 parts."""
+        above = r.xyz[2] - self.geo.height(n) / 2 - self.geo.bench_top
+        tol = self.th.level_tolerance * self.geo.height(n)
+        return min(abs(above - top) for top in self.stack_tops) <= tol
 
 
 def _hand_visited(t0, t1, xyz, hands, th: Thresholds) -> bool:

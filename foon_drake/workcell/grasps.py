@@ -16,13 +16,13 @@ from dataclasses import dataclass
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from foon_drake.workcell.layout import MAX_BLOCK_WIDTH, Workcell
-from foon_drake.workcell.scene import (
+from foon_drake.workcell.blocks import (
     MIN_GRIP_DEPTH,
     block_pose_in_cell,
     block_pose_in_slot,
     grasp_depth,
 )
+from foon_drake.workcell.layout import MAX_BLOCK_WIDTH, Workcell
 
 
 @dataclass(frozen=True)

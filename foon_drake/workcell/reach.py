@@ -21,15 +21,10 @@ from pydrake.multibody.inverse_kinematics import (
 )
 from pydrake.solvers import SnoptSolver
 
+from foon_drake.workcell.blocks import PlacedBlock, stack_blocks, stock_blocks
 from foon_drake.workcell.grasps import Grasp, cell_grasps, slot_grasps
 from foon_drake.workcell.layout import ARMS, MAX_LEVEL, Workcell
-from foon_drake.workcell.scene import (
-    PlacedBlock,
-    Scene,
-    build_planning_scene,
-    stack_blocks,
-    stock_blocks,
-)
+from foon_drake.workcell.scene import Scene, build_planning_scene
 
 # Seeds that point the TCP down over the bench (URDF joint order), tried after the caller's.
 READY_SEEDS = {
@@ -116,31 +111,10 @@ def solve_tcp_ik(
         seed[idx] = np.clip(seed7, lower[idx], upper[idx])
         q = seed
         for with_collision in (False, True):
-            ik = InverseKinematics(plant, plant_context, with_joint_limits=False)
-            prog = ik.get_mutable_prog()
-            prog.AddBoundingBoxConstraint(lower, upper, ik.q())
-            ik.AddPositionConstraint(
-                scene.tcp_frame(arm),
-                [0, 0, 0],
-                plant.world_frame(),
-                x_wtcp.translation() - position_tolerance / math.sqrt(3),
-                x_wtcp.translation() + position_tolerance / math.sqrt(3),
-            )
-            ik.AddOrientationConstraint(
-                scene.tcp_frame(arm),
-                RotationMatrix(),
-                plant.world_frame(),
-                x_wtcp.rotation(),
-                angle_tolerance * 0.9,
-            )
-            prog.AddQuadraticErrorCost(np.eye(len(idx)) * 1e-2, q[idx], ik.q()[idx])
-            if with_collision:
-                prog.AddConstraint(
-                    MinimumDistanceLowerBoundConstraint(
-                        plant, min_distance, plant_context, None, min_distance + 0.01
-                    ),
-                    ik.q(),
-                )
+            ik, prog = _ik_program(
+                scene, plant, plant_context, arm, x_wtcp, lower, upper, q, idx,
+                position_tolerance, angle_tolerance, min_distance if with_collision else None,
+            )  # fmt: skip
             result = solver.Solve(prog, q)
             q = result.GetSolution(ik.q())
             res = _verify(
@@ -166,6 +140,35 @@ def solve_tcp_ik(
                 break  # not even the pose: the collision-constrained solve would not help
     assert best is not None
     return best
+
+
+def _ik_program(
+    scene, plant, plant_context, arm, x_wtcp, lower, upper, q, idx, ptol, atol, min_distance
+):
+    """(the IK, its program): the TCP within ``ptol`` / ``atol`` of ``x_wtcp``, the other
+    arm fixed by the bounds, near ``q``, and (``min_distance`` not None) collision-free by it."""
+    ik = InverseKinematics(plant, plant_context, with_joint_limits=False)
+    prog = ik.get_mutable_prog()
+    prog.AddBoundingBoxConstraint(lower, upper, ik.q())
+    ik.AddPositionConstraint(
+        scene.tcp_frame(arm),
+        [0, 0, 0],
+        plant.world_frame(),
+        x_wtcp.translation() - ptol / math.sqrt(3),
+        x_wtcp.translation() + ptol / math.sqrt(3),
+    )
+    ik.AddOrientationConstraint(
+        scene.tcp_frame(arm), RotationMatrix(), plant.world_frame(), x_wtcp.rotation(), atol * 0.9
+    )
+    prog.AddQuadraticErrorCost(np.eye(len(idx)) * 1e-2, q[idx], ik.q()[idx])
+    if min_distance is not None:
+        prog.AddConstraint(
+            MinimumDistanceLowerBoundConstraint(
+                plant, min_distance, plant_context, None, min_distance + 0.01
+            ),
+            ik.q(),
+        )
+    return ik, prog  # the program lives in ``ik``: keep both
 
 
 def _verify(scene, context, arm, q, x_target, min_distance, lower, upper, ptol, atol):

@@ -11,7 +11,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from foon_drake.errors import InputError
 from foon_drake.execute.outcome import check_poses, on_bench, places_after, pose_error
 from foon_drake.timed.reader import parse_timed
-from foon_drake.workcell.scene import block_pose_in_cell, block_pose_in_slot
+from foon_drake.workcell.blocks import block_pose_in_cell, block_pose_in_slot
 
 from .test_inputs import minimal
 

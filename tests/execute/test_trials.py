@@ -16,7 +16,8 @@ from pathlib import Path
 import pytest
 
 from foon_drake.errors import InputError
-from foon_drake.measure.trials import Conditions, Dist, estimate, load_randomisation
+from foon_drake.measure.randomisation import Dist, load_randomisation
+from foon_drake.measure.trials import Conditions, estimate
 
 from ..cli import cli
 
@@ -143,7 +144,7 @@ def test_estimator_and_wilson_interval_on_known_counts() -> None:
             ),
             "blocks.friction",
         ),
-        (_spec_yaml().replace("arms:", "arm:"), "unknown key 'arm'"),
+        (_spec_yaml().replace("arms:", "arm:"), "arm: unknown key"),
         (
             _spec_yaml().replace("  gain: {distribution: uniform, half_width: 0.2}\n", ""),
             "arms.gain",

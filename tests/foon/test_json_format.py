@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 from foon_drake.cli import main
 from foon_drake.errors import InputError
-from foon_drake.foon import jsonformat
+from foon_drake.foon import jsonformat, jsonwriter
 from foon_drake.foon.demo import subgraph
 from foon_drake.foon.graph import Foon, merge
 from foon_drake.foon.io import load_and_merge, load_foon
@@ -44,12 +44,12 @@ def test_version_1_file_still_loads():
     """A file written before version 2 (the six demonstrations, format version 1)."""
     old = load_foon(DATA / "universal_v1.json")
     assert old == load_and_merge(sorted((PLANS / "demos").glob("*.yaml")))
-    again = jsonformat.loads(jsonformat.dumps(old))
+    again = jsonformat.loads(jsonwriter.dumps(old))
     assert again == old and again.units == old.units
 
 
 def test_written_files_are_version_2_one_unit_per_line(stage_foons):
-    text = jsonformat.dumps(stage_foons[3])
+    text = jsonwriter.dumps(stage_foons[3])
     data = json.loads(text)
     assert data["version"] == jsonformat.FORMAT_VERSION == 2
     unit_lines = [line for line in text.splitlines() if line.startswith('{"motion"')]
@@ -60,7 +60,7 @@ def test_written_files_are_version_2_one_unit_per_line(stage_foons):
 @settings(max_examples=80, deadline=None)
 @given(foons(max_demos=5))
 def test_loaded_observations_are_built_on_use_and_merge_passes_them_on(foon):
-    loaded = jsonformat.loads(jsonformat.dumps(foon))
+    loaded = jsonformat.loads(jsonwriter.dumps(foon))
     assert not any(isinstance(s, frozenset) for s in loaded._units.values())
     merged = merge(loaded, foon)
     assert merged == foon == loaded
@@ -84,7 +84,7 @@ def _general(text: str):
 @settings(max_examples=80, deadline=None)
 @given(foons(max_demos=5))
 def test_the_fast_path_reads_written_files_as_the_general_path_does(foon):
-    text = jsonformat.dumps(foon)
+    text = jsonwriter.dumps(foon)
     fast = jsonformat._fast_units(text, jsonformat._Reader("<test>"))
     assert fast is not None or len(foon) == 0  # the writer's own layout takes the fast path
     loaded = jsonformat.loads(text)
@@ -94,8 +94,8 @@ def test_the_fast_path_reads_written_files_as_the_general_path_does(foon):
 
 
 def test_other_layouts_of_version_2_take_the_general_path(foon):
-    text = jsonformat.dumps(foon)
-    indented = json.dumps(jsonformat.foon_to_json(foon), indent=2)
+    text = jsonwriter.dumps(foon)
+    indented = json.dumps(jsonwriter.foon_to_json(foon), indent=2)
     shuffled = text.replace('"inputs": ', '"inputs" : ', 1)
     reordered = json.dumps(
         {"version": 2, "format": "foon-drake", "units": json.loads(text)["units"]}
@@ -107,14 +107,14 @@ def test_other_layouts_of_version_2_take_the_general_path(foon):
 
 def test_a_newline_in_a_units_head_takes_the_general_path_and_is_refused(foon):
     """A line's head is read on its line: a raw newline inside a string is bad JSON."""
-    text = jsonformat.dumps(foon).replace('"kind": "single-arm-', '"kind": "single-arm-\n', 1)
+    text = jsonwriter.dumps(foon).replace('"kind": "single-arm-', '"kind": "single-arm-\n', 1)
     assert jsonformat._fast_units(text, jsonformat._Reader("<test>")) is None
     with pytest.raises(InputError, match="malformed JSON"):
         jsonformat.loads(text)
 
 
 def test_a_unit_listed_twice_is_merged_by_the_general_path(foon):
-    lines = jsonformat.dumps(foon).split("\n")
+    lines = jsonwriter.dumps(foon).split("\n")
     first = next(i for i, line in enumerate(lines) if line.startswith('{"motion"'))
     twice = "\n".join([*lines[: first + 1], lines[first].rstrip(",") + ",", *lines[first + 1 :]])
     assert jsonformat._fast_units(twice, jsonformat._Reader("<test>")) is None
@@ -138,7 +138,7 @@ def test_broken_observation_json_is_reported_when_used(tmp_path, capsys, large_t
 
 
 def test_text_after_the_units_takes_the_general_path_and_is_refused(foon, tmp_path):
-    text = jsonformat.dumps(foon)
+    text = jsonwriter.dumps(foon)
     for bad in (text[:-3] + "\nxyz\n]}\n", text + "{}", text.replace("\n]}", "\n}", 1)):
         assert jsonformat._fast_units(bad, jsonformat._Reader("<test>")) is None
         with pytest.raises(InputError, match="malformed JSON"):
@@ -185,7 +185,7 @@ def test_fast_consistency_check_equals_rebuilding_the_unit(unit):
 
 def _checked_by_its_text(unit: FunctionalUnit) -> bool:
     """The fast path's check of ``unit`` as the writer writes it."""
-    entry = jsonformat.unit_to_json(unit)
+    entry = jsonwriter.unit_to_json(unit)
     inputs, outputs = (", ".join(json.dumps(s) for s in entry[k]) for k in ("inputs", "outputs"))
     m = unit.motion
     moved, onto = (m.parts, ",".join(m.parts)), (m.onto, ",".join(m.onto))
@@ -245,7 +245,7 @@ def test_a_consistent_move_to_the_stock_takes_the_fast_path():
         frozenset([ObjectState(("O1",), STOCK)]),
     )
     assert is_consistent(unit) and not _checked_by_its_text(unit)
-    text = jsonformat.dumps(Foon.from_units([unit]))
+    text = jsonwriter.dumps(Foon.from_units([unit]))
     assert jsonformat._fast_units(text, jsonformat._Reader("<test>")) is not None
     assert jsonformat.loads(text) == _general(text) == Foon.from_units([unit])
 
@@ -269,7 +269,7 @@ def test_units_built_through_their_slots_equal_the_constructed_ones(foon):
 def large_text() -> str:
     rng = random.Random(5)
     walks = [subgraph(random_walk_demonstration(rng, 24, f"w{i}")) for i in range(200)]
-    return jsonformat.dumps(merge(*walks))
+    return jsonwriter.dumps(merge(*walks))
 
 
 def _edit_unit(text: str, index: int, edit) -> str:
@@ -372,4 +372,4 @@ def test_observation_checks(observation, message):
 def test_empty_foon_round_trip():
     from foon_drake.foon.graph import Foon
 
-    assert jsonformat.loads(jsonformat.dumps(Foon())) == Foon()
+    assert jsonformat.loads(jsonwriter.dumps(Foon())) == Foon()

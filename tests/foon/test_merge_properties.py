@@ -5,7 +5,7 @@ from __future__ import annotations
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from foon_drake.foon import jsonformat
+from foon_drake.foon import jsonformat, jsonwriter
 from foon_drake.foon.demo import replay, subgraph
 from foon_drake.foon.graph import Foon, merge
 
@@ -55,11 +55,11 @@ def test_merge_keeps_every_unit_once_with_its_provenance(demos):
 @SETTINGS
 @given(foons(max_demos=5))
 def test_json_round_trip_is_lossless(foon):
-    text = jsonformat.dumps(foon)
+    text = jsonwriter.dumps(foon)
     back = jsonformat.loads(text)
     assert back == foon
     assert back.units == foon.units  # order kept too
-    assert jsonformat.dumps(back) == text
+    assert jsonwriter.dumps(back) == text
 
 
 @SETTINGS

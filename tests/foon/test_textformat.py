@@ -13,7 +13,8 @@ from foon_drake.errors import InputError
 from foon_drake.foon.demo import load_demonstration, subgraph
 from foon_drake.foon.graph import Foon, merge
 from foon_drake.foon.model import Action, FunctionalUnit, Motion, ObjectState
-from foon_drake.foon.textformat import dumps_text, loads_text, read_text_weights
+from foon_drake.foon.textformat import loads_text, read_text_weights
+from foon_drake.foon.textwriter import dumps_text
 
 from .strategies import demonstrations, foons
 

@@ -15,8 +15,8 @@ def test_stage1_component_move_is_planned_with_the_friction_limit() -> None:
     from foon_drake.motion.candidates.steps import steps_from_plan
     from foon_drake.motion.planner import plan_motions
     from foon_drake.timed.writer import timed_document
+    from foon_drake.workcell.blocks import MIN_GRIP_DEPTH, grasp_depth
     from foon_drake.workcell.layout import load_layout
-    from foon_drake.workcell.scene import MIN_GRIP_DEPTH, grasp_depth
 
     from .conftest import REPO
 

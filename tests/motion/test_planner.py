@@ -111,12 +111,8 @@ def test_branch_and_bound_equals_exhaustive_evaluation(two_step_plan) -> None:
 
 
 def _phase_world(layout, stock, cells, held, fingers):
-    from foon_drake.workcell.scene import (
-        PlacedBlock,
-        block_pose_in_cell,
-        block_pose_in_slot,
-        build_planning_scene,
-    )
+    from foon_drake.workcell.blocks import PlacedBlock, block_pose_in_cell, block_pose_in_slot
+    from foon_drake.workcell.scene import build_planning_scene
 
     blocks = [PlacedBlock(f"s{k}", p, block_pose_in_slot(layout, k)) for k, p in stock.items()]
     for c, parts in cells.items():

@@ -18,7 +18,8 @@ from foon_drake.foon import merge, subgraph
 from foon_drake.foon.retrieval import retrieve
 from foon_drake.foon.weights import paper_weights
 from foon_drake.perceive.csvformat import parse_csv
-from foon_drake.perceive.recorder import Noise, random_recordable_demonstration, record
+from foon_drake.perceive.random_demos import random_recordable_demonstration
+from foon_drake.perceive.recorder import Noise, record
 from foon_drake.perceive.segment import segment
 
 from .conftest import DEMO_NAMES, off_centre_stacking

@@ -13,7 +13,8 @@ from hypothesis import strategies as st
 from foon_drake.foon.demo import demonstration_from_yaml
 from foon_drake.foon.model import Action
 from foon_drake.perceive.csvformat import format_csv
-from foon_drake.perceive.recorder import Noise, random_recordable_demonstration, record
+from foon_drake.perceive.random_demos import random_recordable_demonstration
+from foon_drake.perceive.recorder import Noise, record
 from foon_drake.perceive.segment import segment
 from foon_drake.perceive.tracks import Recording, Track
 from foon_drake.workcell.layout import MAX_LEVEL

@@ -181,7 +181,7 @@ def test_frames_and_tcp(scene, layout):
 
 
 def test_block_poses(layout):
-    from foon_drake.workcell.scene import block_pose_in_cell, block_pose_in_slot
+    from foon_drake.workcell.blocks import block_pose_in_cell, block_pose_in_slot
 
     h = layout.part_type("O2").size[2]
     x = block_pose_in_slot(layout, 3)
@@ -269,7 +269,8 @@ def test_random_configurations_are_mostly_free(planning, layout):
 
 
 def test_planning_scene_with_held_blocks(layout):
-    from foon_drake.workcell.scene import build_planning_scene, stack_blocks, stock_blocks
+    from foon_drake.workcell.blocks import stack_blocks, stock_blocks
+    from foon_drake.workcell.scene import build_planning_scene
 
     scene = build_planning_scene(
         layout,
@@ -287,8 +288,8 @@ def test_planning_scene_with_held_blocks(layout):
     tcp = scene.tcp_frame("l").CalcPoseInWorld(ctx)
     # The TCP is centred in the held block, grasp_depth below its top face; with O2 riding
     # on O3 the grasp is shallower, so the housing stays above O2.
+    from foon_drake.workcell.blocks import grasp_depth
     from foon_drake.workcell.model import FINGER_LENGTH
-    from foon_drake.workcell.scene import grasp_depth
 
     h = layout.part_type("O3").size[2]
     depth = grasp_depth(layout, "O3", ["O2"])

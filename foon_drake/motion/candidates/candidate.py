@@ -15,12 +15,10 @@ from foon_drake.motion.candidates.ops import Carry, Op, WorldSpec
 from foon_drake.motion.candidates.situation import SceneCache, WorldState
 from foon_drake.motion.config import MotionConfig
 from foon_drake.motion.failure import Failure
+from foon_drake.workcell.blocks import cell_block_name
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import Arm
 from foon_drake.workcell.reach import solve_tcp_ik
-from foon_drake.workcell.scene import (
-    cell_block_name,
-)
 
 
 @dataclass(frozen=True, eq=False)

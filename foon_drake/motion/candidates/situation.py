@@ -15,16 +15,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from foon_drake.workcell.layout import Workcell
-from foon_drake.workcell.scene import (
+from foon_drake.workcell.blocks import (
     PlacedBlock,
-    Scene,
     block_pose_in_cell,
     block_pose_in_slot,
-    build_planning_scene,
     cell_block_name,
     slot_block_name,
 )
+from foon_drake.workcell.layout import Workcell
+from foon_drake.workcell.scene import Scene, build_planning_scene
 
 
 @dataclass

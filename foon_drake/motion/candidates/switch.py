@@ -24,13 +24,10 @@ from foon_drake.motion.candidates.steps import MotionStep
 from foon_drake.motion.config import MotionConfig
 from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.limits import arm_motion_limits
+from foon_drake.workcell.blocks import cell_block_name, held_block_name
 from foon_drake.workcell.grasps import cell_grasps, tcp_rotation_top_down
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import ARMS, Arm, finger_limits
-from foon_drake.workcell.scene import (
-    cell_block_name,
-    held_block_name,
-)
 
 
 def _hold_pose(

@@ -26,14 +26,10 @@ from foon_drake.motion.candidates.taught import TaughtVia
 from foon_drake.motion.config import MotionConfig
 from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.limits import arm_motion_limits
+from foon_drake.workcell.blocks import MIN_GRIP_DEPTH, grasp_depth, held_block_name
 from foon_drake.workcell.grasps import cell_grasps, slot_grasps, tcp_rotation_top_down
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import ARMS, Arm, finger_limits
-from foon_drake.workcell.scene import (
-    MIN_GRIP_DEPTH,
-    grasp_depth,
-    held_block_name,
-)
 
 
 @dataclass(frozen=True)

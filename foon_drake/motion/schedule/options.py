@@ -34,9 +34,9 @@ from foon_drake.motion.choice.evaluate import CandidateResult
 from foon_drake.motion.continuous.links import linked_result, without_way_home
 from foon_drake.motion.limits import arm_motion_limits
 from foon_drake.motion.schedule.model import CellBound, Option, OptionBound, base_id, option_id
+from foon_drake.workcell.blocks import PlacedBlock, block_pose_in_cell, cell_block_name
 from foon_drake.workcell.layout import MAX_LEVEL, Workcell
 from foon_drake.workcell.model import Arm, finger_limits, tcp_limits
-from foon_drake.workcell.scene import PlacedBlock, block_pose_in_cell, cell_block_name
 
 # Rate at which option trajectories are sampled for windows and arm tracks.
 TRACK_RATE_HZ = 100.0

@@ -19,9 +19,9 @@ import numpy as np
 from foon_drake.motion.config import MotionConfig
 from foon_drake.motion.limits import ArmMotionLimits, arm_motion_limits
 from foon_drake.motion.segment.timing import CartesianLimit, TcpAccelerationLimit
+from foon_drake.workcell.blocks import held_block_name
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import Arm, TcpLimits
-from foon_drake.workcell.scene import held_block_name
 
 
 @dataclass(frozen=True, eq=False)
