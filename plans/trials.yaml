@@ -1,4 +1,4 @@
-# Randomised conditions of `foon-drake measure --trials N` (foon_drake/measure/trials.py,
+# Randomised conditions of `foon-drake measure --trials N` (foon_drake/measure/randomisation.py,
 # docs/trials.md).  Every trial of a unit executes the unit's chosen trajectory, planned for
 # the nominal world, in the physics simulation of a world drawn from these distributions.
 # A distribution is {distribution: uniform, half_width: x} (uniform on [-x, x]),
