@@ -74,11 +74,9 @@ def settings_from(cls: type[T], data: Any, source: str, where: str = "") -> T:
     sections = {f.metadata.get("section") for f in fields} - {None}
     fields = [f for f in fields if not f.metadata.get("internal")]  # set by the caller
     known = {_key(f) for f in fields if not f.metadata.get("section")} | sections
-    for name in data:
-        if name not in known:
-            choices = ", ".join(sorted(known))
-            raise InputError(f"unknown key (known: {choices})", source, _join(where, name))
+    _check_keys(data, known, source, where)
     values = {}
+    checked: set[str] = set()  # sections whose keys were checked
     for f in fields:
         node, at = data, where
         section = f.metadata.get("section")
@@ -87,11 +85,10 @@ def settings_from(cls: type[T], data: Any, source: str, where: str = "") -> T:
             if not isinstance(node, Mapping):
                 raise InputError("missing section" if node is None else "expected a mapping",
                                  source, at)  # fmt: skip
-            mine = {_key(g) for g in fields if g.metadata.get("section") == section}
-            for name in node:
-                if name not in mine:
-                    known_here = ", ".join(sorted(mine))
-                    raise InputError(f"unknown key (known: {known_here})", source, _join(at, name))
+            if section not in checked:
+                checked.add(section)
+                mine = {_key(g) for g in fields if g.metadata.get("section") == section}
+                _check_keys(node, mine, source, at)
         key = _key(f)
         if key not in node:
             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
@@ -101,6 +98,13 @@ def settings_from(cls: type[T], data: Any, source: str, where: str = "") -> T:
             continue
         values[f.name] = _value(hints[f.name], f, node[key], source, _join(at, key))
     return cls(**values)
+
+
+def _check_keys(node: Mapping, known: set[str], source: str, where: str) -> None:
+    for name in node:
+        if name not in known:
+            choices = ", ".join(sorted(known))
+            raise InputError(f"unknown key (known: {choices})", source, _join(where, name))
 
 
 def _key(f: dataclasses.Field) -> str:

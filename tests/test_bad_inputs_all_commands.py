@@ -548,6 +548,22 @@ CASES = [
         "--workers must be 1..64",
         names=None,
     ),
+    Case(
+        "demo --workers 0",
+        7,
+        ["demo", "--kinematic", "-o", o("out"), "--workers", "0"],
+        {},
+        "--workers must be 1..64, not 0",
+        names=None,
+    ),
+    Case(
+        "run --workers 1000",
+        7,
+        ["run", STACKING, "--demos", *DEMOS, "-o", o("out"), "--workers", "1000"],
+        {},
+        "--workers must be 1..64",
+        names=None,
+    ),
     # 8. partial results: exit 1 writes nothing; inputs are checked before folders appear
     Case(
         "plan -o with no plan",

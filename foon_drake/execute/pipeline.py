@@ -34,10 +34,6 @@ TASKS = ("stacking", "shape")
 # Running
 
 
-def _workers() -> int:
-    return default_workers()
-
-
 def run_task(
     task: str,
     steps: Sequence[MotionStep],
@@ -74,7 +70,7 @@ def run_task(
             steps,
             layout,
             goal=goal,
-            workers=workers or _workers(),
+            workers=workers or default_workers(),
             progress=progress,
             schedule=ScheduleKind(schedule),
         )
@@ -194,7 +190,7 @@ def _executable_plan(foon, goal, table, cell, workers, progress, schedule):
         table,
         cell,
         task=goal.task,
-        workers=workers or _workers(),
+        workers=workers or default_workers(),
         progress=progress,
         schedule=ScheduleKind(schedule),
     )

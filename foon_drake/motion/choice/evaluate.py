@@ -178,7 +178,10 @@ class CandidatePlanner:
         return opt
 
     def limits(self, world, op: Op) -> SegmentLimits:
-        """The limits of ``op``'s arm with its load in ``world`` (built once per op)."""
+        """The limits of ``op``'s arm with its load in ``world``, built for each planning of an
+        op and not cached: the carried blocks' points are read from the world's context as
+        it stands (segment_limits.cartesian_limit), and sharing them across ops moved their
+        last bits enough to change plans (stacking 8.2149 s -> 8.1892 s, 2026-12-20)."""
         held = op.world.held.get(op.arm, ())
         return segment_limits(world, op.arm, held, op.carry, self.layout, self.config, self.tcp)
 

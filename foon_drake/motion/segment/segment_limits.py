@@ -93,7 +93,9 @@ def segment_limits(
 
 def cartesian_limit(world, arm: Arm, held: Sequence[str], tcp: TcpLimits) -> CartesianLimit:
     """ABB's TCP speed and acceleration limits for ``arm``, on the TCP and on the centre of
-    every block it carries (welded in the gripper in ``world``)."""
+    every block it carries (welded in the gripper in ``world``). The points are computed in
+    the world's context at whatever positions it holds: equal up to rounding for any, but
+    the plans' last digits depend on it (foon_drake.motion.choice.evaluate, ``limits``)."""
     frame = world.scene.tcp_frame(arm)
     points = [(0.0, 0.0, 0.0)]
     for i, part in enumerate(held):
