@@ -31,13 +31,14 @@ sys.path.insert(0, str(REPO / "tests" / "motion" / "reference"))
 def record(out: Path) -> None:
     from make_reference import cases
 
+    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.motion.planner import plan_motions
     from foon_drake.timed.results import ScheduleKind
     from foon_drake.timed.writer import timed_document
     from foon_drake.workcell.layout import load_layout
 
     out.mkdir(parents=True, exist_ok=True)
-    layout = load_layout()
+    layout, taught = load_layout(), load_taught()  # what the CLI loads
     runs = []
     for name, task, goal, steps in cases():
         runs.append((f"{name}_sequential", task, goal, steps, 1, ScheduleKind.SEQUENTIAL))
@@ -48,7 +49,14 @@ def record(out: Path) -> None:
     for name, task, goal, steps, workers, schedule in runs:
         t0 = time.perf_counter()
         timed = plan_motions(
-            task, steps, layout, goal=goal, workers=workers, progress=False, schedule=schedule
+            task,
+            steps,
+            layout,
+            goal=goal,
+            workers=workers,
+            progress=False,
+            taught=taught,
+            schedule=schedule,
         )
         doc = timed_document(timed)
         (out / f"{name}.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")

@@ -62,10 +62,13 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def read_recording(path, layout):
-    """foon_drake.perceive.learn.read_recording, imported when a recording is read."""
+    """foon_drake.perceive.learn.read_recording, imported when a recording is read; in the
+    shipped workcell when the command names none (the task level's commands have no
+    ``--layout``)."""
     from foon_drake.perceive.learn import read_recording as read
+    from foon_drake.workcell.layout import load_layout
 
-    return read(path, layout)
+    return read(path, layout if layout is not None else load_layout())
 
 
 def configure_logging() -> None:

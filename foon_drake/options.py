@@ -1,7 +1,8 @@
 """The command-line options several commands share, each defined once.
 
 ``--schedule`` (motion, run, demo), ``--workers`` (motion, measure, run, demo), the workcell
-``--layout`` and one flag per settings file (``--motion-config`` plans/motion.yaml,
+``--layout``, the taught via-points ``--taught`` (motion, measure, run, demo) and one flag per
+settings file (``--motion-config`` plans/motion.yaml,
 ``--sim-config`` plans/simulation.yaml): the commands modules of every layer add them from
 here, so a flag means the same everywhere (docs/inputs.md).
 """
@@ -50,6 +51,22 @@ def load_layout_option(path: str | None):
     from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
 
     return load_layout(path or DEFAULT_LAYOUT), str(path or DEFAULT_LAYOUT_NAME)
+
+
+def add_taught_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--taught",
+        default=None,
+        metavar="DIR",
+        help="folder of taught via-points (default plans/taught)",
+    )
+
+
+def load_taught_option(path: str | None) -> tuple:
+    """The taught via-points of ``--taught`` (default plans/taught; docs/motion.md)."""
+    from foon_drake.motion.candidates.taught import load_taught
+
+    return tuple(load_taught(path))
 
 
 def add_motion_config_option(p: argparse.ArgumentParser) -> None:

@@ -8,12 +8,20 @@ name in the file and a unit to convert). A field whose type is a dataclass is a 
 field may also name the file's section it is read from (``section=``), so a flat dataclass
 can mirror a file in sections. Everything wrong gives one line naming the file and the key
 (``InputError(message, file, "section.key")``). Drake-free: the task level may use it.
+
+Collections of sections: ``tuple[Slot, ...]`` is a list of sections (keys ``stock[3].part``),
+``Mapping[str, Part]`` a mapping of named sections (``part_types.O2.mass``; a field with
+``from_key=True`` receives the name); ``X | None`` may be left out or null; an ``enum`` takes
+one of its values. Rules that span fields live in the dataclass's ``validate()`` method, which
+raises :class:`SettingError` with the key relative to the dataclass.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import enum
 import math
+import types
 import typing
 from collections.abc import Mapping
 from pathlib import Path
@@ -23,6 +31,15 @@ from foon_drake.errors import InputError
 from foon_drake.readers import read_yaml
 
 T = TypeVar("T")
+
+
+class SettingError(ValueError):
+    """Raised by a schema's ``validate()``: ``key`` relative to the checked dataclass ("" for
+    itself), ``message`` one line."""
+
+    def __init__(self, key: str, message: str):
+        super().__init__(message)
+        self.key, self.message = key, message
 
 
 def setting(
@@ -37,11 +54,13 @@ def setting(
     key: str | None = None,
     scale: float = 1.0,
     internal: bool = False,
+    from_key: bool = False,
 ) -> Any:
     """A dataclass field with its rules: numbers within ``lo`` (excluded when ``open_lo``)
     and ``hi`` (included; ``None``: no bound), a string one of ``choices``, a vector of
     ``length`` numbers; read from ``section``/``key`` of the file and multiplied by ``scale``
-    (e.g. degrees in the file, radians in the dataclass)."""
+    (e.g. degrees in the file, radians in the dataclass); an ``internal`` field is set by
+    the caller, a ``from_key`` field by the name of its section in a mapping."""
     rules = {
         "lo": lo,
         "hi": hi,
@@ -51,7 +70,8 @@ def setting(
         "section": section,
         "key": key,
         "scale": scale,
-        "internal": internal,
+        "internal": internal or from_key,
+        "from_key": from_key,
     }
     if default is dataclasses.MISSING:
         return dataclasses.field(metadata=rules)
@@ -65,8 +85,11 @@ def load_settings(cls: type[T], path: str | Path, what: str) -> T:
     return settings_from(cls, {} if data is None else data, str(path))
 
 
-def settings_from(cls: type[T], data: Any, source: str, where: str = "") -> T:
-    """``cls`` from parsed YAML ``data`` (a mapping of keys and sections)."""
+def settings_from(
+    cls: type[T], data: Any, source: str, where: str = "", name: str | None = None
+) -> T:
+    """``cls`` from parsed YAML ``data`` (a mapping of keys and sections); ``name`` goes to
+    the ``from_key`` field of a section read from a mapping."""
     if not isinstance(data, Mapping):
         raise InputError("expected a mapping", source, where or "top level")
     hints = typing.get_type_hints(cls)
@@ -75,7 +98,11 @@ def settings_from(cls: type[T], data: Any, source: str, where: str = "") -> T:
     fields = [f for f in fields if not f.metadata.get("internal")]  # set by the caller
     known = {_key(f) for f in fields if not f.metadata.get("section")} | sections
     _check_keys(data, known, source, where)
-    values = {}
+    values: dict[str, Any] = {
+        f.name: name
+        for f in dataclasses.fields(cls)
+        if f.metadata.get("from_key") and name is not None
+    }
     checked: set[str] = set()  # sections whose keys were checked
     for f in fields:
         node, at = data, where
@@ -92,12 +119,28 @@ def settings_from(cls: type[T], data: Any, source: str, where: str = "") -> T:
         key = _key(f)
         if key not in node:
             if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
-                if not dataclasses.is_dataclass(hints[f.name]):
+                if not _all_defaults(hints[f.name]):
                     raise InputError("missing key", source, _join(at, key))
                 values[f.name] = settings_from(hints[f.name], {}, source, _join(at, key))
             continue
         values[f.name] = _value(hints[f.name], f, node[key], source, _join(at, key))
-    return cls(**values)
+    out = cls(**values)
+    validate = getattr(out, "validate", None)
+    if validate is not None:
+        try:
+            validate()
+        except SettingError as e:
+            raise InputError(e.message, source, _join(where, e.key) or "top level") from None
+    return out
+
+
+def _all_defaults(kind: Any) -> bool:
+    """True if ``kind`` is a section whose every key may be left out."""
+    return dataclasses.is_dataclass(kind) and all(
+        f.default is not dataclasses.MISSING or f.default_factory is not dataclasses.MISSING
+        for f in dataclasses.fields(kind)
+        if not f.metadata.get("internal")
+    )
 
 
 def _check_keys(node: Mapping, known: set[str], source: str, where: str) -> None:
@@ -112,7 +155,9 @@ def _key(f: dataclasses.Field) -> str:
 
 
 def _join(where: str, key: str) -> str:
-    return f"{where}.{key}" if where else key
+    if not key:
+        return where
+    return f"{where}{key}" if key.startswith("[") else f"{where}.{key}" if where else key
 
 
 def _value(kind: Any, f: dataclasses.Field, raw: Any, source: str, where: str) -> Any:
@@ -121,6 +166,29 @@ def _value(kind: Any, f: dataclasses.Field, raw: Any, source: str, where: str) -
         return hook(raw, f.metadata, source, where)
     if dataclasses.is_dataclass(kind):
         return settings_from(kind, {} if raw is None else raw, source, where)
+    origin, args = typing.get_origin(kind), typing.get_args(kind)
+    if origin in (typing.Union, types.UnionType) and type(None) in args:  # X | None
+        (inner,) = [a for a in args if a is not type(None)]
+        return None if raw is None else _value(inner, f, raw, source, where)
+    if origin is tuple and args[-1] is Ellipsis and dataclasses.is_dataclass(args[0]):
+        if not isinstance(raw, list):
+            raise InputError("expected a list", source, where)
+        return tuple(
+            settings_from(args[0], item, source, f"{where}[{i}]") for i, item in enumerate(raw)
+        )
+    if origin in (Mapping, dict) and dataclasses.is_dataclass(args[1]):
+        if not isinstance(raw, Mapping):
+            raise InputError("expected a mapping", source, where)
+        return {
+            str(k): settings_from(args[1], v, source, _join(where, str(k)), name=str(k))
+            for k, v in raw.items()
+        }
+    if isinstance(kind, type) and issubclass(kind, enum.Enum):
+        values = [m.value for m in kind]
+        if raw not in values:
+            known = ", ".join(repr(v) for v in values)
+            raise InputError(f"expected one of {known}, got {raw!r}", source, where)
+        return kind(raw)
     rules = f.metadata
     if kind is bool:
         if not isinstance(raw, bool):
@@ -128,6 +196,8 @@ def _value(kind: Any, f: dataclasses.Field, raw: Any, source: str, where: str) -
         return raw
     if kind is str:
         choices = rules.get("choices")
+        if choices is None and (not isinstance(raw, str) or not raw):
+            raise InputError(f"expected a non-empty string, got {raw!r}", source, where)
         if not isinstance(raw, str) or (choices is not None and raw not in choices):
             known = ", ".join(repr(c) for c in choices or ())
             raise InputError(f"expected one of {known}, got {raw!r}", source, where)

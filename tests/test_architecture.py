@@ -234,3 +234,47 @@ def test_no_function_over_80_lines() -> None:
     _, functions = _sizes()
     bad = {k: n for k, n in functions.items() if n > MAX_FUNCTION_LINES}
     assert not bad, f"split these (at most {MAX_FUNCTION_LINES} lines a function): {bad}"
+
+
+# The loaders of the files under plans/ (docs/inputs.md, "Settings files"), each defined in
+# the module named; besides it only the commands (cli, options, */commands) call them:
+# settings are loaded at the command and passed down (issue 23).
+SETTINGS_LOADERS = {
+    "load_layout": "foon_drake.workcell.layout",
+    "load_taught": "foon_drake.motion.candidates.taught",
+    "load_motion_config": "foon_drake.motion.config",
+    "load_sim_config": "foon_drake.execute.config",
+    "load_camera_settings": "foon_drake.perceive.calibration",
+    "load_randomisation": "foon_drake.measure.randomisation",
+    "load_settings": "foon_drake.settings",
+}
+
+
+def _is_command_module(name: str) -> bool:
+    return name in {"foon_drake.cli", "foon_drake.options"} or name.endswith(".commands")
+
+
+def test_settings_are_loaded_only_by_the_commands() -> None:
+    calls = []
+    for name, tree in TREES.items():
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.Call):
+                continue
+            f = node.func
+            called = (
+                f.id
+                if isinstance(f, ast.Name)
+                else f.attr
+                if isinstance(f, ast.Attribute)
+                else None
+            )
+            if called in SETTINGS_LOADERS and not _is_command_module(name):
+                calls.append((name, called, node.lineno))
+    # a settings module's own load_* reads its file with load_settings: allowed
+    bad = [
+        (m, c, line)
+        for m, c, line in calls
+        if not (c == "load_settings" and m in SETTINGS_LOADERS.values())
+    ]
+    assert not bad, f"settings loaded below the commands (pass them down): {bad}"
+    assert calls, "the check found no loader call at all: it would pass for nothing"

@@ -4,13 +4,15 @@ naming the file and the key."""
 
 from __future__ import annotations
 
+import enum
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import pytest
 
 from foon_drake.errors import InputError
-from foon_drake.settings import setting, settings_from
+from foon_drake.settings import SettingError, setting, settings_from
 
 
 @dataclass(frozen=True)
@@ -89,3 +91,52 @@ def test_the_camera_file_through_the_same_loader(tmp_path) -> None:
         with pytest.raises(InputError, match=message) as err:
             load_camera_settings(bad)
         assert str(bad) in str(err.value) and "\n" not in str(err.value)
+
+
+class Side(enum.StrEnum):
+    LEFT = "l"
+    RIGHT = "r"
+
+
+@dataclass(frozen=True)
+class Slot:
+    index: int = setting(key="slot", lo=1, open_lo=False)
+    side: Side = setting()
+    note: str | None = setting(None)
+
+
+@dataclass(frozen=True)
+class Part:
+    name: str = setting(from_key=True)
+    mass: float = setting()
+
+
+@dataclass(frozen=True)
+class Layout:
+    parts: Mapping[str, Part]
+    slots: tuple[Slot, ...]
+
+    def validate(self) -> None:
+        for i, slot in enumerate(self.slots):
+            if slot.index > len(self.parts):
+                raise SettingError(f"slots[{i}].slot", f"no part for slot {slot.index}")
+
+
+def test_collections_of_sections_and_cross_checks() -> None:
+    data = {"parts": {"A": {"mass": 1}, "B": {"mass": 2}}, "slots": [{"slot": 2, "side": "l"}]}
+    out = settings_from(Layout, data, "l.yaml")
+    assert out.parts["B"] == Part("B", 2.0) and out.slots == (Slot(2, Side.LEFT),)
+    assert isinstance(out.slots[0].side, Side) and out.slots[0].note is None
+    for bad, message in [
+        ({"parts": {"A": {}}, "slots": []}, "l.yaml: parts.A.mass: missing key"),
+        ({"parts": {}, "slots": [{"slot": 1, "side": "x"}]}, r"slots\[0\].side: expected one of"),
+        ({"parts": {}, "slots": [{"slot": 0, "side": "l"}]}, r"slots\[0\].slot: must be at least"),
+        ({"parts": {}, "slots": [{"slot": 1, "side": "l"}]}, r"slots\[0\].slot: no part for"),
+        ({"parts": {}, "slots": {"slot": 1}}, "slots: expected a list"),
+        ({"parts": [], "slots": []}, "parts: expected a mapping"),
+        ({"parts": {}, "slots": [{"slot": 1, "side": "l", "note": 3}]}, "note: expected a non"),
+        ({"parts": {}}, "slots: missing key"),
+    ]:
+        with pytest.raises(InputError, match=message) as err:
+            settings_from(Layout, bad, "l.yaml")
+        assert "\n" not in str(err.value)

@@ -13,8 +13,10 @@ from foon_drake.errors import InputError
 from foon_drake.options import (
     add_schedule_option,
     add_sim_config_option,
+    add_taught_option,
     add_workers_option,
     checked_workers,
+    load_taught_option,
 )
 
 EXIT_OK, EXIT_FAILED = 0, 1
@@ -70,7 +72,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.set_defaults(func=cmd_clearance)
+    _register_run_and_demo(subparsers)
 
+
+def _register_run_and_demo(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "run",
         help="goal to simulated assembly: learn, retrieve, plan trajectories, simulate",
@@ -83,6 +88,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--kinematic", action="store_true", help="playback instead of physics")
     p.add_argument("--meshcat", action="store_true", help="live Meshcat view on localhost")
     add_sim_config_option(p)
+    add_taught_option(p)
     add_schedule_option(p)
     add_workers_option(p, default=None, help="planning processes (default up to 2)")
     p.add_argument("--no-progress", action="store_true")
@@ -96,6 +102,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--kinematic", action="store_true", help="playback instead of physics")
     p.add_argument("--meshcat", action="store_true", help="live Meshcat view on localhost")
     add_sim_config_option(p)
+    add_taught_option(p)
     add_schedule_option(p)
     add_workers_option(p, default=None, help="planning processes (default up to 2)")
     p.add_argument("--no-progress", action="store_true")
@@ -212,8 +219,8 @@ def cmd_clearance(args: argparse.Namespace) -> int:
 
 def _check_run_inputs(args: argparse.Namespace, goal: str | None, demos: list[str]):
     """Read every input of ``run``/``demo`` before anything is created (the pipeline reads
-    the small ones again) and check the output folder: (the folder, the simulation settings,
-    the planning workers)."""
+    the goal, weights and demonstrations again) and check the output folder: (the folder,
+    the simulation settings, the planning workers, the workcell, the taught via-points)."""
     from foon_drake.execute.config import load_sim_config
     from foon_drake.outputs import check_output_dir
     from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
@@ -236,12 +243,13 @@ def _check_run_inputs(args: argparse.Namespace, goal: str | None, demos: list[st
     workers = checked_workers(args.workers)
     from foon_drake.drakelog import route_drake_logging
 
+    taught = load_taught_option(args.taught)
     route_drake_logging()
-    return out, sim, workers
+    return out, sim, workers, layout, taught
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    out, sim, workers = _check_run_inputs(args, args.goal, args.demos)
+    out, sim, workers, layout, taught = _check_run_inputs(args, args.goal, args.demos)
     from foon_drake.execute.pipeline import run_goal
     from foon_drake.outputs import staged_dir
 
@@ -251,7 +259,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             args.demos,
             stage,
             weights=args.weights,
-            layout=args.layout,
+            layout=layout,
+            taught=taught,
             kinematic=args.kinematic,
             live=args.meshcat,
             sim=sim,
@@ -273,13 +282,15 @@ def _outcome(out: Path, names: list[str], report) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    out, sim, workers = _check_run_inputs(args, None, [])
+    out, sim, workers, layout, taught = _check_run_inputs(args, None, [])
     from foon_drake.execute.pipeline import run_demo
     from foon_drake.outputs import staged_dir
 
     with staged_dir(out) as stage:
         report = run_demo(
             stage,
+            layout=layout,
+            taught=taught,
             kinematic=args.kinematic,
             live=args.meshcat,
             sim=sim,

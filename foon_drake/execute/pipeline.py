@@ -25,7 +25,9 @@ from foon_drake.execute.report import Report, TaskRun, summary_lines, write_repo
 from foon_drake.foon.model import AssemblyState
 from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.motion.candidates.steps import MotionStep
+from foon_drake.motion.candidates.taught import TaughtVia
 from foon_drake.options import default_workers
+from foon_drake.workcell.layout import Workcell
 
 TASKS = ("stacking", "shape")
 
@@ -46,22 +48,22 @@ def run_task(
     progress: bool = True,
     integrated_weight: float | None = None,
     timed_plan=None,
-    layout_path: str | None = None,
+    layout: Workcell,
+    taught: Sequence[TaughtVia] = (),
     schedule: str = "dual",
     workers: int | None = None,
 ) -> TaskRun:
     """Trajectories (unless ``timed_plan``, a planned TimedPlan, is given), TIMED.json,
-    simulation, recording and plots for one retrieved plan (``sim``: the simulation
-    settings, default the shipped ones; ``workers``: planning processes, default up to 2)."""
+    simulation, recording and plots for one retrieved plan in ``layout`` (``sim``: the
+    simulation settings, default the shipped ones; ``taught``: via-points of the workcell;
+    ``workers``: planning processes, default up to 2)."""
     from foon_drake.execute.recording import write_run
     from foon_drake.execute.simulate import run_timed
     from foon_drake.motion.planner import plan_motions
     from foon_drake.timed.reader import parse_timed
     from foon_drake.timed.results import ScheduleKind
     from foon_drake.timed.writer import timed_document
-    from foon_drake.workcell.layout import load_layout
 
-    layout = load_layout(layout_path) if layout_path else load_layout()
     cfg = sim or SimConfig()
     t0 = time.perf_counter()
     if timed_plan is None:
@@ -72,6 +74,7 @@ def run_task(
             goal=goal,
             workers=workers or default_workers(),
             progress=progress,
+            taught=taught,
             schedule=ScheduleKind(schedule),
         )
     if not timed_plan.ok:
@@ -115,7 +118,8 @@ def run_goal(
     out: Path,
     *,
     weights: str | None = None,
-    layout: str | None = None,
+    layout: Workcell,
+    taught: Sequence[TaughtVia] = (),
     kinematic: bool = False,
     live: bool = False,
     sim: SimConfig | None = None,
@@ -134,15 +138,13 @@ def run_goal(
     from foon_drake.foon.weights import load_weight_table, paper_weights
     from foon_drake.motion.candidates.steps import steps_from_plan
     from foon_drake.perceive.learn import load_inputs
-    from foon_drake.workcell.layout import load_layout
 
     wall0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     goal = load_goal(goal_path)
     table = load_weight_table(weights) if weights else paper_weights()
-    cell = load_layout(layout) if layout else load_layout()
-    foon = load_inputs(demos, layout=cell)  # recordings are segmented on this workcell
-    first, res = _executable_plan(foon, goal, table, cell, workers, progress, schedule)
+    foon = load_inputs(demos, layout=layout)  # recordings are segmented on this workcell
+    first, res = _executable_plan(foon, goal, table, layout, taught, workers, progress, schedule)
     plan = res.retrieval.plan
     plan_doc = retrieval_json(goal.task, goal.state, foon, res.retrieval)
     write_text_atomic(out / f"{goal.task}_plan.json", json.dumps(plan_doc, indent=1) + "\n")
@@ -157,7 +159,8 @@ def run_goal(
         progress=progress,
         integrated_weight=plan.integrated_weight,
         timed_plan=res.timed,
-        layout_path=layout,
+        layout=layout,
+        taught=taught,
         schedule=schedule,
         workers=workers,
     )
@@ -174,7 +177,7 @@ def run_goal(
     return report
 
 
-def _executable_plan(foon, goal, table, cell, workers, progress, schedule):
+def _executable_plan(foon, goal, table, cell, taught, workers, progress, schedule):
     """(the first retrieval, the plan the robot can execute): re-planned with W_SR 0.01 on
     every unit the motion level cannot execute (foon_drake.execute.replan), or NoPlanError."""
     from foon_drake.execute.replan import plan_executable
@@ -192,6 +195,7 @@ def _executable_plan(foon, goal, table, cell, workers, progress, schedule):
         task=goal.task,
         workers=workers or default_workers(),
         progress=progress,
+        taught=taught,
         schedule=ScheduleKind(schedule),
     )
     for label, why in res.penalised.items():
@@ -205,6 +209,8 @@ def _executable_plan(foon, goal, table, cell, workers, progress, schedule):
 def run_demo(
     out: Path,
     *,
+    layout: Workcell,
+    taught: Sequence[TaughtVia] = (),
     kinematic: bool = False,
     live: bool = False,
     sim: SimConfig | None = None,
@@ -250,6 +256,8 @@ def run_demo(
                 sim=sim,
                 progress=progress,
                 integrated_weight=result.plan.integrated_weight,
+                layout=layout,
+                taught=taught,
                 schedule=schedule,
                 workers=workers,
             )

@@ -17,9 +17,11 @@ from foon_drake.errors import InputError
 from foon_drake.options import (
     add_layout_option,
     add_sim_config_option,
+    add_taught_option,
     add_workers_option,
     checked_workers,
     load_layout_option,
+    load_taught_option,
 )
 from foon_drake.outputs import check_output, check_output_dir, write_output
 from foon_drake.readers import read_yaml
@@ -32,6 +34,7 @@ def register(subparsers) -> None:
     p.add_argument("foon", nargs="+", help="a FOON file, or demonstrations to merge")
     p.add_argument("-o", "--output", required=True, help="weight table YAML to write")
     add_layout_option(p)
+    add_taught_option(p)
     add_workers_option(
         p,
         default=None,
@@ -113,6 +116,7 @@ def cmd_measure(args: argparse.Namespace) -> int:
         trials=args.trials,
         seed=seed,
         sim=sim,
+        taught=load_taught_option(args.taught),
         cache=cache,
         backend=backend,
         progress=not args.no_progress,
@@ -144,7 +148,14 @@ def _measure_by_planning(args: argparse.Namespace) -> int:
 
     backend, cache, foon, layout, base = measure_inputs(args)
     route_drake_logging()
-    ms = measure_units(foon, layout, backend=backend, progress=not args.no_progress, cache=cache)
+    ms = measure_units(
+        foon,
+        layout,
+        taught=load_taught_option(args.taught),
+        backend=backend,
+        progress=not args.no_progress,
+        cache=cache,
+    )
     t_ref, weights = weights_from_measurements(ms, args.mapping)
     doc = weight_table_yaml(base, ms, t_ref, weights, args.mapping)
     header = (
@@ -182,8 +193,8 @@ def measure_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, dict]:
     if not args.no_cache:
         cache_dir = args.cache if args.cache is not None else default_cache_dir()
         cache = MeasureCache(check_output_dir(cache_dir))  # writable, before the measuring
-    foon = load_inputs(args.foon)
     layout, _ = load_layout_option(args.layout)
+    foon = load_inputs(args.foon, layout=layout)  # recordings segmented on this workcell
     base_path = args.base or default_table_path()
     base, node = read_yaml(base_path, "base weight table")
     parse_weight_table(base, str(base_path), node)  # its defaults are copied: must be valid

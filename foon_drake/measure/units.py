@@ -28,7 +28,7 @@ import contextlib
 import functools
 import math
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -39,6 +39,7 @@ from foon_drake.foon.world import apply_unit
 from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.measure.cache import CachedResult, MeasureCache, context_digest, unit_key
 from foon_drake.motion.candidates.steps import MotionStep
+from foon_drake.motion.candidates.taught import TaughtVia
 from foon_drake.motion.config import MotionConfig
 from foon_drake.runner import Backend, JobFactory, LocalPool, Serial, run_items
 from foon_drake.workcell.layout import Workcell
@@ -87,7 +88,7 @@ def measure_units(
     backend: Backend | None = None,
     progress: bool = False,
     config: MotionConfig | None = None,
-    taught: list | None = None,
+    taught: Sequence[TaughtVia] = (),
     cache: MeasureCache | None = None,
     job: JobFactory | None = None,
 ) -> list[UnitMeasurement]:
@@ -100,11 +101,10 @@ def measure_units(
     a unit (default :class:`UnitPlanning`; a factory returning a function unit ->
     :class:`CachedResult`).  The result does not depend on the backend or on the order in
     which units finish."""
-    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.motion.config import MotionConfig
 
     config = config or MotionConfig()  # the shipped plans/motion.yaml's values
-    taught = load_taught() if taught is None else taught
+    taught = tuple(taught)  # the command loads the workcell's (plans/taught)
     if backend is None:
         backend = Serial() if workers <= 1 else LocalPool(workers)
     units = sorted(foon.units)

@@ -16,7 +16,7 @@ import contextlib
 import functools
 import hashlib
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,6 +27,7 @@ from foon_drake.measure.cache import CachedResult, MeasureCache, digest
 from foon_drake.measure.randomisation import Randomisation
 from foon_drake.measure.trials import TRIALS_FORMAT, TrialJob, TrialOutcome, run_unit_trials
 from foon_drake.measure.units import UnitMeasurement, plan_unit, unit_keys
+from foon_drake.motion.candidates.taught import TaughtVia
 from foon_drake.runner import Backend, LocalPool, Serial, run_items
 
 # The code that decides a trial (its digest is part of every trial key).
@@ -139,7 +140,7 @@ def measure_with_trials(
     sim,
     cache: MeasureCache | None,
     config=None,
-    taught=None,
+    taught: Sequence[TaughtVia] = (),
     workers: int = 1,
     backend: Backend | None = None,
     progress: bool = False,
@@ -151,11 +152,10 @@ def measure_with_trials(
     :class:`TrialItem` per unit, every result stored the moment it arrives."""
     from tqdm import tqdm
 
-    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.motion.config import MotionConfig
 
     config = config or MotionConfig()  # the shipped plans/motion.yaml's values
-    taught = load_taught() if taught is None else taught
+    taught = tuple(taught)  # the command loads the workcell's (plans/taught)
     if backend is None:
         backend = Serial() if workers <= 1 else LocalPool(workers)
     keys = unit_keys(foon, layout, config, taught)

@@ -19,9 +19,11 @@ from foon_drake.options import (
     add_layout_option,
     add_motion_config_option,
     add_schedule_option,
+    add_taught_option,
     add_workers_option,
     checked_workers,
     load_layout_option,
+    load_taught_option,
 )
 from foon_drake.outputs import check_output, write_output
 from foon_drake.readers import read_json
@@ -36,7 +38,7 @@ def register(subparsers) -> None:
     add_workers_option(p, default=1, help="processes for candidates (default 1)")
     add_layout_option(p)
     add_motion_config_option(p)
-    p.add_argument("--taught", default=None, help="folder of taught via-points (plans/taught)")
+    add_taught_option(p)
     add_schedule_option(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
     p.set_defaults(func=cmd_motion)
@@ -94,7 +96,6 @@ def cmd_motion(args: argparse.Namespace) -> int:
         raise InputError(f"{len(raw_steps)} steps; a plan has at most {MAX_PLAN_STEPS}", args.plan)
     task, goal, steps = read_plan(plan, args.plan)
     route_drake_logging()
-    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.motion.config import DEFAULT_CONFIG, load_motion_config
     from foon_drake.motion.planner import plan_motions
     from foon_drake.timed.results import ScheduleKind
@@ -110,7 +111,7 @@ def cmd_motion(args: argparse.Namespace) -> int:
         workers=workers,
         progress=not args.no_progress,
         config=config,
-        taught=load_taught(args.taught),
+        taught=load_taught_option(args.taught),
         layout_path=layout_path,
         source=args.plan,
         schedule=ScheduleKind(args.schedule),

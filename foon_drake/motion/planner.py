@@ -19,7 +19,7 @@ from foon_drake.interrupts import raise_if_interrupted
 from foon_drake.motion.candidates.candidate import IkSolver
 from foon_drake.motion.candidates.situation import SceneCache, WorldState
 from foon_drake.motion.candidates.steps import MotionStep, advance, why_not_startable
-from foon_drake.motion.candidates.taught import TaughtVia, load_taught
+from foon_drake.motion.candidates.taught import TaughtVia
 from foon_drake.motion.choice.evaluate import (
     CandidatePlanner,
     CandidateResult,
@@ -45,7 +45,7 @@ def plan_motions(
     workers: int = 1,
     progress: bool = True,
     config: MotionConfig | None = None,
-    taught: Sequence[TaughtVia] | None = None,
+    taught: Sequence[TaughtVia] = (),
     layout_path: str | None = None,
     initial_cells: Mapping[str, Sequence[str]] | None = None,
     stop_at_failure: bool = True,
@@ -60,9 +60,9 @@ def plan_motions(
     docs/motion.md, "Two-arm schedule"); SEQUENTIAL does one step at a time in plan order.
 
     ``initial_cells`` puts stacks in the grid at the start (default: empty grid, full stock);
-    ``taught`` via-points default to plans/taught.  A step that cannot start in the world
-    the steps before it leave raises InputError (naming ``source`` and the step); a step
-    without a valid trajectory is reported in the result.
+    ``taught``: the workcell's via-points (the commands load plans/taught).  A step that
+    cannot start in the world the steps before it leave raises InputError (naming ``source``
+    and the step); a step without a valid trajectory is reported in the result.
 
     ``scenes``: planning scenes of ``layout`` built before (a worker that plans many units
     builds them once, :mod:`foon_drake.measure.units`); scenes are keyed by their contents,
@@ -70,7 +70,7 @@ def plan_motions(
     """
     start = time.perf_counter()
     config = config or MotionConfig()  # the shipped plans/motion.yaml's values
-    taught = load_taught() if taught is None else list(taught)
+    taught = list(taught)
     cache = scenes if scenes is not None else SceneCache(layout)
     ik = IkSolver(layout, cache, config)
     base = cache.get([])

@@ -71,7 +71,7 @@ def cmd_segment(args: argparse.Namespace) -> int:
     if out.suffix.lower() not in (".yaml", ".yml"):
         raise InputError("the inferred demonstration must be a .yaml file", str(out))
     layout = load_layout_option(args.layout)[0]
-    recording = load_recording(args.recording)
+    recording = load_recording(args.recording, layout)
     try:
         seg = segment(recording, layout, task=args.task)
     except InputError as exc:

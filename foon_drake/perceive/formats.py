@@ -15,6 +15,7 @@ from foon_drake.perceive.camformat import (
 )
 from foon_drake.perceive.csvformat import read_csv, write_csv
 from foon_drake.perceive.tracks import Recording
+from foon_drake.workcell.layout import Workcell
 
 BAG_FILE_SUFFIXES = (".db3", ".mcap")
 
@@ -26,18 +27,17 @@ def is_recording_path(path: str | os.PathLike[str]) -> bool:
     return p.suffix.lower() in (".csv", *BAG_FILE_SUFFIXES) or is_bag(p) or is_image_folder(p)
 
 
-def load_recording(path: str | os.PathLike[str]) -> Recording:
+def load_recording(path: str | os.PathLike[str], layout: Workcell) -> Recording:
     """Read a recording: a ``.csv`` file or a bag (its directory, or the file inside it); a
     camera recording (a folder of PNGs, a bag with images) is tracked first
-    (:mod:`~foon_drake.perceive.tracker`, docs/camera.md)."""
+    (:mod:`~foon_drake.perceive.tracker`, docs/camera.md) in ``layout``."""
     p = Path(path)
     if p.suffix.lower() in BAG_FILE_SUFFIXES and p.is_file() and is_camera_bag(p.parent):
         p = p.parent
     if is_camera_recording(p):
         from foon_drake.perceive.tracker import track_camera
-        from foon_drake.workcell.layout import load_layout
 
-        return track_camera(read_camera(p), load_layout()).recording
+        return track_camera(read_camera(p), layout).recording
     if p.suffix.lower() == ".csv":
         return read_csv(p)
     if p.suffix.lower() in BAG_FILE_SUFFIXES and p.is_file():

@@ -15,10 +15,10 @@ from foon_drake.workcell.layout import Workcell
 
 
 def segment_file(
-    path: str | os.PathLike[str], layout: Workcell | None = None, task: str | None = None
+    path: str | os.PathLike[str], layout: Workcell, task: str | None = None
 ) -> tuple[Recording, Segmentation]:
     """Read a recording (``.csv`` or bag directory) and infer its demonstration."""
-    recording = load_recording(path)
+    recording = load_recording(path, layout)
     return recording, segment(recording, layout, task=task)
 
 
@@ -41,7 +41,7 @@ def describe_inferred(seg: Segmentation) -> list[str]:
 
 
 def read_recording(
-    path: str | os.PathLike[str], layout: Workcell | None = None
+    path: str | os.PathLike[str], layout: Workcell
 ) -> tuple[Demonstration, list[str]]:
     """The task level's reader of recordings (foon_drake.foon.io.RecordingReader)."""
     _, seg = segment_file(path, layout)
@@ -51,7 +51,7 @@ def read_recording(
 def load_inputs(
     paths: Iterable[str | os.PathLike[str]],
     *,
-    layout: Workcell | None = None,
+    layout: Workcell,
     report: Callable[[list[str]], None] | None = report_to_stderr,
 ) -> Foon:
     """Demonstrations, recordings and FOON files merged (foon_drake.foon.io.load_and_merge

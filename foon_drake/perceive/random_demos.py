@@ -7,15 +7,14 @@ import random
 
 from foon_drake.foon.demo import Demonstration, Step
 from foon_drake.foon.model import CELLS, STOCK, Action, AssemblyState
-from foon_drake.workcell.layout import MAX_LEVEL, Workcell, load_layout
+from foon_drake.workcell.layout import MAX_LEVEL, Workcell
 
 
 def random_recordable_demonstration(
-    rng: random.Random, steps: int, layout: Workcell | None = None, name: str = "random"
+    rng: random.Random, steps: int, layout: Workcell, name: str = "random"
 ) -> Demonstration:
     """Random possible manipulations a human could do in this workcell (stock counts, stack
     heights of at most ``MAX_LEVEL``); the goal is where they end. All four actions occur."""
-    layout = layout if layout is not None else load_layout()
     stock: dict[str, int] = {}
     for slot in layout.stock:
         stock[slot.part] = stock.get(slot.part, 0) + 1

@@ -27,7 +27,7 @@ from foon_drake.foon.demo import Demonstration, replay
 from foon_drake.foon.model import Action
 from foon_drake.perceive.human import HAND_HOME, OCCLUSION_RADIUS, TYPICAL_CARRY, Human
 from foon_drake.perceive.tracks import Recording, Track
-from foon_drake.workcell.layout import MAX_LEVEL, Workcell, load_layout
+from foon_drake.workcell.layout import MAX_LEVEL, Workcell
 
 
 @dataclass(frozen=True)
@@ -284,13 +284,12 @@ def check_recordable(demo: Demonstration, layout: Workcell) -> None:
 
 def record(
     demo: Demonstration,
-    layout: Workcell | None = None,
+    layout: Workcell,
     noise: Noise | None = None,
     seed: int = 0,
     source: str = "<recording>",
 ) -> tuple[Recording, RecorderLog]:
     """A recording of ``demo`` done by the simulated human; the same seed, the same tracks."""
-    layout = layout if layout is not None else load_layout()
     noise = noise if noise is not None else Noise()
     check_recordable(demo, layout)
     rng = np.random.default_rng(seed)

@@ -30,7 +30,7 @@ from foon_drake.errors import InputError
 from foon_drake.perceive.demofile import recording_summary
 from foon_drake.perceive.segment import InferredStep, Segmentation, Thresholds
 from foon_drake.perceive.tracks import Recording, part_type
-from foon_drake.workcell.layout import Workcell, load_layout
+from foon_drake.workcell.layout import Workcell
 
 
 def _png(fig: Figure) -> str:
@@ -238,10 +238,9 @@ def problem_of(message: str, recording: Recording) -> tuple[list[str], tuple[flo
     return parts, span
 
 
-def refused_html(recording: Recording, error: InputError, layout: Workcell | None = None) -> str:
+def refused_html(recording: Recording, error: InputError, layout: Workcell) -> str:
     """The review page of a recording that could not be segmented: why, and the evidence
     around the problem."""
-    layout = layout if layout is not None else load_layout()
     e = html.escape
     parts, span = problem_of(error.message, recording)
     fig = evidence_figure(recording, parts, span, layout, error.message[:140])
@@ -280,9 +279,8 @@ def _write_page(directory: str | os.PathLike[str], name: str, text: str) -> Path
     return path
 
 
-def review_html(recording: Recording, seg: Segmentation, layout: Workcell | None = None) -> str:
+def review_html(recording: Recording, seg: Segmentation, layout: Workcell) -> str:
     """The whole review page as one HTML string (images inline)."""
-    layout = layout if layout is not None else load_layout()
     e = html.escape
     views = camera_views(recording, seg)
     rows = []

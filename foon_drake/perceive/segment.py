@@ -54,7 +54,7 @@ from foon_drake.perceive.rests import (
     supported_rests,
 )
 from foon_drake.perceive.tracks import Recording, part_type
-from foon_drake.workcell.layout import Workcell, load_layout
+from foon_drake.workcell.layout import Workcell
 
 __all__ = [
     "LOW_CONFIDENCE",
@@ -83,12 +83,11 @@ def default_task_name(source: str) -> str:
 
 def segment(
     recording: Recording,
-    layout: Workcell | None = None,
+    layout: Workcell,
     thresholds: Thresholds | None = None,
     task: str | None = None,
 ) -> Segmentation:
     """Infer the demonstration a recording shows (see the module docstring)."""
-    layout = layout if layout is not None else load_layout()
     th = thresholds or Thresholds()
     geo = Geometry.of(layout)
     source = recording.source

@@ -10,23 +10,26 @@ Pure Python (no Drake import).  Conventions (SI units throughout):
   a page (G1 top left).  G2, G5, G8 lie on the robot's centre plane y = 0;
 * stack level 1 is a block standing on the bench, level 2 on one block, level 3 on two.
 
-Every error in the file raises :class:`~foon_drake.errors.InputError` naming the file and the
-key ("stock[3].part"), with a one-line message.
+The dataclasses are the file's schema, read by the one settings loader
+(:mod:`foon_drake.settings`, docs/inputs.md "Settings files"): every error in the file raises
+:class:`~foon_drake.errors.InputError` naming the file and the key ("stock[3].part"), with a
+one-line message.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
-from typing import Any
 
-from foon_drake.errors import InputError
 from foon_drake.limits import MAX_STACK_HEIGHT, MAX_STOCK_SLOTS
 from foon_drake.paths import plans_dir
 from foon_drake.readers import parse_yaml, read_text
-from foon_drake.workcell.model import ARMS, Arm
+from foon_drake.settings import SettingError, setting, settings_from
+from foon_drake.workcell.model import Arm
 
 DEFAULT_LAYOUT = plans_dir() / "workcell.yaml"
 GRID_ROWS = 3
@@ -45,16 +48,17 @@ ROBOT_FOOTPRINT = (-0.26, 0.14, -0.22, 0.22)
 Colour = tuple[float, float, float, float]
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
+DEG = math.pi / 180  # the file's degrees to the dataclasses' radians (as math.radians)
 
 
 @dataclass(frozen=True)
 class Workbench:
     """The bench top: a box ``size`` (x, y, thickness) whose top face is at ``top_height``."""
 
-    size: Vec3
-    top_height: float
-    centre_xy: Vec2
-    colour: Colour
+    size: Vec3 = setting(length=3)
+    top_height: float = setting()
+    centre_xy: Vec2 = setting(length=2, lo=None)
+    colour: Colour = setting(length=4, lo=0.0, open_lo=False, hi=1.0)  # RGBA
 
     def contains(self, x: float, y: float, half_x: float = 0.0, half_y: float = 0.0) -> bool:
         """True if the rectangle centred at (x, y) lies on the bench top."""
@@ -66,27 +70,53 @@ class Workbench:
 
 
 @dataclass(frozen=True)
+class HomePose:
+    """ABB's home (sync) pose: 7 joint angles (rad, URDF order) of each arm."""
+
+    r: tuple[float, ...] = setting(length=7, lo=None, scale=DEG)
+    l: tuple[float, ...] = setting(length=7, lo=None, scale=DEG)  # noqa: E741 (the arm's name)
+
+    def __getitem__(self, arm: str) -> tuple[float, ...]:
+        return self.r if arm == Arm.RIGHT else self.l
+
+
+@dataclass(frozen=True)
 class RobotPlacement:
     """Where the YuMi's ``yumi_body`` frame stands, and its home (ABB sync) pose."""
 
-    model_url: str
-    base_xyz: Vec3
-    base_yaw: float
-    home: Mapping[str, tuple[float, ...]]  # arm -> 7 joint angles (rad), URDF order
-    home_finger_opening: float  # travel of each finger at home (m), 0 = closed
+    model_url: str = setting(key="model")
+    base_xyz: Vec3 = setting(length=3, lo=None)
+    base_yaw: float = setting(key="base_yaw_deg", lo=None, scale=DEG)
+    home: HomePose = setting(key="home_deg")
+    # travel of each finger at home (m), 0 = closed, at most half the jaw's opening
+    home_finger_opening: float = setting(lo=0.0, open_lo=False, hi=0.025)
+
+    def validate(self) -> None:
+        if not self.model_url.startswith("package://foon_drake_yumi/"):
+            raise SettingError("model", "the model must come from package://foon_drake_yumi/")
 
 
 @dataclass(frozen=True)
 class PartType:
     """A block type (O1 .. O5): a box ``size`` (x, y, z), its mass, colour and label."""
 
-    name: str
-    size: Vec3
-    mass: float
-    colour: Colour
-    label: str  # the text printed on the block (shown as pips in Meshcat)
-    pips: int  # number of dots on the top face that make the label visible
-    friction: float
+    name: str = setting(from_key=True)
+    size: Vec3 = setting(length=3)
+    mass: float = setting()
+    colour: Colour = setting(length=4, lo=0.0, open_lo=False, hi=1.0)  # RGBA
+    label: str = setting()  # the text printed on the block (shown as pips in Meshcat)
+    pips: int = setting(lo=0, open_lo=False, hi=9)  # dots on the top face showing the label
+    friction: float = setting(0.8)
+
+    def validate(self) -> None:
+        if min(self.size[0], self.size[1]) > MAX_BLOCK_WIDTH + 1e-12:
+            raise SettingError(
+                "size",
+                f"block too wide for the gripper: {1000 * min(self.size[:2]):.1f} mm, the jaw "
+                f"opens {1000 * GRIPPER_MAX_OPENING:.0f} mm and needs "
+                f"{1000 * GRIPPER_SIDE_CLEARANCE:.0f} mm each side (max "
+                f"{1000 * MAX_BLOCK_WIDTH:.0f} mm)",
+            )
 
 
 @dataclass(frozen=True)
@@ -105,10 +135,27 @@ class Cell:
 
 @dataclass(frozen=True)
 class Grid:
-    centre_xy: Vec2
-    pitch: float
-    line_colour: Colour
-    cells: tuple[Cell, ...]
+    """The 3x3 assembly grid: its centre (G5), the cells' pitch and the colour of its lines."""
+
+    centre_xy: Vec2 = setting(length=2, lo=None)
+    pitch: float = setting()
+    line_colour: Colour = setting(length=4, lo=0.0, open_lo=False, hi=1.0)  # RGBA
+    numbering: str | None = setting(None)  # a note for the reader of the file
+
+    @cached_property
+    def cells(self) -> tuple[Cell, ...]:
+        """G1 .. G9: row 1 nearest the robot (smallest x), col 1 on its right (-y)."""
+        cx, cy = self.centre_xy
+        return tuple(
+            Cell(
+                f"G{(row - 1) * GRID_COLS + col}",
+                row,
+                col,
+                (cx + (row - 2) * self.pitch, cy + (col - 2) * self.pitch),
+            )
+            for row in range(1, GRID_ROWS + 1)
+            for col in range(1, GRID_COLS + 1)
+        )
 
     def half_extent(self) -> float:
         return 1.5 * self.pitch
@@ -118,11 +165,11 @@ class Grid:
 class StockSlot:
     """A place in the stock zone and the part type that stands there at the start."""
 
-    index: int  # 1 .. 12
-    xy: Vec2
-    yaw: float
-    part: str
-    arm: Arm  # the nearer arm, which picks from this slot
+    index: int = setting(key="slot", lo=1, open_lo=False)  # 1 .. 12
+    xy: Vec2 = setting(length=2, lo=None)
+    part: str = setting()
+    arm: Arm = setting()  # the nearer arm, which picks from this slot
+    yaw: float = setting(0.0, key="yaw_deg", lo=None, scale=DEG)
 
     @property
     def name(self) -> str:
@@ -142,10 +189,14 @@ class StockSlot:
 class GraspSettings:
     """How top-down grasps are made (see :mod:`foon_drake.workcell.grasps`)."""
 
-    tip_clearance: float  # fingertips stay this far above the surface under the block
-    housing_clearance: float  # gripper housing stays this far above the block top
-    approach_height: float  # pre-grasp: TCP this far above the grasp, straight up
-    yaws: tuple[float, ...]  # candidate yaws (rad) relative to the block's yaw
+    tip_clearance: float = setting()  # fingertips stay this far above the surface below
+    housing_clearance: float = setting()  # gripper housing stays this far above the block top
+    approach_height: float = setting()  # pre-grasp: TCP this far above the grasp, straight up
+    yaws: tuple[float, ...] = setting(key="yaws_deg", lo=None, scale=DEG)  # rad, of the block
+
+    def validate(self) -> None:
+        if not self.yaws:
+            raise SettingError("yaws_deg", "expected a non-empty list of angles")
 
 
 @dataclass(frozen=True)
@@ -158,8 +209,8 @@ class Clearance:
     ``check`` plus its own margin (plans/motion.yaml, ``trajopt.clearance_margin``).
     """
 
-    check: float  # m
-    ik_margin: float  # m
+    check: float = setting()  # m
+    ik_margin: float = setting()  # m
 
     @property
     def ik(self) -> float:
@@ -169,9 +220,8 @@ class Clearance:
 
 @dataclass(frozen=True)
 class Workcell:
-    """Everything in ``plans/workcell.yaml``."""
+    """Everything in ``plans/workcell.yaml``; ``source`` names the file it was read from."""
 
-    source: str
     workbench: Workbench
     robot: RobotPlacement
     grid: Grid
@@ -179,6 +229,8 @@ class Workcell:
     stock: tuple[StockSlot, ...]
     grasp: GraspSettings
     clearance: Clearance
+    units: str = setting("SI", choices=("SI",))
+    source: str = setting("<string>", internal=True)
 
     @property
     def bench_top(self) -> float:
@@ -210,61 +262,16 @@ class Workcell:
             raise ValueError(f"level {level} stands on {level - 1} blocks, not {len(below)}")
         return sum(self.part_type(p).size[2] for p in below)
 
+    def validate(self) -> None:
+        """The rules across sections: the stock's parts exist, nothing overlaps."""
+        if not self.part_types:
+            raise SettingError("part_types", "expected a mapping of part types")
+        _check_stock(self)
+        _check_geometry(self)
+
 
 # --------------------------------------------------------------------------------------------
 # Loading and validation.
-
-
-class _Reader:
-    """Typed access to the YAML tree that names the file and key on every error."""
-
-    def __init__(self, source: str):
-        self.source = source
-
-    def fail(self, key: str, message: str) -> InputError:
-        return InputError(message, source=self.source, location=key)
-
-    def mapping(self, node: Any, key: str, required: Sequence[str], optional=()) -> dict:
-        if not isinstance(node, dict):
-            raise self.fail(key or "<top>", "expected a mapping")
-        for name in required:
-            if name not in node:
-                raise self.fail(_join(key, name), "missing key")
-        allowed = set(required) | set(optional)
-        for name in node:
-            if name not in allowed:
-                raise self.fail(_join(key, str(name)), "unknown key")
-        return node
-
-    def number(self, node: Any, key: str, positive: bool = False) -> float:
-        if isinstance(node, bool) or not isinstance(node, int | float):
-            raise self.fail(key, f"expected a number, got {node!r}")
-        value = float(node)
-        if not math.isfinite(value):
-            raise self.fail(key, "expected a finite number")
-        if positive and value <= 0:
-            raise self.fail(key, f"must be positive, got {value:g}")
-        return value
-
-    def vector(self, node: Any, key: str, n: int, positive: bool = False) -> tuple[float, ...]:
-        if not isinstance(node, list) or len(node) != n:
-            raise self.fail(key, f"expected a list of {n} numbers, got {node!r}")
-        return tuple(self.number(v, f"{key}[{i}]", positive) for i, v in enumerate(node))
-
-    def colour(self, node: Any, key: str) -> Colour:
-        values = self.vector(node, key, 4)
-        if any(not 0.0 <= v <= 1.0 for v in values):
-            raise self.fail(key, "colour components must be in [0, 1]")
-        return values  # type: ignore[return-value]
-
-    def string(self, node: Any, key: str) -> str:
-        if not isinstance(node, str) or not node:
-            raise self.fail(key, f"expected a non-empty string, got {node!r}")
-        return node
-
-
-def _join(key: str, name: str) -> str:
-    return f"{key}.{name}" if key else name
 
 
 def load_layout(path: str | Path = DEFAULT_LAYOUT) -> Workcell:
@@ -275,165 +282,26 @@ def load_layout(path: str | Path = DEFAULT_LAYOUT) -> Workcell:
 def parse_layout(text: str, source: str = "<string>") -> Workcell:
     """Parse and validate workcell YAML ``text``; ``source`` names it in errors."""
     tree, _ = parse_yaml(text, source)
-    r = _Reader(source)
-    top = r.mapping(
-        tree,
-        "",
-        ["workbench", "robot", "grid", "part_types", "stock", "grasp", "clearance"],
-        ["units"],
-    )
-    bench = _workbench(r, top["workbench"])
-    robot = _robot(r, top["robot"])
-    parts = _part_types(r, top["part_types"])
-    grid = _grid(r, top["grid"])
-    stock = _stock(r, top["stock"], parts)
-    grasp = _grasp(r, top["grasp"])
-    clearance = _clearance(r, top["clearance"])
-    cell = Workcell(source, bench, robot, grid, parts, stock, grasp, clearance)
-    _check_geometry(r, cell)
-    return cell
+    return dataclasses.replace(settings_from(Workcell, tree, source), source=source)
 
 
-def _workbench(r: _Reader, node: Any) -> Workbench:
-    n = r.mapping(node, "workbench", ["size", "top_height", "centre_xy", "colour"])
-    return Workbench(
-        size=r.vector(n["size"], "workbench.size", 3, positive=True),  # type: ignore[arg-type]
-        top_height=r.number(n["top_height"], "workbench.top_height", positive=True),
-        centre_xy=r.vector(n["centre_xy"], "workbench.centre_xy", 2),  # type: ignore[arg-type]
-        colour=r.colour(n["colour"], "workbench.colour"),
-    )
-
-
-def _robot(r: _Reader, node: Any) -> RobotPlacement:
-    n = r.mapping(
-        node, "robot", ["model", "base_xyz", "base_yaw_deg", "home_deg", "home_finger_opening"]
-    )
-    home_node = r.mapping(n["home_deg"], "robot.home_deg", list(ARMS))
-    home = {
-        arm: tuple(math.radians(v) for v in r.vector(home_node[arm], f"robot.home_deg.{arm}", 7))
-        for arm in ARMS
-    }
-    opening = r.number(n["home_finger_opening"], "robot.home_finger_opening")
-    if not 0.0 <= opening <= GRIPPER_MAX_OPENING / 2:
-        raise r.fail("robot.home_finger_opening", "finger travel must be in [0, 0.025] m")
-    url = r.string(n["model"], "robot.model")
-    if not url.startswith("package://foon_drake_yumi/"):
-        raise r.fail("robot.model", "the model must come from package://foon_drake_yumi/")
-    return RobotPlacement(
-        model_url=url,
-        base_xyz=r.vector(n["base_xyz"], "robot.base_xyz", 3),  # type: ignore[arg-type]
-        base_yaw=math.radians(r.number(n["base_yaw_deg"], "robot.base_yaw_deg")),
-        home=home,
-        home_finger_opening=opening,
-    )
-
-
-def _part_types(r: _Reader, node: Any) -> dict[str, PartType]:
-    if not isinstance(node, dict) or not node:
-        raise r.fail("part_types", "expected a mapping of part types")
-    out: dict[str, PartType] = {}
-    for name, spec in node.items():
-        key = f"part_types.{name}"
-        if not isinstance(name, str) or not name:
-            raise r.fail(key, "part type names must be strings")
-        n = r.mapping(spec, key, ["size", "mass", "colour", "label", "pips"], ["friction"])
-        size = r.vector(n["size"], f"{key}.size", 3, positive=True)
-        if min(size[0], size[1]) > MAX_BLOCK_WIDTH + 1e-12:
-            raise r.fail(
-                f"{key}.size",
-                f"block too wide for the gripper: {1000 * min(size[:2]):.1f} mm, the jaw opens "
-                f"{1000 * GRIPPER_MAX_OPENING:.0f} mm and needs "
-                f"{1000 * GRIPPER_SIDE_CLEARANCE:.0f} mm each side (max "
-                f"{1000 * MAX_BLOCK_WIDTH:.0f} mm)",
-            )
-        pips = n["pips"]
-        if isinstance(pips, bool) or not isinstance(pips, int) or not 0 <= pips <= 9:
-            raise r.fail(f"{key}.pips", f"expected an integer 0..9, got {pips!r}")
-        label = n["label"]
-        if isinstance(label, int) and not isinstance(label, bool):
-            label = str(label)
-        out[name] = PartType(
-            name=name,
-            size=size,  # type: ignore[arg-type]
-            mass=r.number(n["mass"], f"{key}.mass", positive=True),
-            colour=r.colour(n["colour"], f"{key}.colour"),
-            label=r.string(label, f"{key}.label"),
-            pips=pips,
-            friction=r.number(n.get("friction", 0.8), f"{key}.friction", positive=True),
+def _check_stock(cell: Workcell) -> None:
+    if not cell.stock:
+        raise SettingError("stock", "expected a list of slots")
+    if len(cell.stock) > MAX_STOCK_SLOTS:
+        raise SettingError(
+            "stock", f"{len(cell.stock)} slots; a layout has at most {MAX_STOCK_SLOTS}"
         )
-    return out
-
-
-def _grid(r: _Reader, node: Any) -> Grid:
-    n = r.mapping(node, "grid", ["centre_xy", "pitch", "line_colour"], ["numbering"])
-    cx, cy = r.vector(n["centre_xy"], "grid.centre_xy", 2)
-    pitch = r.number(n["pitch"], "grid.pitch", positive=True)
-    cells = []
-    for row in range(1, GRID_ROWS + 1):
-        for col in range(1, GRID_COLS + 1):
-            name = f"G{(row - 1) * GRID_COLS + col}"
-            # row 1 nearest the robot (smallest x); col 1 on the robot's right (-y).
-            xy = (cx + (row - 2) * pitch, cy + (col - 2) * pitch)
-            cells.append(Cell(name, row, col, xy))
-    return Grid((cx, cy), pitch, r.colour(n["line_colour"], "grid.line_colour"), tuple(cells))
-
-
-def _stock(r: _Reader, node: Any, parts: Mapping[str, PartType]) -> tuple[StockSlot, ...]:
-    if not isinstance(node, list) or not node:
-        raise r.fail("stock", "expected a list of slots")
-    if len(node) > MAX_STOCK_SLOTS:
-        raise r.fail("stock", f"{len(node)} slots; a layout has at most {MAX_STOCK_SLOTS}")
-    slots: list[StockSlot] = []
-    for i, spec in enumerate(node):
-        key = f"stock[{i}]"
-        n = r.mapping(spec, key, ["slot", "xy", "part", "arm"], ["yaw_deg"])
-        index = n["slot"]
-        if isinstance(index, bool) or not isinstance(index, int) or index < 1:
-            raise r.fail(f"{key}.slot", f"expected a positive integer, got {index!r}")
-        if any(s.index == index for s in slots):
-            raise r.fail(f"{key}.slot", f"slot {index} defined twice")
-        part = r.string(n["part"], f"{key}.part")
-        if part not in parts:
-            known = ", ".join(sorted(parts))
-            raise r.fail(f"{key}.part", f"unknown part type {part!r} (known: {known})")
-        arm = n["arm"]
-        if arm not in ARMS:
-            raise r.fail(f"{key}.arm", f"expected 'r' or 'l', got {arm!r}")
-        slots.append(
-            StockSlot(
-                index=index,
-                xy=r.vector(n["xy"], f"{key}.xy", 2),  # type: ignore[arg-type]
-                yaw=math.radians(r.number(n.get("yaw_deg", 0.0), f"{key}.yaw_deg")),
-                part=part,
-                arm=Arm(arm),
+    seen: set[int] = set()
+    for i, slot in enumerate(cell.stock):
+        if slot.index in seen:
+            raise SettingError(f"stock[{i}].slot", f"slot {slot.index} defined twice")
+        seen.add(slot.index)
+        if slot.part not in cell.part_types:
+            known = ", ".join(sorted(cell.part_types))
+            raise SettingError(
+                f"stock[{i}].part", f"unknown part type {slot.part!r} (known: {known})"
             )
-        )
-    return tuple(slots)
-
-
-def _grasp(r: _Reader, node: Any) -> GraspSettings:
-    n = r.mapping(
-        node, "grasp", ["tip_clearance", "housing_clearance", "approach_height", "yaws_deg"]
-    )
-    yaws = n["yaws_deg"]
-    if not isinstance(yaws, list) or not yaws:
-        raise r.fail("grasp.yaws_deg", "expected a non-empty list of angles")
-    return GraspSettings(
-        tip_clearance=r.number(n["tip_clearance"], "grasp.tip_clearance", positive=True),
-        housing_clearance=r.number(
-            n["housing_clearance"], "grasp.housing_clearance", positive=True
-        ),
-        approach_height=r.number(n["approach_height"], "grasp.approach_height", positive=True),
-        yaws=tuple(math.radians(r.number(v, f"grasp.yaws_deg[{i}]")) for i, v in enumerate(yaws)),
-    )
-
-
-def _clearance(r: _Reader, node: Any) -> Clearance:
-    n = r.mapping(node, "clearance", ["check", "ik_margin"])
-    return Clearance(
-        check=r.number(n["check"], "clearance.check", positive=True),
-        ik_margin=r.number(n["ik_margin"], "clearance.ik_margin", positive=True),
-    )
 
 
 def _footprint(part: PartType, yaw: float) -> Vec2:
@@ -443,11 +311,11 @@ def _footprint(part: PartType, yaw: float) -> Vec2:
     return (c * hx + s * hy, s * hx + c * hy)
 
 
-def _check_geometry(r: _Reader, cell: Workcell) -> None:
+def _check_geometry(cell: Workcell) -> None:
     bench, grid = cell.workbench, cell.grid
     half = grid.half_extent()
     if not bench.contains(*grid.centre_xy, half, half):
-        raise r.fail("grid", "the 3x3 grid does not fit on the bench")
+        raise SettingError("grid", "the 3x3 grid does not fit on the bench")
     rx, ry, _ = cell.robot.base_xyz
     yaw = cell.robot.base_yaw
 
@@ -461,23 +329,23 @@ def _check_geometry(r: _Reader, cell: Workcell) -> None:
         return x0 - rad < lx < x1 + rad and y0 - rad < ly < y1 + rad
 
     if in_robot_foot(*grid.centre_xy, half, half):
-        raise r.fail("grid", "the grid overlaps the robot's foot")
+        raise SettingError("grid", "the grid overlaps the robot's foot")
     boxes: list[tuple[int, float, float, float, float]] = []
     for i, slot in enumerate(cell.stock):
         key = f"stock[{i}].xy"
         hx, hy = _footprint(cell.part_types[slot.part], slot.yaw)
         x, y = slot.xy
         if not bench.contains(x, y, hx, hy):
-            raise r.fail(key, f"slot {slot.index} at ({x:g}, {y:g}) is outside the bench")
+            raise SettingError(key, f"slot {slot.index} at ({x:g}, {y:g}) is outside the bench")
         if in_robot_foot(x, y, hx, hy):
-            raise r.fail(key, f"slot {slot.index} overlaps the robot's foot")
+            raise SettingError(key, f"slot {slot.index} overlaps the robot's foot")
         gx, gy = grid.centre_xy
         if abs(x - gx) < half + hx and abs(y - gy) < half + hy:
-            raise r.fail(key, f"slot {slot.index} overlaps the assembly grid")
+            raise SettingError(key, f"slot {slot.index} overlaps the assembly grid")
         for j, ox, oy, ohx, ohy in boxes:
             if abs(x - ox) < hx + ohx and abs(y - oy) < hy + ohy:
-                raise r.fail(key, f"slot {slot.index} overlaps slot {cell.stock[j].index}")
+                raise SettingError(key, f"slot {slot.index} overlaps slot {cell.stock[j].index}")
         boxes.append((i, x, y, hx, hy))
     biggest = max(max(p.size[0], p.size[1]) for p in cell.part_types.values())
     if grid.pitch < biggest:
-        raise r.fail("grid.pitch", "cells are smaller than the largest block")
+        raise SettingError("grid.pitch", "cells are smaller than the largest block")

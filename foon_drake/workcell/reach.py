@@ -23,7 +23,8 @@ from pydrake.solvers import SnoptSolver
 
 from foon_drake.workcell.blocks import PlacedBlock, stack_blocks, stock_blocks
 from foon_drake.workcell.grasps import Grasp, cell_grasps, slot_grasps
-from foon_drake.workcell.layout import ARMS, MAX_LEVEL, Workcell
+from foon_drake.workcell.layout import MAX_LEVEL, Workcell
+from foon_drake.workcell.model import ARMS
 from foon_drake.workcell.scene import Scene, build_planning_scene
 
 # Seeds that point the TCP down over the bench (URDF joint order), tried after the caller's.

@@ -134,7 +134,7 @@ def test_bag_and_folder_give_the_same_frames(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.drake
-def test_a_filmed_demonstration_tracks_and_segments_to_its_steps(tmp_path):
+def test_a_filmed_demonstration_tracks_and_segments_to_its_steps(tmp_path, layout):
     """Acceptance, short: stacking_1 (with a stack moved: its bottom part is never seen at
     the target) filmed at 10 Hz at the default camera, tracked, segmented, planned."""
     from foon_drake.cli import main
@@ -147,10 +147,10 @@ def test_a_filmed_demonstration_tracks_and_segments_to_its_steps(tmp_path):
     assert main(["record", str(demo_file), "--camera", "-o", str(out), "--fps", "10"]) == 0
     rec_csv = tmp_path / "stacking_1.csv"
     assert main(["track", str(out), "-o", str(rec_csv)]) == 0
-    rec = load_recording(rec_csv)
-    truth = load_recording(out / "ground_truth.csv")
+    rec = load_recording(rec_csv, layout)
+    truth = load_recording(out / "ground_truth.csv", layout)
     demo = load_demonstration(demo_file)
-    seg = segment(rec)
+    seg = segment(rec, layout)
     assert [s.step.as_dict() for s in seg.steps] == [s.as_dict() for s in demo.steps]
     assert seg.goal == demo.goal and all(s.confidence >= 0.5 for s in seg.steps)
     errors = []

@@ -46,7 +46,7 @@ def test_csv_round_trip(recorded, tmp_path):
 
 
 @pytest.mark.parametrize("storage", STORAGES)
-def test_bag_round_trip(recorded, tmp_path, storage):
+def test_bag_round_trip(recorded, tmp_path, storage, layout):
     recording, _ = recorded[("stacking_2", 3)]
     bag = tmp_path / "bag"
     write_bag(recording, bag, storage)
@@ -54,7 +54,7 @@ def test_bag_round_trip(recorded, tmp_path, storage):
     assert (bag / "metadata.yaml").is_file() and (bag / f"bag{suffix}").is_file()
     back = read_bag(bag)
     assert back.same_as(recording, tol=1e-9)
-    assert load_recording(bag / f"bag{suffix}").same_as(recording, tol=1e-9)
+    assert load_recording(bag / f"bag{suffix}", layout).same_as(recording, tol=1e-9)
     # topics and frames as documented
     from rosbags.rosbag2 import Reader
 
@@ -77,15 +77,15 @@ def test_bag_replaced_atomically(recorded, tmp_path, storage):
 
 
 @pytest.mark.parametrize("storage", STORAGES)
-def test_recorded_bag_learns_the_same_foon_as_the_csv(tmp_path, capsys, storage):
+def test_recorded_bag_learns_the_same_foon_as_the_csv(tmp_path, capsys, storage, layout):
     demo = PLANS / "demos" / "stacking_3.yaml"
     csv_path, bag = tmp_path / "stacking_3.csv", tmp_path / "stacking_3"
     for out in (csv_path, bag):
         args = ["record", str(demo), "-o", str(out), "--seed", "7", "--storage", storage]
         assert main(args) == 0
     assert read_bag(bag).same_as(read_csv(csv_path), tol=1e-6)
-    from_csv = load_foon(csv_path, report=None, read_recording=read_recording)
-    from_bag = load_foon(bag, report=None, read_recording=read_recording)
+    from_csv = load_foon(csv_path, layout=layout, report=None, read_recording=read_recording)
+    from_bag = load_foon(bag, layout=layout, report=None, read_recording=read_recording)
     assert from_csv == from_bag
     assert from_csv == load_foon(demo)
     capsys.readouterr()
@@ -94,7 +94,7 @@ def test_recorded_bag_learns_the_same_foon_as_the_csv(tmp_path, capsys, storage)
     assert "5 step(s) inferred from the recording" in err and "switch at G8" in err
 
 
-def test_learn_plan_accept_recordings(tmp_path, capsys):
+def test_learn_plan_accept_recordings(tmp_path, capsys, layout):
     recs = []
     for name in ("stacking_1", "stacking_2", "stacking_3"):
         rec = tmp_path / f"{name}.csv"
@@ -107,7 +107,7 @@ def test_learn_plan_accept_recordings(tmp_path, capsys):
     assert "move O1,O2 G1->G5" in out  # the stage-1 optimum repeats demonstration 1
     assert err.count("inferred from the recording") == 3
     yaml_foon = load_and_merge(sorted((PLANS / "demos").glob("stacking_*.yaml")))
-    assert load_inputs(recs, report=None) == yaml_foon
+    assert load_inputs(recs, layout=layout, report=None) == yaml_foon
 
 
 def _recording(draw_tracks) -> Recording:
@@ -150,11 +150,11 @@ def test_csv_round_trip_property(tracks):
     recordings.filter(lambda d: any(not k.startswith("hand_") for k in d)),
     st.sampled_from(STORAGES),
 )
-def test_bag_round_trip_property(tmp_path_factory, tracks, storage):
+def test_bag_round_trip_property(tmp_path_factory, layout, tracks, storage):
     rec = _recording(tracks)
     bag = tmp_path_factory.mktemp("bags") / "b"
     save_recording(rec, bag, storage)
-    assert load_recording(bag).same_as(rec, tol=1e-9)
+    assert load_recording(bag, layout).same_as(rec, tol=1e-9)
 
 
 def test_the_task_level_alone_names_a_recording_it_cannot_read(tmp_path):

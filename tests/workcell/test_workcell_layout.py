@@ -157,7 +157,7 @@ def test_malformed_yaml(tmp_path):
 
 
 def test_not_a_mapping(tmp_path):
-    _fails(_write(tmp_path, "- just\n- a list\n"), "<top>", "expected a mapping")
+    _fails(_write(tmp_path, "- just\n- a list\n"), "top level", "expected a mapping")
 
 
 def test_missing_file(tmp_path):
@@ -175,3 +175,30 @@ def test_cli_reports_a_bad_file_in_one_line(tmp_path, capsys):
     assert main(["workcell", "--layout", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "stock[0].part" in err and str(path) in err
+
+
+@pytest.mark.parametrize(
+    ("edit", "key", "words"),
+    [
+        (lambda t: t["stock"][4].update(slot=2), "stock[4].slot", "slot 2 defined twice"),
+        (lambda t: t["stock"][2].update(arm="x"), "stock[2].arm", "expected one of 'r', 'l'"),
+        (lambda t: t["grid"]["line_colour"].__setitem__(1, 1.5), "grid.line_colour[1]", "[0, 1]"),
+        (
+            lambda t: t["robot"].update(home_finger_opening=0.03),
+            "robot.home_finger_opening",
+            "0.025",
+        ),
+        (lambda t: t["robot"].update(model="file:///x.urdf"), "robot.model", "foon_drake_yumi"),
+        (lambda t: t["grasp"].update(yaws_deg=[]), "grasp.yaws_deg", "non-empty list"),
+        (lambda t: t.update(units="imperial"), "units", "expected one of 'SI'"),
+        (
+            lambda t: t["part_types"]["O1"].update(pips=10),
+            "part_types.O1.pips",
+            "must be in [0, 9]",
+        ),
+    ],
+)
+def test_rules_of_the_schema(tmp_path, edit, key, words):
+    tree = _tree()
+    edit(tree)
+    _fails(_write(tmp_path, tree), key, words)

@@ -133,10 +133,14 @@ def summarise(timed) -> dict:
 
 
 def plan_case(task, goal, steps):
+    """One case planned as the CLI plans it: the shipped workcell and taught via-points."""
+    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.motion.planner import plan_motions
     from foon_drake.workcell.layout import load_layout
 
-    return plan_motions(task, steps, load_layout(), goal=goal, workers=1, progress=False)
+    return plan_motions(
+        task, steps, load_layout(), goal=goal, workers=1, progress=False, taught=load_taught()
+    )
 
 
 def main(out: str) -> None:
