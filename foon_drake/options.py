@@ -1,7 +1,8 @@
 """The command-line options several commands share, each defined once.
 
 ``--schedule`` (motion, run, demo), ``--workers`` (motion, measure, run, demo), the workcell
-``--layout``, the taught via-points ``--taught`` (motion, measure, run, demo) and one flag per
+``--layout``, the taught via-points ``--taught`` (motion, measure, run, demo), the trajectory
+store ``--cache DIR | --no-cache`` (motion, run, demo; measure has its own) and one flag per
 settings file (``--motion-config`` plans/motion.yaml,
 ``--sim-config`` plans/simulation.yaml): the commands modules of every layer add them from
 here, so a flag means the same everywhere (docs/inputs.md).
@@ -11,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import os
+from pathlib import Path
 
 from foon_drake.errors import InputError
 from foon_drake.limits import MAX_WORKERS
@@ -67,6 +69,33 @@ def load_taught_option(path: str | None) -> tuple:
     from foon_drake.motion.candidates.taught import load_taught
 
     return tuple(load_taught(path))
+
+
+def add_store_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--cache",
+        default=None,
+        metavar="DIR",
+        help="the trajectory store: pieces of motion planned before, by any plan in this "
+        "workcell, are reused and new ones kept (default $XDG_CACHE_HOME/foon-drake/"
+        "trajectories or ~/.cache/foon-drake/trajectories; docs/motion.md)",
+    )
+    p.add_argument("--no-cache", action="store_true", help="plan every piece, store nothing")
+
+
+def open_store(cache: str | None, no_cache: bool, layout, config):
+    """The trajectory store of ``--cache DIR`` (default folder without it), None with
+    ``--no-cache``; the folder must be writable (checked now, before any planning)."""
+    if no_cache and cache is not None:
+        raise InputError("--cache and --no-cache together: choose one")
+    if no_cache:
+        return None
+    from foon_drake.motion.segment.store import TrajectoryStore, default_store_dir
+    from foon_drake.outputs import check_output_dir
+
+    directory = Path(cache) if cache is not None else default_store_dir()
+    check_output_dir(directory)
+    return TrajectoryStore(directory, layout, config)
 
 
 def add_motion_config_option(p: argparse.ArgumentParser) -> None:

@@ -36,6 +36,23 @@ def _task_plan(task: str) -> dict:
     return json.loads(out.stdout)
 
 
+def _session_folder(tmp_path_factory) -> Path:
+    """The test run's temporary folder, shared by xdist's workers (their parent folder)."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _cache_home(tmp_path_factory):
+    """Commands run by the tests keep their caches (the trajectory store, the measurement
+    cache) in the test run's folder, never in the user's ~/.cache: the run starts empty
+    and its tests share what they plan."""
+    patch = pytest.MonkeyPatch()
+    patch.setenv("XDG_CACHE_HOME", str(_session_folder(tmp_path_factory) / "xdg-cache"))
+    yield
+    patch.undo()
+
+
 @pytest.fixture(scope="session")
 def plan_store(tmp_path_factory) -> PlanStore:
     """``plan_motions`` through the store for the rest of the session: the same call, in any
@@ -44,10 +61,7 @@ def plan_store(tmp_path_factory) -> PlanStore:
     from foon_drake.execute import replan
     from foon_drake.motion import planner
 
-    folder = os.environ.get(ENV_FOLDER)
-    if not folder:  # the session's folder, shared by xdist's workers (their parent folder)
-        base = tmp_path_factory.getbasetemp()
-        folder = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "plans"
+    folder = os.environ.get(ENV_FOLDER) or _session_folder(tmp_path_factory) / "plans"
     store = PlanStore(Path(folder), code_digest())
     patch = pytest.MonkeyPatch()
     stored = store.wrap(planner.plan_motions)

@@ -19,8 +19,10 @@ decides it (the way :mod:`foon_drake.measure.cache` keys a measured unit):
   changed planner, workcell or model never reads an old result.
 
 Left out (:data:`UNKEYED`): ``progress`` (bars on stderr), ``scenes`` (planning scenes built
-before; the planner keys them by content, so the result is the same as with fresh ones) and
-``source`` (named only by the InputError of an impossible step, and errors are not stored).
+before; the planner keys them by content, so the result is the same as with fresh ones),
+``source`` (named only by the InputError of an impossible step, and errors are not stored)
+and ``store``: a call without a trajectory store is given the session's
+(:meth:`PlanStore.trajectories`), so plans that are not the same still share their pieces.
 
 Each entry is the pickled :class:`~foon_drake.timed.results.TimedPlan` as ``plan_motions``
 returned it; every read unpickles a fresh copy, so no test sees another's changes to it. A
@@ -43,15 +45,15 @@ from pathlib import Path
 from typing import Any
 
 from foon_drake.atomic import write_bytes_atomic
-from foon_drake.measure.cache import digest
+from foon_drake.digests import digest
 
 REPO = Path(__file__).resolve().parents[1]
 STORE_FORMAT = 1  # bump when what an entry holds or how a key is made changes
 ENV_FOLDER = "FOON_DRAKE_TEST_STORE"
 # Arguments that cannot change a stored result: progress bars; scenes built before (keyed by
 # their contents inside the planner); the ``source`` named by an InputError (an error is
-# never stored).
-UNKEYED = ("progress", "scenes", "source")
+# never stored); the trajectory store (its pieces are what planning them gives).
+UNKEYED = ("progress", "scenes", "source", "store")
 
 
 def code_digest(package: Path = REPO / "foon_drake", model: Path = REPO / "models" / "yumi") -> str:
@@ -124,6 +126,15 @@ class PlanStore:
             self.planned += 1
             return pickle.loads(blob)  # a copy, as every later reader gets
 
+    def trajectories(self, layout: Any, config: Any) -> Any:
+        """The session's trajectory store (``<folder>/trajectories``) for this workcell and
+        these settings: a plan that is not stored whole still reuses the pieces other plans
+        of the session planned (the same plan as without them: tests/motion/test_store.py)."""
+        from foon_drake.motion.config import MotionConfig
+        from foon_drake.motion.segment.store import TrajectoryStore
+
+        return TrajectoryStore(self.folder / "trajectories", layout, config or MotionConfig())
+
     def wrap(self, plan_motions: Callable[..., Any]) -> Callable[..., Any]:
         """``plan_motions`` through the store (same signature, same results)."""
 
@@ -139,6 +150,8 @@ class PlanStore:
             # plan_motions records it (its ``layout_path or layout.source``)
             recorded = arguments["layout_path"] or arguments["layout"].source
             key = plan_key(self.code, **{**arguments, "layout_path": None})
+            if arguments["store"] is None:  # the session's trajectory store: pieces shared too
+                arguments["store"] = self.trajectories(arguments["layout"], arguments["config"])
             result = self.get_or_compute(key, lambda: plan_motions(**arguments))
             result.layout_path = recorded
             return result

@@ -118,6 +118,7 @@ def test_every_motion_module_has_a_room() -> None:
         "foon_drake.motion.config",
         "foon_drake.motion.failure",
         "foon_drake.motion.limits",
+        "foon_drake.motion.stage_clock",
     }, shared
 
 

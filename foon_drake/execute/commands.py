@@ -13,10 +13,12 @@ from foon_drake.errors import InputError
 from foon_drake.options import (
     add_schedule_option,
     add_sim_config_option,
+    add_store_options,
     add_taught_option,
     add_workers_option,
     checked_workers,
     load_taught_option,
+    open_store,
 )
 
 EXIT_OK, EXIT_FAILED = 0, 1
@@ -89,6 +91,7 @@ def _register_run_and_demo(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--meshcat", action="store_true", help="live Meshcat view on localhost")
     add_sim_config_option(p)
     add_taught_option(p)
+    add_store_options(p)
     add_schedule_option(p)
     add_workers_option(p, default=None, help="planning processes (default up to 2)")
     p.add_argument("--no-progress", action="store_true")
@@ -103,6 +106,7 @@ def _register_run_and_demo(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--meshcat", action="store_true", help="live Meshcat view on localhost")
     add_sim_config_option(p)
     add_taught_option(p)
+    add_store_options(p)
     add_schedule_option(p)
     add_workers_option(p, default=None, help="planning processes (default up to 2)")
     p.add_argument("--no-progress", action="store_true")
@@ -220,7 +224,8 @@ def cmd_clearance(args: argparse.Namespace) -> int:
 def _check_run_inputs(args: argparse.Namespace, goal: str | None, demos: list[str]):
     """Read every input of ``run``/``demo`` before anything is created (the pipeline reads
     the goal, weights and demonstrations again) and check the output folder: (the folder,
-    the simulation settings, the planning workers, the workcell, the taught via-points)."""
+    the simulation settings, the planning workers, the workcell, the taught via-points, the
+    trajectory store)."""
     from foon_drake.execute.config import load_sim_config
     from foon_drake.outputs import check_output_dir
     from foon_drake.workcell.layout import DEFAULT_LAYOUT, load_layout
@@ -244,12 +249,15 @@ def _check_run_inputs(args: argparse.Namespace, goal: str | None, demos: list[st
     from foon_drake.drakelog import route_drake_logging
 
     taught = load_taught_option(args.taught)
+    from foon_drake.motion.config import MotionConfig
+
+    store = open_store(args.cache, args.no_cache, layout, MotionConfig())  # what run plans with
     route_drake_logging()
-    return out, sim, workers, layout, taught
+    return out, sim, workers, layout, taught, store
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    out, sim, workers, layout, taught = _check_run_inputs(args, args.goal, args.demos)
+    out, sim, workers, layout, taught, store = _check_run_inputs(args, args.goal, args.demos)
     from foon_drake.execute.pipeline import run_goal
     from foon_drake.outputs import staged_dir
 
@@ -261,6 +269,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             weights=args.weights,
             layout=layout,
             taught=taught,
+            store=store,
             kinematic=args.kinematic,
             live=args.meshcat,
             sim=sim,
@@ -282,7 +291,7 @@ def _outcome(out: Path, names: list[str], report) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    out, sim, workers, layout, taught = _check_run_inputs(args, None, [])
+    out, sim, workers, layout, taught, store = _check_run_inputs(args, None, [])
     from foon_drake.execute.pipeline import run_demo
     from foon_drake.outputs import staged_dir
 
@@ -291,6 +300,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
             stage,
             layout=layout,
             taught=taught,
+            store=store,
             kinematic=args.kinematic,
             live=args.meshcat,
             sim=sim,

@@ -15,6 +15,7 @@ import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from tqdm import tqdm
 
@@ -28,6 +29,9 @@ from foon_drake.motion.candidates.steps import MotionStep
 from foon_drake.motion.candidates.taught import TaughtVia
 from foon_drake.options import default_workers
 from foon_drake.workcell.layout import Workcell
+
+if TYPE_CHECKING:
+    from foon_drake.motion.segment.store import TrajectoryStore
 
 TASKS = ("stacking", "shape")
 
@@ -50,13 +54,14 @@ def run_task(
     timed_plan=None,
     layout: Workcell,
     taught: Sequence[TaughtVia] = (),
+    store: TrajectoryStore | None = None,
     schedule: str = "dual",
     workers: int | None = None,
 ) -> TaskRun:
     """Trajectories (unless ``timed_plan``, a planned TimedPlan, is given), TIMED.json,
     simulation, recording and plots for one retrieved plan in ``layout`` (``sim``: the
     simulation settings, default the shipped ones; ``taught``: via-points of the workcell;
-    ``workers``: planning processes, default up to 2)."""
+    ``store``: the trajectory store; ``workers``: planning processes, default up to 2)."""
     from foon_drake.execute.recording import write_run
     from foon_drake.execute.simulate import run_timed
     from foon_drake.motion.planner import plan_motions
@@ -75,6 +80,7 @@ def run_task(
             workers=workers or default_workers(),
             progress=progress,
             taught=taught,
+            store=store,
             schedule=ScheduleKind(schedule),
         )
     if not timed_plan.ok:
@@ -120,6 +126,7 @@ def run_goal(
     weights: str | None = None,
     layout: Workcell,
     taught: Sequence[TaughtVia] = (),
+    store: TrajectoryStore | None = None,
     kinematic: bool = False,
     live: bool = False,
     sim: SimConfig | None = None,
@@ -144,7 +151,9 @@ def run_goal(
     goal = load_goal(goal_path)
     table = load_weight_table(weights) if weights else paper_weights()
     foon = load_inputs(demos, layout=layout)  # recordings are segmented on this workcell
-    first, res = _executable_plan(foon, goal, table, layout, taught, workers, progress, schedule)
+    first, res = _executable_plan(
+        foon, goal, table, layout, (taught, store), workers, progress, schedule
+    )
     plan = res.retrieval.plan
     plan_doc = retrieval_json(goal.task, goal.state, foon, res.retrieval)
     write_text_atomic(out / f"{goal.task}_plan.json", json.dumps(plan_doc, indent=1) + "\n")
@@ -161,6 +170,7 @@ def run_goal(
         timed_plan=res.timed,
         layout=layout,
         taught=taught,
+        store=store,
         schedule=schedule,
         workers=workers,
     )
@@ -177,7 +187,7 @@ def run_goal(
     return report
 
 
-def _executable_plan(foon, goal, table, cell, taught, workers, progress, schedule):
+def _executable_plan(foon, goal, table, cell, taught_and_store, workers, progress, schedule):
     """(the first retrieval, the plan the robot can execute): re-planned with W_SR 0.01 on
     every unit the motion level cannot execute (foon_drake.execute.replan), or NoPlanError."""
     from foon_drake.execute.replan import plan_executable
@@ -195,7 +205,8 @@ def _executable_plan(foon, goal, table, cell, taught, workers, progress, schedul
         task=goal.task,
         workers=workers or default_workers(),
         progress=progress,
-        taught=taught,
+        taught=taught_and_store[0],
+        store=taught_and_store[1],
         schedule=ScheduleKind(schedule),
     )
     for label, why in res.penalised.items():
@@ -211,6 +222,7 @@ def run_demo(
     *,
     layout: Workcell,
     taught: Sequence[TaughtVia] = (),
+    store: TrajectoryStore | None = None,
     kinematic: bool = False,
     live: bool = False,
     sim: SimConfig | None = None,
@@ -258,6 +270,7 @@ def run_demo(
                 integrated_weight=result.plan.integrated_weight,
                 layout=layout,
                 taught=taught,
+                store=store,
                 schedule=schedule,
                 workers=workers,
             )

@@ -10,8 +10,9 @@ depends on:
 * the motion settings as loaded (``plans/motion.yaml`` with its defaults filled in);
 * the taught via-points as loaded;
 * the package version, :data:`CACHE_FORMAT` and a digest of the code and model that plan
-  (every file of foon_drake/motion, foon_drake/workcell and models/yumi): a change of the
-  planner between two releases must not return results of the old one.
+  (:func:`foon_drake.digests.code_digest`: every file of foon_drake/motion with its rooms,
+  foon_drake/workcell, foon_drake/timed, the shared limits and settings, and models/yumi): a
+  change of the planner between two releases must not return results of the old one.
 
 Beside the entries, other documents of a unit can be stored under a key
 (:meth:`MeasureCache.put_doc`, ``DIR/<kind>/<key[:2]>/<key>.json``): the TIMED.json of its
@@ -31,57 +32,24 @@ Default folder: ``$XDG_CACHE_HOME/foon-drake/measure`` (``~/.cache/foon-drake/me
 from __future__ import annotations
 
 import dataclasses
-import enum
-import hashlib
 import json
 import math
 import os
-from collections.abc import Mapping, Sequence, Set
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from foon_drake.atomic import write_text_atomic
+from foon_drake.digests import code_digest, digest
 from foon_drake.errors import FoonError
 
-CACHE_FORMAT = 1  # bump when what an entry means or how a key is made changes
+CACHE_FORMAT = 2  # bump when what an entry means or how a key is made changes
 MAX_ENTRY_BYTES = 64_000  # an entry is a few hundred bytes; anything larger is not ours
 
 
 def default_cache_dir() -> Path:
     base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
     return Path(base) / "foon-drake" / "measure"
-
-
-def canonical(value: Any) -> Any:
-    """``value`` as plain JSON data, the same for equal contents: dataclasses by field
-    (private ones left out), mappings with sorted string keys, sets
-    sorted, enums by value, floats by ``repr`` (exact, and finite or not)."""
-    if dataclasses.is_dataclass(value) and not isinstance(value, type):
-        return {
-            f.name: canonical(getattr(value, f.name))
-            for f in dataclasses.fields(value)
-            if not f.name.startswith("_")
-        }
-    if isinstance(value, enum.Enum):
-        return canonical(value.value)
-    if isinstance(value, bool) or value is None or isinstance(value, (int, str)):
-        return value
-    if isinstance(value, float):
-        return repr(value) if not math.isfinite(value) else value
-    if isinstance(value, Mapping):
-        return {str(k): canonical(v) for k, v in sorted(value.items(), key=lambda kv: str(kv[0]))}
-    if isinstance(value, Set):
-        return sorted((canonical(v) for v in value), key=lambda v: json.dumps(v, sort_keys=True))
-    if isinstance(value, Sequence):
-        return [canonical(v) for v in value]
-    if hasattr(value, "tolist"):  # numpy arrays and scalars
-        return canonical(value.tolist())
-    raise TypeError(f"cannot make a cache key of {type(value).__name__}")
-
-
-def digest(value: Any) -> str:
-    text = json.dumps(canonical(value), sort_keys=True, separators=(",", ":"), allow_nan=False)
-    return hashlib.sha256(text.encode("utf-8")).hexdigest()
 
 
 def context_digest(layout: Any, config: Any, taught: Sequence[Any]) -> str:
@@ -102,26 +70,6 @@ def context_digest(layout: Any, config: Any, taught: Sequence[Any]) -> str:
             "taught": list(taught),
         }
     )
-
-
-def code_digest() -> str:
-    """SHA-256 over the files that decide a measurement: the motion and workcell code and
-    the robot model (path and bytes of each, in sorted order)."""
-    from foon_drake.paths import repo_root
-
-    package = Path(__file__).resolve().parents[1]
-    files = sorted(
-        [*(package / "motion").glob("*.py"), *(package / "workcell").glob("*.py")]
-        + [
-            p
-            for p in (repo_root() / "models" / "yumi").rglob("*")
-            if p.is_file() and "__pycache__" not in p.parts
-        ]
-    )
-    h = hashlib.sha256()
-    for f in files:
-        h.update(f"{f.parent.name}/{f.name}".encode() + b"\0" + f.read_bytes() + b"\0")
-    return h.hexdigest()
 
 
 def unit_key(label: str, before: Mapping, after: Mapping, context: str) -> str:

@@ -118,6 +118,7 @@ def cmd_measure(args: argparse.Namespace) -> int:
         sim=sim,
         taught=load_taught_option(args.taught),
         cache=cache,
+        store=trajectory_store(args, layout),
         backend=backend,
         progress=not args.no_progress,
     )
@@ -155,6 +156,7 @@ def _measure_by_planning(args: argparse.Namespace) -> int:
         backend=backend,
         progress=not args.no_progress,
         cache=cache,
+        store=trajectory_store(args, layout),
     )
     t_ref, weights = weights_from_measurements(ms, args.mapping)
     doc = weight_table_yaml(base, ms, t_ref, weights, args.mapping)
@@ -199,6 +201,21 @@ def measure_inputs(args: argparse.Namespace) -> tuple[Any, Any, Any, Any, dict]:
     base, node = read_yaml(base_path, "base weight table")
     parse_weight_table(base, str(base_path), node)  # its defaults are copied: must be valid
     return backend, cache, foon, layout, base
+
+
+def trajectory_store(args: argparse.Namespace, layout):
+    """The trajectory store the units are planned with: ``DIR/trajectories`` of ``--cache
+    DIR``, else the default store that ``motion``, ``run`` and ``demo`` share; none with
+    ``--no-cache`` (docs/motion.md, "The trajectory store")."""
+    if args.no_cache:
+        return None
+    from pathlib import Path
+
+    from foon_drake.motion.config import MotionConfig
+    from foon_drake.motion.segment.store import TrajectoryStore, default_store_dir
+
+    folder = Path(args.cache) / "trajectories" if args.cache is not None else default_store_dir()
+    return TrajectoryStore(folder, layout, MotionConfig())  # what measure plans with
 
 
 def cache_note(cache) -> str:

@@ -45,6 +45,7 @@ from foon_drake.runner import Backend, JobFactory, LocalPool, Serial, run_items
 from foon_drake.workcell.layout import Workcell
 
 if TYPE_CHECKING:
+    from foon_drake.motion.segment.store import TrajectoryStore
     from foon_drake.timed.results import TimedPlan
 
 MIN_EFFICIENCY = 0.01
@@ -90,6 +91,7 @@ def measure_units(
     config: MotionConfig | None = None,
     taught: Sequence[TaughtVia] = (),
     cache: MeasureCache | None = None,
+    store: TrajectoryStore | None = None,
     job: JobFactory | None = None,
 ) -> list[UnitMeasurement]:
     """Plan each unit of ``foon`` alone (see the module docstring); with ``cache``, take
@@ -120,7 +122,7 @@ def measure_units(
         else:
             todo.append(unit)
     raise_if_interrupted()
-    job = job or UnitPlanning(layout, config, tuple(taught))
+    job = job or UnitPlanning(layout, config, tuple(taught), store=store)
     bar = _progress(len(todo), "measure units", progress)
     try:
         with contextlib.closing(run_items(job, todo, backend)) as finished:
@@ -147,6 +149,7 @@ class UnitPlanning:
     config: MotionConfig
     taught: tuple
     candidate_workers: int = 1
+    store: TrajectoryStore | None = None  # the trajectory store (motion/segment/store.py)
 
     def __call__(self) -> Callable[[FunctionalUnit], CachedResult]:
         from foon_drake.motion.candidates.situation import SceneCache
@@ -160,6 +163,7 @@ class UnitPlanning:
             taught=list(self.taught),
             scenes=scenes,
             workers=self.candidate_workers,
+            store=self.store,
         )
 
 
@@ -183,6 +187,7 @@ def plan_unit(
     taught: list,
     scenes: Any = None,
     workers: int = 1,
+    store: TrajectoryStore | None = None,
 ) -> tuple[CachedResult, TimedPlan | None]:
     """Plan ``unit`` alone as a one-step plan from the grid its inputs describe (those stacks
     in ``initial_cells``, the unit's outputs as the plan's ``goal``): the result as a cache
@@ -204,6 +209,7 @@ def plan_unit(
             taught=taught,
             initial_cells=step.before.as_dict(),
             scenes=scenes,
+            store=store,
         )
     except InputError as exc:  # the unit cannot even start in this workcell
         return CachedResult(False, None, f"not executable here: {exc}", 0.0), None

@@ -21,9 +21,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from foon_drake.digests import digest
 from foon_drake.foon.model import FunctionalUnit
 from foon_drake.interrupts import raise_if_interrupted
-from foon_drake.measure.cache import CachedResult, MeasureCache, digest
+from foon_drake.measure.cache import CachedResult, MeasureCache
 from foon_drake.measure.randomisation import Randomisation
 from foon_drake.measure.trials import TRIALS_FORMAT, TrialJob, TrialOutcome, run_unit_trials
 from foon_drake.measure.units import UnitMeasurement, plan_unit, unit_keys
@@ -105,6 +106,7 @@ class UnitTrialsJob:
     trials: int
     seed: int
     sim: Any
+    store: Any = None  # the trajectory store (motion/segment/store.py)
 
     def __call__(self) -> Callable[[TrialItem], PlannedAndTried]:
         from foon_drake.motion.candidates.situation import SceneCache
@@ -120,7 +122,12 @@ def _plan_and_try(job: UnitTrialsJob, scenes: Any, item: TrialItem) -> PlannedAn
     result, doc = None, item.timed_doc
     if doc is None:
         result, timed = plan_unit(
-            item.unit, job.layout, config=job.config, taught=list(job.taught), scenes=scenes
+            item.unit,
+            job.layout,
+            config=job.config,
+            taught=list(job.taught),
+            scenes=scenes,
+            store=job.store,
         )
         if not result.ok or timed is None:
             return PlannedAndTried(result, None, None)
@@ -141,6 +148,7 @@ def measure_with_trials(
     cache: MeasureCache | None,
     config=None,
     taught: Sequence[TaughtVia] = (),
+    store=None,
     workers: int = 1,
     backend: Backend | None = None,
     progress: bool = False,
@@ -163,7 +171,7 @@ def measure_with_trials(
     ledger = _Ledger(cache, spec, trials, seed, sim)
     todo = [item for unit in units if (item := ledger.look_up(unit, keys[unit])) is not None]
     raise_if_interrupted()
-    job = UnitTrialsJob(layout, config, tuple(taught), spec, trials, seed, sim)
+    job = UnitTrialsJob(layout, config, tuple(taught), spec, trials, seed, sim, store)
     bar = tqdm(total=len(todo), unit="unit", file=sys.stderr, disable=not progress, desc="trials")
     try:
         with contextlib.closing(run_items(job, todo, backend)) as finished:

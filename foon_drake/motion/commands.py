@@ -19,11 +19,13 @@ from foon_drake.options import (
     add_layout_option,
     add_motion_config_option,
     add_schedule_option,
+    add_store_options,
     add_taught_option,
     add_workers_option,
     checked_workers,
     load_layout_option,
     load_taught_option,
+    open_store,
 )
 from foon_drake.outputs import check_output, write_output
 from foon_drake.readers import read_json
@@ -39,6 +41,7 @@ def register(subparsers) -> None:
     add_layout_option(p)
     add_motion_config_option(p)
     add_taught_option(p)
+    add_store_options(p)
     add_schedule_option(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bars on stderr")
     p.set_defaults(func=cmd_motion)
@@ -103,6 +106,9 @@ def cmd_motion(args: argparse.Namespace) -> int:
 
     layout, layout_path = load_layout_option(args.layout)
     config = load_motion_config(args.motion_config or DEFAULT_CONFIG)
+    taught = load_taught_option(args.taught)
+    store = open_store(args.cache, args.no_cache, layout, config)
+    stored_before = store.entries() if store is not None else 0
     timed = plan_motions(
         task,
         steps,
@@ -111,10 +117,11 @@ def cmd_motion(args: argparse.Namespace) -> int:
         workers=workers,
         progress=not args.no_progress,
         config=config,
-        taught=load_taught_option(args.taught),
+        taught=taught,
         layout_path=layout_path,
         source=args.plan,
         schedule=ScheduleKind(args.schedule),
+        store=store,
     )
     write_output(args.output, json.dumps(timed_document(timed), allow_nan=False) + "\n", keep=True)
     for s in timed.steps:
@@ -128,9 +135,18 @@ def cmd_motion(args: argparse.Namespace) -> int:
         return 1
     sys.stderr.write(
         f"motion: {len(timed.steps)} steps, {schedule_line(timed)}, planned in "
-        f"{timed.planning_seconds:.1f} s -> {args.output}\n"
+        f"{timed.planning_seconds:.1f} s -> {args.output}{store_note(store, stored_before)}\n"
     )
     return 0
+
+
+def store_note(store, before: int) -> str:
+    """`` (trajectory store DIR: 12 new pieces, 40 in all)`` for the summary line."""
+    if store is None:
+        return " (no trajectory store)"
+    now = store.entries()
+    failed = f"; {store.write_failures} could not be stored" if store.write_failures else ""
+    return f" (trajectory store {store.directory}: {now - before} new pieces, {now} in all{failed})"
 
 
 def schedule_line(timed) -> str:

@@ -31,6 +31,7 @@ from foon_drake.motion.continuous.whole_run import fuse_chosen
 from foon_drake.motion.dual_planner import plan_dual
 from foon_drake.motion.failure import explain
 from foon_drake.motion.planning import Planning, grasp_events, progress_bar, step_candidates_of
+from foon_drake.motion.segment.store import TrajectoryStore
 from foon_drake.timed.results import GraspEvent, ScheduleKind, StepResult, TimedPlan
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import ARMS, arm_joint_names
@@ -52,6 +53,7 @@ def plan_motions(
     source: str = "<plan>",
     schedule: ScheduleKind = ScheduleKind.SEQUENTIAL,
     scenes: SceneCache | None = None,
+    store: TrajectoryStore | None = None,
 ) -> TimedPlan:
     """Timed, collision-checked trajectories for every step of a task plan.
 
@@ -66,7 +68,9 @@ def plan_motions(
 
     ``scenes``: planning scenes of ``layout`` built before (a worker that plans many units
     builds them once, :mod:`foon_drake.measure.units`); scenes are keyed by their contents,
-    so the result is the same as with fresh ones.
+    so the result is the same as with fresh ones. ``store``: the trajectory store whose
+    pieces are reused and which keeps the new ones (motion/segment/store.py; the same plan
+    as without it).
     """
     start = time.perf_counter()
     config = config or MotionConfig()  # the shipped plans/motion.yaml's values
@@ -76,15 +80,10 @@ def plan_motions(
     base = cache.get([])
     q_home = base.scene.home_positions()
     state = WorldState.initial(layout, q_home, initial_cells)
-    abstract = state.copy()
-    for step in steps:
-        why = why_not_startable(step, abstract, layout)
-        if why:
-            raise InputError(why, source, f"step {step.index + 1}")
-        advance(abstract, step)
-    planner = CandidatePlanner(layout, config, scenes) if workers <= 1 else None
+    _check_startable(steps, state.copy(), layout, source)
+    planner = CandidatePlanner(layout, config, scenes, store) if workers <= 1 else None
     pool = (
-        ProcessPoolExecutor(workers, initializer=init_worker, initargs=(layout, config))
+        ProcessPoolExecutor(workers, initializer=init_worker, initargs=(layout, config, store))
         if workers > 1
         else None
     )
@@ -116,6 +115,16 @@ def plan_motions(
         schedule=info,
         initial_cells={c: tuple(p) for c, p in sorted((initial_cells or {}).items()) if p},
     )
+
+
+def _check_startable(steps: Sequence[MotionStep], abstract: WorldState, layout, source) -> None:
+    """InputError naming the first step that cannot start in the world the steps before it
+    leave (before anything is planned)."""
+    for step in steps:
+        why = why_not_startable(step, abstract, layout)
+        if why:
+            raise InputError(why, source, f"step {step.index + 1}")
+        advance(abstract, step)
 
 
 def _plan_sequential(ctx: Planning, steps, state, q_home, stop_at_failure) -> list[StepResult]:

@@ -120,6 +120,23 @@ def grasp_depth(layout: Workcell, part: str, riders: Sequence[str] = ()) -> floa
     return min(h - g.tip_clearance, FINGER_LENGTH - g.housing_clearance - above)
 
 
+def held_block_offsets(layout: Workcell, parts: Sequence[str]) -> list[float]:
+    """The z of each held block's centre in the TCP frame (TCP z points down, away from the
+    gripper, so the blocks above the grasped one have more negative z): ``parts`` from the
+    grasped block up. The planning scene welds the held blocks there, and the Cartesian
+    limit constrains those points (motion/segment/segment_limits.py)."""
+    first = layout.part_type(parts[0]).size[2]
+    z = -(grasp_depth(layout, parts[0], parts[1:]) - first / 2)
+    out = []
+    for i, part in enumerate(parts):
+        h = layout.part_type(part).size[2]
+        if i > 0:
+            z -= h / 2
+        out.append(z)
+        z -= h / 2
+    return out
+
+
 _PIPS = {
     0: [],
     1: [(0, 0)],

@@ -51,8 +51,8 @@ from foon_drake.workcell.blocks import (
     BLOCK_DISSIPATION,
     PlacedBlock,
     add_block_body,
-    grasp_depth,
     held_block_name,
+    held_block_offsets,
     stock_blocks,
 )
 from foon_drake.workcell.layout import Workcell
@@ -311,19 +311,13 @@ def _add_held(
     tcp = plant.GetFrameByName(tcp_frame_name(arm), yumi)
     names = []
     # Block centre in the TCP frame: TCP z points down (away from the gripper), so "up" is -z.
-    first = layout.part_type(parts[0]).size[2]
-    z = -(grasp_depth(layout, parts[0], parts[1:]) - first / 2)
-    for i, part in enumerate(parts):
-        h = layout.part_type(part).size[2]
-        if i > 0:
-            z -= h / 2
+    for i, (part, z) in enumerate(zip(parts, held_block_offsets(layout, parts), strict=True)):
         name = held_block_name(arm, i, part)
         body = add_block_body(plant, layout, name, part, contact)
         x_tb = RigidTransform(RotationMatrix.MakeXRotation(math.pi), [0, 0, z])
         plant.WeldFrames(tcp, body.body_frame(), x_tb)
         models.blocks[name] = body.model_instance()
         names.append(name)
-        z -= h / 2
     return names
 
 

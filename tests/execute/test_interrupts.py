@@ -69,11 +69,15 @@ def interrupt(proc: subprocess.Popen, out: Reader, err: Reader) -> tuple[int, st
     return code, out.finish(), err.finish()
 
 
+# The interrupted commands plan without the trajectory store (--no-cache): a store warmed by
+# other tests would make them finish before Ctrl-C arrives.
+
+
 def test_interrupted_demo_leaves_no_report_and_no_half_written_file(tmp_path):
     out_dir = tmp_path / "out"
     out_dir.mkdir()
     (out_dir / "old.txt").write_text("a file from before", encoding="utf-8")
-    proc = start("demo", "--kinematic", "--no-progress", "-o", str(out_dir))
+    proc = start("demo", "--kinematic", "--no-progress", "--no-cache", "-o", str(out_dir))
     out, err = Reader(proc.stdout), Reader(proc.stderr)
     try:
         # the first task (stacking) is planned, played back and written; then Ctrl-C
@@ -95,7 +99,7 @@ def test_interrupted_run_into_a_new_folder_leaves_no_folder(tmp_path):
     demos = [str(p) for p in sorted((PLANS / "demos").glob("*.yaml"))]
     out_dir = tmp_path / "new" / "out"
     goal = str(PLANS / "tasks" / "stacking.yaml")
-    proc = start("run", goal, "--demos", *demos, "--kinematic", "-o", str(out_dir))
+    proc = start("run", goal, "--demos", *demos, "--kinematic", "--no-cache", "-o", str(out_dir))
     out, err = Reader(proc.stdout), Reader(proc.stderr)
     try:
         assert err.wait_for("step 1 ", proc, timeout=300), out.text + err.text
@@ -116,7 +120,7 @@ def test_ctrl_c_of_motion_with_two_workers_prints_no_worker_traceback(tmp_path):
         main(["plan", str(PLANS / "tasks" / "shape.yaml"), "--demos", *demos, "-o", str(plan)]) == 0
     )
     timed = tmp_path / "TIMED.json"
-    proc = start("motion", str(plan), "-o", str(timed), "--workers", "2")
+    proc = start("motion", str(plan), "-o", str(timed), "--workers", "2", "--no-cache")
     out, err = Reader(proc.stdout), Reader(proc.stderr)
     try:
         # the candidates of step 1 are being evaluated by the two workers

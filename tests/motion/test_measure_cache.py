@@ -200,3 +200,33 @@ def test_a_corrupt_entry_is_measured_again(demos, cache_a, tmp_path, capfd) -> N
         assert isinstance(json.loads(path.read_text())["duration"], float)
     assert "(2 units from the cache" in run(intact, tmp_path / "w_intact.yaml")
     assert (tmp_path / "w_broken.yaml").read_bytes() == (tmp_path / "w_intact.yaml").read_bytes()
+
+
+def test_the_code_digest_covers_the_motion_rooms_workcell_timed_and_model(tmp_path) -> None:
+    """A change in any file that plans (a room of foon_drake/motion included) changes every
+    key: the digest read the motion folder's top level only before this test."""
+    from foon_drake.digests import PLANNING_CODE, code_digest
+
+    package, model = tmp_path / "foon_drake", tmp_path / "yumi"
+    for name in PLANNING_CODE:
+        src = REPO / "foon_drake" / name
+        if src.is_file():
+            package.mkdir(exist_ok=True)
+            shutil.copy(src, package / name)
+        else:
+            shutil.copytree(src, package / name, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copytree(REPO / "models" / "yumi", model)
+    before = code_digest(package, model)
+    assert before == code_digest(package, model)
+    seen = {before}
+    for changed in (
+        package / "motion" / "segment" / "timing.py",
+        package / "motion" / "continuous" / "whole_run.py",
+        package / "workcell" / "scene.py",
+        package / "timed" / "results.py",
+        package / "limits.py",
+        model / "limits.yaml",
+    ):
+        changed.write_bytes(changed.read_bytes() + b"\n# changed\n")
+        seen.add(code_digest(package, model))
+    assert len(seen) == 7

@@ -15,6 +15,7 @@ from foon_drake.motion.candidates.ops import Carry, Op, WorldSpec
 from foon_drake.motion.candidates.situation import SceneCache, WorldState
 from foon_drake.motion.config import MotionConfig
 from foon_drake.motion.failure import Failure
+from foon_drake.motion.stage_clock import timed
 from foon_drake.workcell.blocks import cell_block_name
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import Arm
@@ -56,6 +57,7 @@ class IkSolver:
         self.layout, self.cache, self.config = layout, cache, config
         self.calls = 0
 
+    @timed("ik")
     def solve(
         self, world: WorldSpec, arm: Arm, x: RigidTransform, q: np.ndarray, seeds=()
     ) -> np.ndarray | None:

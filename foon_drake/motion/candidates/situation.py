@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from foon_drake.motion.stage_clock import timed
 from foon_drake.workcell.blocks import (
     PlacedBlock,
     block_pose_in_cell,
@@ -77,7 +78,21 @@ class WorldState:
 
 
 def _pose_key(pose) -> tuple:
-    return tuple(np.round(pose.GetAsMatrix34().reshape(-1), 6))
+    return tuple(float(x) for x in np.round(pose.GetAsMatrix34().reshape(-1), 6))
+
+
+def world_key(
+    obstacles: Sequence,
+    held: Mapping[str, Sequence[str]] | None = None,
+    finger_opening: Mapping[str, float] | None = None,
+) -> tuple:
+    """What a planning world is made of: the blocks standing (name, part, pose to 1 um), the
+    parts each arm holds, the finger openings; equal keys, the same scene."""
+    return (
+        tuple(sorted((b.name, b.part, _pose_key(b.pose)) for b in obstacles)),
+        tuple(sorted((str(a), tuple(p)) for a, p in (held or {}).items() if p)),
+        tuple(sorted((str(a), round(v, 6)) for a, v in (finger_opening or {}).items())),
+    )
 
 
 @dataclass
@@ -133,11 +148,7 @@ class SceneCache:
     ) -> PlanningWorld:
         held = {a: list(p) for a, p in (held or {}).items() if p}
         opening = dict(finger_opening or {})
-        key = (
-            tuple(sorted((b.name, b.part, _pose_key(b.pose)) for b in obstacles)),
-            tuple(sorted((a, tuple(p)) for a, p in held.items())),
-            tuple(sorted((a, round(v, 6)) for a, v in opening.items())),
-        )
+        key = world_key(obstacles, held, opening)
         world = self._worlds.get(key)
         if world is None:
             world = build_world(self.layout, obstacles, held, opening)
@@ -148,6 +159,7 @@ class SceneCache:
         return world
 
 
+@timed("scenes")
 def build_world(
     layout: Workcell,
     obstacles: Sequence,

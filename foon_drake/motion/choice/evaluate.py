@@ -34,6 +34,7 @@ from foon_drake.motion.segment.checks import CheckResult, Checks, check_segment
 from foon_drake.motion.segment.retime import time_and_check
 from foon_drake.motion.segment.segment_limits import SegmentLimits, segment_limits
 from foon_drake.motion.segment.segments import PathKind, Segment, grip_segment, segment_from_timing
+from foon_drake.motion.segment.store import TrajectoryStore, op_piece
 from foon_drake.motion.segment.timing import (
     Timing,
 )
@@ -101,12 +102,20 @@ class CandidateResult:
 class CandidatePlanner:
     """Plans candidates on its own scene cache (one per worker process)."""
 
-    def __init__(self, layout: Workcell, config: MotionConfig, cache: SceneCache | None = None):
+    def __init__(
+        self,
+        layout: Workcell,
+        config: MotionConfig,
+        cache: SceneCache | None = None,
+        store: TrajectoryStore | None = None,
+    ):
         self.layout, self.config = layout, config
         self.cache = cache if cache is not None else SceneCache(layout)
+        self.store = store  # pieces planned before, by any plan (motion/segment/store.py)
         self.fingers = finger_limits()
         self.tcp = tcp_limits()
         self._memo: dict[tuple, tuple[object, Segment | Failure]] = {}
+        self._limits: dict[tuple, tuple[object, SegmentLimits]] = {}
 
     def run(self, cand: Candidate, bound: float = math.inf) -> CandidateResult:
         """Plan ``cand`` op by op; give up once it cannot finish under ``bound``."""
@@ -178,19 +187,31 @@ class CandidatePlanner:
         return opt
 
     def limits(self, world, op: Op) -> SegmentLimits:
-        """The limits of ``op``'s arm with its load in ``world``, built for each planning of an
-        op and not cached: the carried blocks' points are read from the world's context as
-        it stands (segment_limits.cartesian_limit), and sharing them across ops moved their
-        last bits enough to change plans (stacking 8.2149 s -> 8.1892 s, 2026-12-20)."""
-        held = op.world.held.get(op.arm, ())
-        return segment_limits(world, op.arm, held, op.carry, self.layout, self.config, self.tcp)
+        """The limits of ``op``'s arm with its load in ``world`` (:meth:`limits_of`)."""
+        return self.limits_of(world, op.arm, tuple(op.world.held.get(op.arm, ())), op.carry)
+
+    def limits_of(self, world, arm: Arm, held: tuple[str, ...], carry: bool) -> SegmentLimits:
+        """The limits of ``arm`` carrying ``held`` in ``world``, built once per arm, load and
+        world: they depend on nothing else (docs/motion.md, "ABB's Cartesian limits")."""
+        key = (id(world), arm, held, carry)
+        if key not in self._limits:  # the world kept with it: its id is not reused meanwhile
+            made = segment_limits(world, arm, held, carry, self.layout, self.config, self.tcp)
+            self._limits[key] = (world, made)
+        return self._limits[key][1]
 
     def _plan(self, op: Op, q0: np.ndarray, as_line: bool) -> Segment | Failure:
         world = self.cache.get(op.world.obstacles, op.world.held)
         key = (id(world), as_line, q0.tobytes(), op.q_end.tobytes(), op.allowed)
         if key not in self._memo:  # the world kept with it: its id is not reused meanwhile
-            limits = self.limits(world, op)
-            self._memo[key] = (world, self._plan_uncached(world, op, q0, limits, as_line))
+            stored = (
+                None if self.store is None else self.store.key("segment", op_piece(op, q0, as_line))
+            )
+            value = None if stored is None else self.store.get("segment", stored)
+            if value is None:
+                value = self._plan_uncached(world, op, q0, self.limits(world, op), as_line)
+                if stored is not None:
+                    self.store.put("segment", stored, value)
+            self._memo[key] = (world, value)
         return self._memo[key][1]
 
     def _plan_uncached(self, world, op: Op, q0, limits: SegmentLimits, as_line: bool):
@@ -288,12 +309,12 @@ def _colliding_path_parameters(path, timing, checked) -> list[float]:
 _PLANNER: CandidatePlanner | None = None
 
 
-def init_worker(layout: Workcell, config: MotionConfig) -> None:
-    """Process-pool initializer: this worker's planner.  Workers ignore Ctrl-C: the main
-    process handles it and shuts the pool down (no traceback from every worker)."""
+def init_worker(layout: Workcell, config: MotionConfig, store: TrajectoryStore | None) -> None:
+    """Process-pool initializer: this worker's planner (on the same trajectory store).
+    Workers ignore Ctrl-C: the main process handles it and shuts the pool down."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     global _PLANNER
-    _PLANNER = CandidatePlanner(layout, config)
+    _PLANNER = CandidatePlanner(layout, config, store=store)
 
 
 def worker_planner() -> CandidatePlanner:

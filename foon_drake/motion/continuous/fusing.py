@@ -38,8 +38,9 @@ from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.limits import arm_motion_limits
 from foon_drake.motion.segment.checks import CheckResult, check_segment, sample_clearance
 from foon_drake.motion.segment.retime import time_and_check
-from foon_drake.motion.segment.segment_limits import SegmentLimits, segment_limits
+from foon_drake.motion.segment.segment_limits import SegmentLimits
 from foon_drake.motion.segment.segments import PathKind, Segment, segment_from_timing
+from foon_drake.motion.stage_clock import timed
 
 BLEND_SCALES = (1.0, 0.5, 0.25)  # tried in turn: each failure shrinks every blend
 
@@ -68,7 +69,7 @@ def run_limits(planner: CandidatePlanner, pieces: Sequence[Piece]) -> RunLimits:
     first = pieces[0]
     world0 = planner.cache.get(first.op.world.obstacles, first.op.world.held)
     carry = any(p.op.carry for p in pieces)
-    limits = segment_limits(world0, arm, held[0], carry, planner.layout, cfg, planner.tcp)
+    limits = planner.limits_of(world0, arm, held[0], carry)
     return RunLimits(
         first.segment.q_start,
         pieces[-1].segment.q_end,
@@ -122,6 +123,7 @@ def time_run(
     return seg, []
 
 
+@timed("blend")
 def fuse(planner: CandidatePlanner, pieces: Sequence[Piece]) -> Segment | Failure:
     """One checked segment through ``pieces`` (consecutive FREE / LINE ops of one arm, each
     planned rest to rest), stopping only at the first start and the last end; or the
@@ -153,6 +155,7 @@ def fuse(planner: CandidatePlanner, pieces: Sequence[Piece]) -> Segment | Failur
     return failure
 
 
+@timed("checks")
 def check_fused(
     planner: CandidatePlanner,
     pieces: Sequence[Piece],

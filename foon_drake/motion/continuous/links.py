@@ -31,6 +31,7 @@ from foon_drake.motion.continuous.whole_run import fuse_run
 from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.segment.checks import Checks
 from foon_drake.motion.segment.segments import Segment
+from foon_drake.motion.stage_clock import timed
 
 LINK_LABEL = "retreat + link + descend"
 
@@ -57,6 +58,7 @@ def linkable(prev: Candidate, nxt: Candidate) -> str | None:
     return None
 
 
+@timed("links")
 def plan_link(
     planner: CandidatePlanner,
     prev: Candidate,

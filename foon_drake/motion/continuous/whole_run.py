@@ -40,6 +40,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from foon_drake.digests import digest
 from foon_drake.motion.candidates.candidate import Candidate
 from foon_drake.motion.candidates.ops import OpKind
 from foon_drake.motion.choice.evaluate import CandidatePlanner, CandidateResult, worker_planner
@@ -48,9 +49,11 @@ from foon_drake.motion.continuous.fusing import RunLimits, arm_runs, fuse, run_l
 from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.limits import arm_motion_limits
 from foon_drake.motion.segment.checks import Checks
-from foon_drake.motion.segment.segments import Segment
+from foon_drake.motion.segment.segments import Segment, segment_to_json
+from foon_drake.motion.segment.store import op_piece
 from foon_drake.motion.segment.tcp_constraint import add_tcp_limits
 from foon_drake.motion.segment.timing import gridpoints_for
+from foon_drake.motion.stage_clock import timed
 
 CORRIDOR_SAMPLES = 6  # TCP constraints per corridor
 ORIENTATION_TOLERANCE = math.radians(5.0)  # the gripper's tilt from its pose in the corridor
@@ -127,11 +130,32 @@ def fuse_run(planner: CandidatePlanner, pieces: Sequence[Piece]) -> Segment | Fa
     """The run ``pieces`` as one segment: blended (continuous.fuse), then with
     ``continuous.optimise_runs`` re-shaped by :func:`optimise_run` where that is valid and
     faster."""
+    store = planner.store
+    key = None if store is None else store.key("run", run_pieces(pieces))
+    stored = None if key is None else store.get("run", key)
+    if stored is not None:
+        return stored
     blended = fuse(planner, pieces)
-    if not isinstance(blended, Segment) or not planner.config.continuous.optimise_runs:
-        return blended
-    better = optimise_run(planner, pieces, blended, run_limits(planner, pieces))
-    return better if isinstance(better, Segment) and better.duration < blended.duration else blended
+    out = blended
+    if isinstance(blended, Segment) and planner.config.continuous.optimise_runs:
+        better = optimise_run(planner, pieces, blended, run_limits(planner, pieces))
+        if isinstance(better, Segment) and better.duration < blended.duration:
+            out = better
+    if key is not None:
+        store.put("run", key, out)
+    return out
+
+
+def run_pieces(pieces: Sequence[Piece]) -> list[dict]:
+    """What decides a run's fused segment: each piece's op and start (a ``segment`` key's
+    parts) and its planned segment (wall-clock figures left out)."""
+    out = []
+    for p in pieces:
+        seg = segment_to_json(p.segment)
+        for clock in ("toppra_seconds", "trajopt_seconds"):
+            seg.pop(clock)
+        out.append({**op_piece(p.op, p.segment.q_start), "segment": digest(seg)})
+    return out
 
 
 def fuse_result(
@@ -220,6 +244,7 @@ def _corridor_ends(
     return ends
 
 
+@timed("whole_run")
 def _solve(planner, arm, world, fused: Segment, limits: RunLimits, ends, extra, guess):
     """(the optimiser's path, the guess to warm-start the next solve from)."""
     from pydrake.multibody.inverse_kinematics import MinimumDistanceLowerBoundConstraint

@@ -22,6 +22,7 @@ import numpy as np
 
 from foon_drake.motion.candidates.situation import SceneCache
 from foon_drake.motion.schedule.options import PlannedOption
+from foon_drake.motion.stage_clock import timed
 from foon_drake.workcell.model import ARMS, Arm
 
 # A bound on how fast the closest points of the two arms approach each other (m/s): each
@@ -87,6 +88,7 @@ class ArmArmChecker:
                 held[arm] = track.parts_at(t)
         return q, held
 
+    @timed("schedule")
     def conflict(
         self, first: PlannedOption, second: PlannedOption, offset: float
     ) -> ArmArmConflict | None:
@@ -125,6 +127,7 @@ class ArmArmChecker:
             return None
         return self._between(at, ta, da, tm, dm) or self._between(at, tm, dm, tb, db)
 
+    @timed("schedule")
     def least_offset(self, first: PlannedOption, second: PlannedOption, offset: float) -> float:
         """The smallest offset >= ``offset`` (in OFFSET_STEP steps) at which ``second`` can
         start after ``first`` without an arm-arm conflict (at the latest when ``first``

@@ -43,6 +43,7 @@ from foon_drake.motion.schedule.model import (
     option_id,
     run_makespan,
 )
+from foon_drake.motion.stage_clock import timed
 from foon_drake.workcell.model import ARMS, Arm
 
 MAX_NODES = 200_000
@@ -98,6 +99,7 @@ def _lag(a: Option, b: Option, extends: Mapping[str, float] | None = None) -> fl
     return lag
 
 
+@timed("schedule")
 def schedule(
     options: Sequence[Sequence[Option]],
     before: Mapping[int, frozenset[int]],
@@ -295,6 +297,7 @@ class _DispatchSearch:
             self.used_slots.discard(o.slot)
 
 
+@timed("schedule")
 def schedule_resolving(
     options: Sequence[Sequence[Option]],
     before: Mapping[int, frozenset[int]],

@@ -29,6 +29,7 @@ from foon_drake.motion.candidates.situation import PlanningWorld
 from foon_drake.motion.config import ChecksConfig
 from foon_drake.motion.failure import Failure, FailureKind
 from foon_drake.motion.segment.segment_limits import SegmentLimits
+from foon_drake.motion.stage_clock import timed
 
 CLEARANCE_CAP = 0.05  # m: distances above this are not computed (reported as the cap)
 REFINE_MARGIN = 0.005  # m above the clearance: samples this near something are refined
@@ -200,6 +201,7 @@ def refined_clearance(
     return worst, bad, pair
 
 
+@timed("checks")
 def check_segment(
     world: PlanningWorld,
     traj,

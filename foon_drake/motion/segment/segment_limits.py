@@ -19,7 +19,7 @@ import numpy as np
 from foon_drake.motion.config import MotionConfig
 from foon_drake.motion.limits import ArmMotionLimits, arm_motion_limits
 from foon_drake.motion.segment.timing import CartesianLimit, TcpAccelerationLimit
-from foon_drake.workcell.blocks import held_block_name
+from foon_drake.workcell.blocks import held_block_offsets
 from foon_drake.workcell.layout import Workcell
 from foon_drake.workcell.model import Arm, TcpLimits
 
@@ -84,24 +84,25 @@ def segment_limits(
         joints=arm_motion_limits(arm),
         lower=plant.GetPositionLowerLimits(),
         upper=plant.GetPositionUpperLimits(),
-        cartesian=cartesian_limit(world, arm, held, tcp),
+        cartesian=cartesian_limit(world, arm, held, tcp, layout),
         friction=friction,
         clearance=layout.clearance.check,
         clearance_margin=config.trajopt.clearance_margin,
     )
 
 
-def cartesian_limit(world, arm: Arm, held: Sequence[str], tcp: TcpLimits) -> CartesianLimit:
+def cartesian_limit(
+    world, arm: Arm, held: Sequence[str], tcp: TcpLimits, layout: Workcell
+) -> CartesianLimit:
     """ABB's TCP speed and acceleration limits for ``arm``, on the TCP and on the centre of
-    every block it carries (welded in the gripper in ``world``). The points are computed in
-    the world's context at whatever positions it holds: equal up to rounding for any, but
-    the plans' last digits depend on it (foon_drake.motion.choice.evaluate, ``limits``)."""
+    every block it carries, at the offsets the scene welds them at in the TCP frame
+    (workcell.blocks.held_block_offsets): exact, and the same whatever the world's context
+    holds (read from the context, they changed in their last bits with its positions, and
+    so did the plans: docs/motion.md, "ABB's Cartesian limits")."""
     frame = world.scene.tcp_frame(arm)
     points = [(0.0, 0.0, 0.0)]
-    for i, part in enumerate(held):
-        body = world.plant.GetBodyByName(held_block_name(arm, i, part))
-        x_tb = body.body_frame().CalcPose(world.plant_context, frame)
-        points.append(tuple(float(x) for x in x_tb.translation()))
+    if held:
+        points += [(0.0, 0.0, z) for z in held_block_offsets(layout, held)]
     return CartesianLimit(
         world.plant,
         world.plant_context,

@@ -10,7 +10,8 @@ which :meth:`Segment.trajectory` rebuilds the exact Drake trajectory.
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 
@@ -172,3 +173,83 @@ def finger_profile(t: np.ndarray, start: float, end: float, v: float, a: float) 
             ),
         )
     return start + sign * x
+
+
+# --------------------------------------------------------------------------------------------
+# JSON, exact: the trajectory store's entries (motion/segment/store.py).
+
+_ARRAYS = ("knots", "control_points", "scaling_t", "scaling_s", "scaling_sd", "q_start", "q_end")
+
+
+def _number(x: float | None) -> float | str | None:
+    """JSON has no infinity or NaN: those as text (``repr`` round-trips every float)."""
+    return x if x is None or math.isfinite(x) else repr(float(x))
+
+
+def segment_to_json(seg: Segment) -> dict:
+    """Every field of ``seg`` as JSON data; :func:`segment_from_json` gives it back exactly."""
+    out: dict = {}
+    for f in fields(seg):
+        value = getattr(seg, f.name)
+        if f.name.startswith("_"):
+            continue
+        if f.name in _ARRAYS:
+            out[f.name] = (
+                None
+                if value is None
+                else {
+                    "shape": list(value.shape),
+                    "data": [float(x) for x in np.asarray(value, float).reshape(-1)],
+                }
+            )
+        elif f.name == "checks":
+            out[f.name] = (
+                None
+                if value is None
+                else {g.name: _number(getattr(value, g.name)) for g in fields(value)}
+            )
+        elif isinstance(value, enum.Enum):
+            out[f.name] = value.value
+        elif isinstance(value, float):
+            out[f.name] = _number(value)
+        else:
+            out[f.name] = value
+    return out
+
+
+def segment_from_json(doc: dict) -> Segment:
+    """The segment :func:`segment_to_json` wrote (KeyError / ValueError / TypeError if it is
+    not one)."""
+    values = {}
+    for f in fields(Segment):
+        if f.name.startswith("_"):
+            continue
+        raw = doc[f.name]
+        if f.name in _ARRAYS:
+            values[f.name] = (
+                None
+                if raw is None
+                else np.array([float(x) for x in raw["data"]], float).reshape(raw["shape"])
+            )
+        elif f.name == "checks":
+            values[f.name] = (
+                None
+                if raw is None
+                else Checks(**{g.name: _float_or_keep(raw[g.name]) for g in fields(Checks)})
+            )
+        elif f.name == "arm":
+            values[f.name] = Arm(raw)
+        elif f.name == "kind":
+            values[f.name] = OpKind(raw)
+        elif f.name == "path_kind":
+            values[f.name] = None if raw is None else PathKind(raw)
+        elif f.name == "label":
+            values[f.name] = str(raw)
+        else:
+            values[f.name] = _float_or_keep(raw)
+    return Segment(**values)
+
+
+def _float_or_keep(raw):
+    """``"inf"`` / ``"nan"`` back to floats; anything else as it is."""
+    return float(raw) if isinstance(raw, str) and raw in ("inf", "-inf", "nan") else raw

@@ -31,6 +31,7 @@ from pydrake.trajectories import (
 
 from foon_drake.motion.config import TimingConfig
 from foon_drake.motion.failure import Failure, FailureKind
+from foon_drake.motion.stage_clock import timed
 
 
 class DrakePath(toppra.interpolator.AbstractGeometricPath):
@@ -321,6 +322,7 @@ def gridpoints_for(path: Trajectory, n: int) -> np.ndarray:
     return np.linspace(path.start_time(), path.end_time(), max(n, 10) + 1)
 
 
+@timed("toppra")
 def parameterize(
     path: Trajectory,
     v_max: np.ndarray,

@@ -20,6 +20,7 @@ from pydrake.solvers import SnoptSolver, SolverOptions
 from pydrake.trajectories import BsplineTrajectory
 
 from foon_drake.motion.config import TrajoptConfig
+from foon_drake.motion.stage_clock import timed
 
 
 @dataclass
@@ -52,6 +53,7 @@ def _straight_guess(
     return BsplineTrajectory(basis, cps)
 
 
+@timed("trajopt")
 def optimize_segment(
     plant,
     plant_context,
