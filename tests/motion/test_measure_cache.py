@@ -48,10 +48,13 @@ def cache_a(demos, tmp_path_factory) -> Path:
     from foon_drake.foon.io import load_and_merge
     from foon_drake.measure.cache import MeasureCache
     from foon_drake.measure.units import measure_units
+    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.workcell.layout import load_layout
 
     cache = MeasureCache(tmp_path_factory.mktemp("cache") / "measure")
-    ms = measure_units(load_and_merge([demos["a"]], report=None), load_layout(), cache=cache)
+    foon = load_and_merge([demos["a"]], report=None)
+    # the taught via-points the CLI loads (plans/taught): the CLI's runs below share its keys
+    ms = measure_units(foon, load_layout(), taught=load_taught(), cache=cache)
     assert [m.cached for m in ms] == [False, False] and all(m.ok for m in ms)
     assert (cache.hits, cache.misses) == (0, 2)
     assert len(entries(cache.directory)) == 2
@@ -107,12 +110,13 @@ def test_merging_a_demonstration_plans_only_the_new_units(demos, cache_a, tmp_pa
     from foon_drake.foon.io import load_and_merge
     from foon_drake.measure.cache import MeasureCache
     from foon_drake.measure.units import measure_units
+    from foon_drake.motion.candidates.taught import load_taught
     from foon_drake.workcell.layout import load_layout
 
     shutil.copytree(cache_a, tmp_path / "c")
     cache = MeasureCache(tmp_path / "c")
     foon = load_and_merge([demos["a"], demos["b"]], report=None)
-    ms = measure_units(foon, load_layout(), cache=cache)
+    ms = measure_units(foon, load_layout(), taught=load_taught(), cache=cache)
     assert (cache.hits, cache.misses) == (2, 1)  # one unit planned: O3 onto O1,O2
     planned = [m.unit.motion.label for m in ms if not m.cached]
     assert planned == ["pick_place O3 stock->G5 onto O1,O2"]

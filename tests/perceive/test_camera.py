@@ -168,7 +168,9 @@ def test_a_filmed_demonstration_tracks_and_segments_to_its_steps(tmp_path, layou
     from foon_drake.foon.io import load_foon
     from foon_drake.perceive.learn import read_recording
 
-    assert load_foon(out, report=None, read_recording=read_recording) == subgraph(demo)
+    assert load_foon(out, layout=layout, report=None, read_recording=read_recording) == subgraph(
+        demo
+    )
     # the review page of a camera recording shows the frames at each step's start and end
     assert (
         main(["segment", str(out), "-o", str(tmp_path / "d.yaml"), "--review", str(tmp_path)]) == 0
