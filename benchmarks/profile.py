@@ -22,8 +22,10 @@ import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "tests" / "motion" / "reference"))
-DOC = REPO / "docs" / "benchmarks.md"
+from benchmarks.motion import write_section  # noqa: E402
+
 SECTION = "## Where planning time goes"
 
 
@@ -84,17 +86,6 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def write(text: str) -> None:
-    doc = DOC.read_text(encoding="utf-8")
-    start = doc.find(SECTION)
-    if start >= 0:
-        end = doc.find("\n## ", start + len(SECTION))
-        doc = doc[:start] + text + (doc[end:] if end >= 0 else "\n")
-    else:
-        doc = doc.rstrip("\n") + "\n\n" + text
-    DOC.write_text(doc, encoding="utf-8")
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--write", action="store_true", help="write the table into the docs")
@@ -110,7 +101,7 @@ def main() -> None:
     )
     print(text)
     if args.write:
-        write(text)
+        write_section(text, heading=SECTION)
 
 
 if __name__ == "__main__":
