@@ -246,15 +246,11 @@ def check_segment(
         )
     )
     friction = None
-    if tcp_limit is not None:
-        friction = max(
-            tcp_limit.horizontal_ratio(tcp_limit.inv_dyn(qi, vi, ai))
-            for qi, vi, ai in zip(q, v, a, strict=True)
-        )
+    if tcp_limit is not None:  # every sample at once (motion/segment/arm_kinematics.py)
+        friction = float(np.max(tcp_limit.horizontal_ratios(tcp_limit.accelerations(q, v, a))))
     speed = accel = 0.0
     if cartesian is not None:
-        both = np.array([cartesian.ratios(*x) for x in zip(q, v, a, strict=True)])
-        speed, accel = (float(x) for x in both.max(axis=0))
+        speed, accel = cartesian.ratios(q, v, a)
     bad = bool(bad_times)
     measured = Checks(not bad, clearance, vr, ar, friction, speed, accel)
     failure = _first_failure(measured, pair, pos_ok, end_err, cartesian, config)

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import toppra
@@ -31,6 +31,7 @@ from pydrake.trajectories import (
 
 from foon_drake.motion.config import TimingConfig
 from foon_drake.motion.failure import Failure, FailureKind
+from foon_drake.motion.segment.arm_kinematics import ArmChain
 from foon_drake.motion.stage_clock import timed
 
 
@@ -64,7 +65,9 @@ _TCP = ((0.0, 0.0, 0.0),)  # the TCP itself, as the one point of a frame
 
 def _point_terms(plant, context, frame, points, q, v, a) -> np.ndarray:
     """(points, 2, 3): the world velocity J v and acceleration J a + J-dot v of points fixed
-    in ``frame`` (in its coordinates) at joint (q, v, a)."""
+    in ``frame`` (in its coordinates) at joint (q, v, a), by Drake (what TOPPRA plans with;
+    the checks measure many samples at once with motion/segment/arm_kinematics.py, equal to
+    1e-12: the plans' last bits follow Drake's)."""
     from pydrake.multibody.tree import JacobianWrtVariable
 
     plant.SetPositions(context, q)
@@ -119,6 +122,14 @@ class TcpAccelerationLimit:
     safety: float
     gravity: float
     sides: int = 8
+    _chain: ArmChain | None = field(default=None, repr=False, compare=False)
+
+    def accelerations(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """(N, 3): the TCP's world acceleration at the joint states (q, q-dot, q-ddot), each
+        (N, positions), all at once (the dense check's samples)."""
+        if self._chain is None:
+            self._chain = ArmChain(self.plant, self.frame)
+        return self._chain.terms(q, v, a, _TCP)[:, 0, 1]
 
     def inv_dyn(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """TCP translational acceleration (world) for joint (q, q-dot, q-ddot)."""
@@ -134,6 +145,13 @@ class TcpAccelerationLimit:
             th = 2 * math.pi * i / self.sides
             rows.append([math.cos(th), math.sin(th), -k])
         return np.array(rows), np.full(self.sides, k * self.gravity)
+
+    def horizontal_ratios(self, acc: np.ndarray) -> np.ndarray:
+        """(N,): :meth:`horizontal_ratio` of each row of ``acc`` (N, 3)."""
+        cap = self.safety * self.mu * (self.gravity + acc[:, 2])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.hypot(acc[:, 0], acc[:, 1]) / cap
+        return np.where(cap > 0, ratio, math.inf)
 
     def horizontal_ratio(self, acc: np.ndarray) -> float:
         """|a_xy| / (safety mu (g + a_z)): <= 1 means the loose parts stay put."""
@@ -228,9 +246,19 @@ class CartesianLimit:
     points: tuple[tuple[float, float, float], ...]  # in the TCP frame; (0, 0, 0) is the TCP
     max_speed: float
     max_acceleration: float
+    _chain: ArmChain | None = field(default=None, repr=False, compare=False)
+
+    def kinematics_many(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """(N, points, 2, 3): each point's world velocity and acceleration at the joint
+        states (q, v, a), each (N, positions), all at once (motion/segment/arm_kinematics.py:
+        the dense check's samples)."""
+        if self._chain is None:
+            self._chain = ArmChain(self.plant, self.frame)
+        return self._chain.terms(q, v, a, self.points)
 
     def kinematics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
-        """(points, 2, 3): each point's world velocity and acceleration."""
+        """(points, 2, 3): each point's world velocity and acceleration (Drake: what TOPPRA
+        plans with)."""
         return _point_terms(self.plant, self.context, self.frame, self.points, q, v, a)
 
     def inv_dyn(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -292,10 +320,11 @@ class CartesianLimit:
         return True
 
     def ratios(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> tuple[float, float]:
-        """The largest point speed and acceleration (m/s, m/s^2) at one sample."""
-        k = self.kinematics(q, v, a)
-        return float(np.max(np.linalg.norm(k[:, 0], axis=1))), float(
-            np.max(np.linalg.norm(k[:, 1], axis=1))
+        """The largest point speed and acceleration (m/s, m/s^2) over the samples (q, v, a),
+        each (N, positions) or one state."""
+        k = self.kinematics_many(q, v, a)
+        return float(np.max(np.linalg.norm(k[:, :, 0], axis=2))), float(
+            np.max(np.linalg.norm(k[:, :, 1], axis=2))
         )
 
 
