@@ -15,8 +15,9 @@ two-arm schedule and one step at a time. Configurations, in this order:
 * *warm, other plans*: a store filled by the *other* paper plan only (shape's store holds
   stacking's pieces and the other way round): what a new plan of the same workcell finds.
 
-Every configuration's TIMED.json must equal the cold one's (wall-clock figures aside):
-checked, and the run stops if not.
+Every configuration's TIMED.json must equal the cold one's (wall-clock figures aside; with
+more than one worker also each step's candidate list and search statistics, which depend on
+the order the workers finish in): checked, and the run stops if not.
 """
 
 from __future__ import annotations
@@ -67,13 +68,16 @@ timed = plan_motions(task, steps, layout, goal=goal, workers=int(workers), progr
 wall = time.perf_counter() - t0
 doc = timed_document(timed)
 json.dump(doc, open(out, "w"))
-print(json.dumps({"wall": wall, "makespan": timed.total_duration,
+import foon_drake
+print(json.dumps({"wall": wall, "makespan": timed.total_duration, "code": foon_drake.__file__,
                   "nodes": [s.planning_seconds for s in timed.steps]}))
 """
 
 
 def plan(code: Path, task: str, schedule: str, workers: int, store: Path | None, out: Path):
     env = dict(os.environ, PYTHONPATH=str(code))
+    # run in the checkout: ``python -c`` puts the working folder first on sys.path, so from
+    # anywhere else that folder's foon_drake would be imported, not ``code``'s
     proc = subprocess.run(
         [
             sys.executable,
@@ -87,6 +91,7 @@ def plan(code: Path, task: str, schedule: str, workers: int, store: Path | None,
             str(out),
         ],
         env=env,
+        cwd=code,
         capture_output=True,
         text=True,
         check=False,
@@ -96,11 +101,21 @@ def plan(code: Path, task: str, schedule: str, workers: int, store: Path | None,
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-def plan_only(doc):
+def plan_only(doc, workers: int):
+    """The document without wall-clock figures; with a pool of workers also without each
+    step's list of candidates and its search statistics: which candidates are pruned beside
+    the chosen one depends on the order the workers finish in (benchmarks/same_plans.py
+    plans on one worker for that reason), the chosen ones, their trajectories and the
+    schedule do not."""
     sys.path.insert(0, str(REPO / "benchmarks"))
     from same_plans import _plan_only
 
-    return _plan_only(doc)
+    out = _plan_only(doc)
+    if workers > 1:
+        for step in out["steps"]:
+            step.pop("candidates", None)
+            step.pop("search", None)
+    return out
 
 
 def measure(before: Path, workers: int, tmp: Path) -> list[dict]:
@@ -125,7 +140,9 @@ def measure(before: Path, workers: int, tmp: Path) -> list[dict]:
                     plan(REPO, fill, schedule, workers, store, tmp / "fill.json")
                 out = tmp / f"{name}.json"
                 row[name] = plan(code, task, schedule, workers, store, out)
-                docs[name] = plan_only(json.loads(out.read_text()))
+                if not row[name]["code"].startswith(str(code)):  # the right checkout ran
+                    raise SystemExit(f"{name} ran {row[name]['code']}, not {code}")
+                docs[name] = plan_only(json.loads(out.read_text()), workers)
                 print(f"{row['plan']} {name}: {row[name]['wall']:.1f} s", file=sys.stderr)
             for name in ("warm_same", "warm_other"):
                 if docs[name] != docs["cold"]:
