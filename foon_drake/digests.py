@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import hashlib
 import json
 import math
@@ -55,6 +56,19 @@ PLANNING_CODE = ("motion", "workcell", "timed", "limits.py", "settings.py")
 
 
 def code_digest(package: Path | None = None, model: Path | None = None) -> str:
+    """:func:`files_digest` of this package and model, read once per process (the code a
+    process runs does not change under it), or of the ``package`` and ``model`` given."""
+    if package is None and model is None:
+        return _running_code_digest()
+    return files_digest(package, model)
+
+
+@functools.cache
+def _running_code_digest() -> str:
+    return files_digest(None, None)
+
+
+def files_digest(package: Path | None = None, model: Path | None = None) -> str:
     """SHA-256 over the files that decide a measurement: :data:`PLANNING_CODE` of the
     package (every ``.py`` file in those folders and their sub-folders: the motion level's
     rooms included) and every file of the robot model (path and bytes of each, in sorted

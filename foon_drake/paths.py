@@ -26,3 +26,10 @@ def repo_root() -> Path:
 
 def plans_dir() -> Path:
     return repo_root() / "plans"
+
+
+def user_cache_dir() -> Path:
+    """``$XDG_CACHE_HOME/foon-drake`` (``~/.cache/foon-drake``): where the measurement cache
+    and the trajectory store live by default."""
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "foon-drake"

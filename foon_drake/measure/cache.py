@@ -42,14 +42,14 @@ from typing import Any
 from foon_drake.atomic import write_text_atomic
 from foon_drake.digests import code_digest, digest
 from foon_drake.errors import FoonError
+from foon_drake.paths import user_cache_dir
 
 CACHE_FORMAT = 2  # bump when what an entry means or how a key is made changes
 MAX_ENTRY_BYTES = 64_000  # an entry is a few hundred bytes; anything larger is not ours
 
 
 def default_cache_dir() -> Path:
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "foon-drake" / "measure"
+    return user_cache_dir() / "measure"
 
 
 def context_digest(layout: Any, config: Any, taught: Sequence[Any]) -> str:

@@ -39,6 +39,7 @@ from foon_drake.errors import FoonError
 from foon_drake.motion.candidates.ops import Op
 from foon_drake.motion.candidates.situation import world_key
 from foon_drake.motion.failure import Failure, FailureKind
+from foon_drake.paths import user_cache_dir
 
 STORE_FORMAT = 1  # bump when what an entry means or how a key is made changes
 MAX_ENTRY_BYTES = 8_000_000  # a fused run is ~100 kB; anything larger is not ours
@@ -46,8 +47,7 @@ MAX_ENTRY_BYTES = 8_000_000  # a fused run is ~100 kB; anything larger is not ou
 
 def default_store_dir() -> Path:
     """``$XDG_CACHE_HOME/foon-drake/trajectories`` (``~/.cache/foon-drake/trajectories``)."""
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "foon-drake" / "trajectories"
+    return user_cache_dir() / "trajectories"
 
 
 class TrajectoryStore:
