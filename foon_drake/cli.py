@@ -29,6 +29,7 @@ COMMAND_MODULES = (
     "foon_drake.motion.commands",
     "foon_drake.measure.commands",
     "foon_drake.execute.commands",
+    "foon_drake.robot.commands",
 )
 
 EXIT_OK = 0

@@ -17,7 +17,12 @@ import sys
 import threading
 from collections.abc import Iterator
 
-__all__ = ["interrupted", "raise_if_interrupted", "remembering_interrupts"]
+__all__ = [
+    "interrupted",
+    "raise_if_interrupted",
+    "remembering_interrupts",
+    "signalling_interrupts",
+]
 
 _SEEN = threading.Event()
 
@@ -64,3 +69,25 @@ def _quiet_about_interrupts(hook):
             hook(unraisable)
 
     return quiet
+
+
+@contextlib.contextmanager
+def signalling_interrupts(on_interrupt) -> Iterator[None]:
+    """Within the block the first Ctrl-C calls ``on_interrupt()`` (and is remembered)
+    instead of raising, so a loop can stop in its own way (``foon-drake stream`` slows the
+    robot to rest); a second Ctrl-C raises ``KeyboardInterrupt``."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum: int, frame: object) -> None:
+        if _SEEN.is_set():
+            raise KeyboardInterrupt
+        _SEEN.set()
+        on_interrupt()
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -248,6 +248,7 @@ SETTINGS_LOADERS = {
     "load_camera_settings": "foon_drake.perceive.calibration",
     "load_randomisation": "foon_drake.measure.randomisation",
     "load_settings": "foon_drake.settings",
+    "load_robot_config": "foon_drake.robot.config",
 }
 
 

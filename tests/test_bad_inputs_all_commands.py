@@ -618,6 +618,42 @@ CASES = [
         {"p.json": plan_json()},
         "not a TIMED.json",
     ),
+    Case(
+        "export a task plan",
+        8,
+        ["export", o("p.json"), "--rapid", o("rapid")],
+        {"p.json": plan_json()},
+        "not a TIMED.json",
+    ),
+    Case(
+        "export a plan that failed",
+        8,
+        ["export", o("t.json"), "--ros2-bag", o("bag")],
+        {"t.json": timed_json(lambda d: d.update(ok=False, failure="step 2: no IK"))},
+        "did not reach its goal",
+    ),
+    Case(
+        "stream a malformed TIMED.json",
+        8,
+        ["stream", o("t.json"), "--dry-run"],
+        {"t.json": '{"format": '},
+        "malformed JSON",
+    ),
+    Case(
+        "stream --egm without a port",
+        4,
+        ["stream", o("t.json"), "--egm", "localhost"],
+        {"t.json": timed_json()},
+        "expected HOST:PORT",
+        names=None,
+    ),
+    Case(
+        "egm-emulator --start a task plan",
+        8,
+        ["egm-emulator", "--start", o("p.json"), "--duration", "0.1"],
+        {"p.json": plan_json()},
+        "not a TIMED.json",
+    ),
     # 9. quiet servers: Drake imported and a live Meshcat made, the error is still one line
     Case(
         "simulate --meshcat, stock mismatch",

@@ -349,3 +349,20 @@ def _check_geometry(cell: Workcell) -> None:
     biggest = max(max(p.size[0], p.size[1]) for p in cell.part_types.values())
     if grid.pitch < biggest:
         raise SettingError("grid.pitch", "cells are smaller than the largest block")
+
+
+def column_top(layout: Workcell) -> float:
+    """The top of the columns above the cells that one arm serves at a time: the highest
+    stack the grid allows plus the approach height plus 1 cm (docs/motion.md, "Two-arm
+    schedule")."""
+    tallest = max(t.size[2] for t in layout.part_types.values())
+    return layout.bench_top + MAX_LEVEL * tallest + layout.grasp.approach_height + 0.01
+
+
+def in_column(layout: Workcell, cell: str, p: Sequence[float], top: float) -> bool:
+    """Whether a TCP position is in the column above ``cell`` that one arm serves at a time:
+    within half a grid pitch of its centre and below ``top`` (:func:`column_top`: the
+    highest stack top plus the approach height plus 1 cm)."""
+    c = layout.cell(cell)
+    half = layout.grid.pitch / 2
+    return abs(p[0] - c.xy[0]) < half and abs(p[1] - c.xy[1]) < half and p[2] < top

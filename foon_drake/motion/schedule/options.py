@@ -35,7 +35,7 @@ from foon_drake.motion.continuous.links import linked_result, without_way_home
 from foon_drake.motion.limits import arm_motion_limits
 from foon_drake.motion.schedule.model import CellBound, Option, OptionBound, base_id, option_id
 from foon_drake.workcell.blocks import PlacedBlock, block_pose_in_cell, cell_block_name
-from foon_drake.workcell.layout import MAX_LEVEL, Workcell
+from foon_drake.workcell.layout import Workcell, column_top, in_column
 from foon_drake.workcell.model import Arm, finger_limits, tcp_limits
 
 # Rate at which option trajectories are sampled for windows and arm tracks.
@@ -153,14 +153,14 @@ def option_from(
         held = [(t0, t1, parts) for a, t0, t1, parts in hold_times if a is arm]
         tracks[arm] = ArmTrack(arm, q[:, arm_indices[arm]], held, TRACK_RATE_HZ)
     tcp = {arm: [tcp_position(arm, row).copy() for row in q] for arm in cand.arms}
-    top = _column_top(layout)
+    top = column_top(layout)
     windows = {}
     for cell in sorted(cells_touched(step.motion)):
         inside = [
             tau
             for k, tau in enumerate(t)
             if tau >= windows_from
-            and any(_in_column(layout, cell, tcp[arm][k], top) for arm in cand.arms)
+            and any(in_column(layout, cell, tcp[arm][k], top) for arm in cand.arms)
         ]
         pad = 1.0 / TRACK_RATE_HZ
         windows[cell] = (
@@ -244,13 +244,8 @@ def _column_distance(layout: Workcell, cell: str, p: np.ndarray) -> float:
     half = layout.grid.pitch / 2
     dx = max(abs(p[0] - c.xy[0]) - half, 0.0)
     dy = max(abs(p[1] - c.xy[1]) - half, 0.0)
-    dz = max(p[2] - _column_top(layout), 0.0)
+    dz = max(p[2] - column_top(layout), 0.0)
     return float(math.sqrt(dx * dx + dy * dy + dz * dz))
-
-
-def _column_top(layout: Workcell) -> float:
-    tallest = max(t.size[2] for t in layout.part_types.values())
-    return layout.bench_top + MAX_LEVEL * tallest + layout.grasp.approach_height + 0.01
 
 
 def option_bound(cand: Candidate, layout: Workcell, tcp_position, cells) -> OptionBound:
@@ -287,7 +282,7 @@ def option_bound(cand: Candidate, layout: Workcell, tcp_position, cells) -> Opti
         runs.append(run_bound(run_arm, run_q0, q))
         total += runs[-1]
     v, a = tcp.max_speed, tcp.max_acceleration
-    top = _column_top(layout)
+    top = column_top(layout)
     out = {}
     for cell in cells:
         visits = [(c.close_op, c.arm) for c in cand.carries if c.from_cell == cell]
@@ -395,15 +390,6 @@ def bound_stand_ins(
     return out
 
 
-def _in_column(layout: Workcell, cell: str, p: np.ndarray, top: float) -> bool:
-    """Whether a TCP position is in the column above ``cell`` that one arm serves at a time:
-    within half a grid pitch of its centre and below ``top`` (:func:`_column_top`: the
-    highest stack top plus the approach height plus 1 cm)."""
-    c = layout.cell(cell)
-    half = layout.grid.pitch / 2
-    return abs(p[0] - c.xy[0]) < half and abs(p[1] - c.xy[1]) < half and p[2] < top
-
-
 def sample_result(res: CandidateResult, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """A planned candidate's 14 arm positions at ``rate_hz`` over its duration (both arms;
     the one a segment does not move keeps its position)."""
@@ -449,13 +435,13 @@ def linked_option(
     opened = prev.option.duration - lead  # prev time of its last gripper opening
     ts = np.append(np.arange(0.0, link.duration, 1.0 / TRACK_RATE_HZ), link.duration)
     qs = link.positions(ts)
-    top = _column_top(layout)
+    top = column_top(layout)
     out_at = 0.0  # link time from which the TCP is outside prev's columns
     extends: dict[str, float] = {}  # prev's cells the link leaves later than prev's way home
     exits: dict[str, float] = {}  # every cell of prev's the link starts in: when it leaves
     tcp = [tcp_position(arm, q) for q in qs]
     for cell, (_, leave) in prev.option.windows.items():
-        inside = [_in_column(layout, cell, p, top) for p in tcp]
+        inside = [in_column(layout, cell, p, top) for p in tcp]
         k = next((i for i, flag in enumerate(inside) if not flag), len(inside))
         if k == 0:
             continue  # the link starts outside this column
