@@ -36,6 +36,17 @@ def _task_plan(task: str) -> dict:
     return json.loads(out.stdout)
 
 
+def motion_of(task: str, folder: Path, *options) -> Path:
+    """TIMED.json of a paper task planned by ``foon-drake motion`` in-process (through the
+    session's plan store: the same plan in any test is planned once), on 2 workers."""
+    plan_path, timed_path = folder / f"{task}.json", folder / f"{task}_timed.json"
+    plan_path.write_text(json.dumps(task_plan(task)))
+    proc = cli("motion", plan_path, "-o", timed_path, "--workers", "2", "--no-progress", *options)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "makespan" in proc.stderr
+    return timed_path
+
+
 def _session_folder(tmp_path_factory) -> Path:
     """The test run's temporary folder, shared by xdist's workers (their parent folder)."""
     base = tmp_path_factory.getbasetemp()

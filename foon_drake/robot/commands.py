@@ -137,6 +137,11 @@ def _register_egm(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--stop-when-idle", type=float, metavar="S", help="end S s after the last target"
     )
+    p.add_argument(
+        "--seven-joints",
+        action="store_true",
+        help="state axis 7 as the 7th of the feedback's joints (default: an external joint)",
+    )
     p.add_argument("--record", metavar="JSON", help="write the received targets here")
     p.set_defaults(func=cmd_emulator)
 
@@ -227,6 +232,7 @@ def cmd_emulator(args: argparse.Namespace) -> int:
         noise=args.noise,
         silent_after=args.silent_after,
         idle_stop=args.stop_when_idle,
+        seven=args.seven_joints,
     )
     sys.stderr.write(f"EGM emulator: sending to {sensor} for {args.duration:g} s\n")
     with contextlib.suppress(KeyboardInterrupt):

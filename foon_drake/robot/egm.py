@@ -105,24 +105,28 @@ def _bind(host: str, port: int, what: str) -> socket.socket:
 # ------------------------------------------------------------------ messages
 
 
-def robot_message(seqno: int, tm_ms: int, q_abb_deg: np.ndarray):
-    """An ``EgmRobot`` feedback message: axes 1-6 and axis 7 (external) in degrees."""
+def robot_message(seqno: int, tm_ms: int, q_abb_deg: np.ndarray, seven: bool = False):
+    """An ``EgmRobot`` feedback message in degrees: axes 1-6 in ``joints`` and axis 7 as
+    the first external joint, or all seven in ``joints`` (``seven``)."""
     pb = egm_pb2()
     msg = pb.EgmRobot()
     msg.header.seqno = seqno
     msg.header.tm = tm_ms
     msg.header.mtype = pb.EgmHeader.MSGTYPE_DATA
-    msg.feedBack.joints.joints.extend(float(v) for v in q_abb_deg[:6])
-    msg.feedBack.externalJoints.joints.extend([float(q_abb_deg[6])])
-    msg.planned.joints.joints.extend(float(v) for v in q_abb_deg[:6])
-    msg.planned.externalJoints.joints.extend([float(q_abb_deg[6])])
+    n = 7 if seven else 6
+    for part in (msg.feedBack, msg.planned):
+        part.joints.joints.extend(float(v) for v in q_abb_deg[:n])
+        if not seven:
+            part.externalJoints.joints.extend([float(q_abb_deg[6])])
     msg.motorState.state = pb.EgmMotorState.MOTORS_ON
     msg.rapidExecState.state = pb.EgmRapidCtrlExecState.RAPID_RUNNING
     return msg
 
 
 def feedback_joints(data: bytes) -> np.ndarray | None:
-    """Axes 1..7 (degrees) of an ``EgmRobot`` message; ``None`` if it has no joints."""
+    """Axes 1..7 (degrees) of an ``EgmRobot`` message; ``None`` if it has none. The YuMi's
+    axis 7 comes as the first external joint after axes 1-6, or as the 7th of ``joints``
+    (both layouts are read, and targets go back in the robot's: :func:`sensor_message`)."""
     pb = egm_pb2()
     msg = pb.EgmRobot()
     try:
@@ -131,27 +135,43 @@ def feedback_joints(data: bytes) -> np.ndarray | None:
         return None
     joints = list(msg.feedBack.joints.joints)
     ext = list(msg.feedBack.externalJoints.joints)
+    if len(joints) == 7:
+        return np.array(joints, float)
     if len(joints) != 6 or len(ext) < 1:
         return None
     return np.array([*joints, ext[0]], float)
 
 
-def sensor_message(seqno: int, tm_ms: int, q_abb_deg: np.ndarray, v_abb_deg: np.ndarray):
-    """An ``EgmSensor`` joint target (and speed reference), degrees and degrees/s."""
+def axis7_in_joints(data: bytes) -> bool:
+    """Whether an ``EgmRobot`` message states axis 7 as the 7th of ``feedBack.joints``."""
+    pb = egm_pb2()
+    msg = pb.EgmRobot()
+    msg.ParseFromString(data)
+    return len(msg.feedBack.joints.joints) == 7
+
+
+def sensor_message(
+    seqno: int, tm_ms: int, q_abb_deg: np.ndarray, v_abb_deg: np.ndarray, seven: bool = False
+):
+    """An ``EgmSensor`` joint target (and speed reference), degrees and degrees/s: axes 1-6
+    in ``joints`` and axis 7 in ``externalJoints``, or all seven in ``joints`` (``seven``,
+    for a robot whose feedback states them so)."""
     pb = egm_pb2()
     msg = pb.EgmSensor()
     msg.header.seqno = seqno
     msg.header.tm = tm_ms
     msg.header.mtype = pb.EgmHeader.MSGTYPE_CORRECTION
-    msg.planned.joints.joints.extend(float(v) for v in q_abb_deg[:6])
-    msg.planned.externalJoints.joints.extend([float(q_abb_deg[6])])
-    msg.speedRef.joints.joints.extend(float(v) for v in v_abb_deg[:6])
-    msg.speedRef.externalJoints.joints.extend([float(v_abb_deg[6])])
+    n = 7 if seven else 6
+    msg.planned.joints.joints.extend(float(v) for v in q_abb_deg[:n])
+    msg.speedRef.joints.joints.extend(float(v) for v in v_abb_deg[:n])
+    if not seven:
+        msg.planned.externalJoints.joints.extend([float(q_abb_deg[6])])
+        msg.speedRef.externalJoints.joints.extend([float(v_abb_deg[6])])
     return msg
 
 
 def target_joints(data: bytes) -> tuple[int, np.ndarray] | None:
-    """(seqno, axes 1..7 in degrees) of an ``EgmSensor`` joint target."""
+    """(seqno, axes 1..7 in degrees) of an ``EgmSensor`` joint target (either layout)."""
     pb = egm_pb2()
     msg = pb.EgmSensor()
     try:
@@ -160,6 +180,8 @@ def target_joints(data: bytes) -> tuple[int, np.ndarray] | None:
         return None
     joints = list(msg.planned.joints.joints)
     ext = list(msg.planned.externalJoints.joints)
+    if len(joints) == 7:
+        return msg.header.seqno, np.array(joints, float)
     if len(joints) != 6 or len(ext) < 1:
         return None
     return msg.header.seqno, np.array([*joints, ext[0]], float)
@@ -226,6 +248,7 @@ class EgmStreamer:
         self.tracks, self.endpoint, self.settings = tracks, endpoint, settings
         self.speed, self.margin = speed, margin
         self.stop_requested = threading.Event()  # Ctrl-C, or a test standing in for it
+        self.seven = {arm: False for arm in ARMS}  # the robot states axis 7 in joints
         check_targets(tracks, settings.cycle, speed, margin)  # refuse before any socket
 
     def run(self, on_start: Callable[[], None] | None = None) -> StreamReport:
@@ -276,6 +299,7 @@ class EgmStreamer:
                     q = feedback_joints(data)
                     if q is not None:
                         latest[arm] = (q, address, when)
+                        self.seven[arm] = axis7_in_joints(data)
         for arm in ARMS:  # where the robot stands
             start = abb_order(self.tracks[arm].q[0]) / DEGREE
             far = np.abs(latest[arm][0] - start)
@@ -339,7 +363,7 @@ class EgmStreamer:
                 )
                 if bad is not None:  # cannot happen after check_targets: never sent
                     raise EgmStopped(f"a target beyond a joint limit: {bad}; stopped")
-                data = sensor_message(k + 1, max(0, int(1000 * (now - t0))), q, v)
+                data = sensor_message(k + 1, max(0, int(1000 * (now - t0))), q, v, self.seven[arm])
                 socks[arm].sendto(data.SerializeToString(), address[arm])
                 report.sent[arm] += 1
                 answered[arm] = count[arm]

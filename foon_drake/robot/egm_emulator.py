@@ -49,10 +49,12 @@ class EgmEmulator:
         noise: float = 0.0,
         silent_after: float | None = None,
         idle_stop: float | None = None,
+        seven: bool = False,
         seed: int = 0,
     ):
         self.sensor, self.cycle, self.lag, self.noise = sensor, cycle, lag, noise
         self.silent_after, self.idle_stop = silent_after, idle_stop
+        self.seven = seven  # axis 7 as the 7th of joints, not as an external joint
         self.q = {arm: np.asarray(start_abb_deg[arm], float).copy() for arm in ARMS}
         self.target = {arm: self.q[arm].copy() for arm in ARMS}
         self.received = {arm: Received() for arm in ARMS}
@@ -103,7 +105,7 @@ class EgmEmulator:
                 for arm in ARMS:
                     seq += 1
                     noise = np.array([self._rng.gauss(0, self.noise) for _ in range(7)])
-                    msg = robot_message(seq, int(1000 * now), self.q[arm] + noise)
+                    msg = robot_message(seq, int(1000 * now), self.q[arm] + noise, self.seven)
                     with contextlib.suppress(OSError):  # no sensor listening (yet)
                         self._socks[arm].sendto(
                             msg.SerializeToString(), (self.sensor.host, self.sensor.ports[arm])

@@ -28,8 +28,8 @@ from foon_drake.workcell.model import ARMS, Arm
 
 MODULE_NAME = {Arm.LEFT: "FoonPlan_L", Arm.RIGHT: "FoonPlan_R"}
 TOOL_NAME = {Arm.LEFT: "tFoonGripperL", Arm.RIGHT: "tFoonGripperR"}
-# ABB's tooldata of the servo SmartGripper (the facts file: TCP 114.2 mm along the flange's z,
-# 0.215 kg, centre of gravity and inertia of the servo module)
+# ABB's tooldata of the servo SmartGripper (docs/robot.md, "RAPID"): TCP 114.2 mm along the
+# flange's z, 0.215 kg, centre of gravity and inertia of the servo module
 TOOL_DATA = (
     "[TRUE,[[0,0,114.2],[1,0,0,0]],[0.215,[8.7,12.3,49.2],[1,0,0,0],0.00021,0.00024,0.00009]]"
 )
@@ -177,7 +177,7 @@ def module_text(
         "  ! MoveAbsJ targets in degrees: [[axes 1-6],[axis 7 = eax_a, ...]]; \\T is each",
         "  ! move's planned time; WaitSyncTask where the other arm hands a cell over.",
         f"  PERS tooldata {tool} := {TOOL_DATA};",
-        f'  PERS tasks {TASKS}{{2}} := [["T_ROB_L"],["T_ROB_R"]];',
+        f'  TASK PERS tasks {TASKS}{{2}} := [["T_ROB_L"],["T_ROB_R"]];',
         f"  CONST jointtarget jt_start := {_jointtarget(program.start)};",
     ]
     lines += [f"  VAR syncident sync_{k:03d};" for k in range(syncs + 1)]

@@ -1,10 +1,11 @@
 """Each arm's part of a TIMED.json: joints, fingers, gripper events, rests (docs/robot.md).
 
 TIMED.json samples both arms on one time grid (the plan's rate, 100 Hz) in URDF order,
-shoulder to wrist: ABB axes 1, 2, 7, 3, 4, 5, 6 (models/yumi, the facts file's
-``joint_order_note``). A controller numbers them ABB's way: the robot axes ``rax_1..rax_6``
-are URDF joints 1, 2, 4, 5, 6, 7 of the chain and the 7th axis (the arm angle, URDF joint 3)
-is the external axis ``eax_a`` of RAPID's ``jointtarget`` and EGM's ``externalJoints``.
+shoulder to wrist: ABB axes 1, 2, 7, 3, 4, 5, 6 (models/yumi; docs/robot.md, "Axis
+order", says where that comes from). A controller numbers them ABB's way: the robot axes
+``rax_1..rax_6`` are URDF joints 1, 2, 4, 5, 6, 7 of the chain and the 7th axis (the arm
+angle, URDF joint 3) is the external axis ``eax_a`` of RAPID's ``jointtarget`` and EGM's
+``externalJoints``.
 
 Between samples every route uses the simulator's reference: Drake's
 ``PiecewisePolynomial.CubicWithContinuousSecondDerivatives`` through the samples with zero

@@ -19,8 +19,7 @@ from foon_drake.timed.reader import parse_timed
 from foon_drake.workcell.layout import load_layout
 from foon_drake.workcell.model import ARMS, tcp_limits
 
-from ..cli import cli
-from ..conftest import task_plan
+from ..conftest import motion_of
 from ..motion.reference.make_reference import reference_cases
 
 pytestmark = [pytest.mark.drake, pytest.mark.slow]
@@ -35,11 +34,7 @@ def dual(tmp_path_factory, plan_store) -> dict:
     d = tmp_path_factory.mktemp("dual")
     out = {}
     for task in ("stacking", "shape"):
-        plan_path, timed_path = d / f"{task}.json", d / f"{task}_timed.json"
-        plan_path.write_text(json.dumps(task_plan(task)))
-        proc = cli("motion", plan_path, "-o", timed_path, "--workers", "2", "--no-progress")
-        assert proc.returncode == 0, proc.stderr[-2000:]
-        assert "makespan" in proc.stderr
+        timed_path = motion_of(task, d)
         doc = json.loads(timed_path.read_text())
         out[task] = (doc, parse_timed(doc, str(timed_path)))
     return out

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from ..cli import cli
-from ..conftest import task_plan
+from ..conftest import motion_of, task_plan
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -46,13 +46,7 @@ def paper_plans(tmp_path_factory) -> dict[str, Path]:
     """task -> TIMED.json of the two paper plans with the two-arm schedule (as
     tests/execute/test_two_arms.py plans them)."""
     d = tmp_path_factory.mktemp("robot_dual")
-    out = {}
-    for task in ("stacking", "shape"):
-        plan_path, timed_path = d / f"{task}.json", d / f"{task}_timed.json"
-        plan_path.write_text(json.dumps(task_plan(task)))
-        proc = cli("motion", plan_path, "-o", timed_path, "--workers", "2", "--no-progress")
-        assert proc.returncode == 0, proc.stderr[-2000:]
-        out[task] = timed_path
+    out = {task: motion_of(task, d) for task in ("stacking", "shape")}
     return out
 
 

@@ -31,7 +31,8 @@ CYCLE = 0.004
 
 def received_equal_the_plan(timed_path, record: dict, speed: float = 1.0) -> dict:
     """Compare every received target with the reference at its cycle; returns per arm the
-    fraction of the run's cycles answered and the robot cycle's mean and jitter."""
+    fraction of the run's cycles answered, the robot cycle's mean and jitter and the largest
+    difference of a target from the reference (rad)."""
     _, tracks = executable(timed_path)
     out = {}
     for arm in ARMS:
@@ -41,10 +42,11 @@ def received_equal_the_plan(timed_path, record: dict, speed: float = 1.0) -> dic
         times = plan_times(tracks[arm].duration, CYCLE, speed)
         assert len(seq) > 0 and np.all(np.diff(seq) > 0)
         want = tracks[arm].at(times[np.minimum(seq - 1, len(times) - 1)])
-        assert np.abs(q - want).max() < 1e-6, arm
+        error = float(np.abs(q - want).max())
+        assert error < 1e-6, arm
         assert seq[-1] == len(times)  # the plan's last target was sent
         sent = np.diff(rec["sent_t"])
-        out[arm] = (len(seq) / len(times), float(sent.mean()), float(sent.std()))
+        out[arm] = (len(seq) / len(times), float(sent.mean()), float(sent.std()), error)
     return out
 
 
@@ -52,33 +54,39 @@ def stream(timed_path, port, *extra):
     return cli("stream", timed_path, "--egm", f"127.0.0.1:{port}", *extra)
 
 
-def test_one_paper_step_streamed_into_the_emulator(paper_step, tmp_path):
+def streamed(timed_path, folder, *emulator_args: str, speed: float = 1.0) -> dict:
+    """Stream a plan into the emulator (started at its first sample, ending when idle);
+    every received target checked (:func:`received_equal_the_plan`), the robot's cycle kept:
+    a late answer skips a target, never shifts the plan's clock. CI runs another worker
+    beside this one, so only half the cycles must be answered here (docs/benchmarks.md gives
+    the figures of an idle machine)."""
     port, _ = free_udp_ports(2)
-    emu = Emulator(tmp_path, port, "--start", str(paper_step), "--stop-when-idle", "0.3")
+    emu = Emulator(folder, port, "--start", str(timed_path), "--stop-when-idle", "0.3",
+                   *emulator_args)  # fmt: skip
     try:
-        r = stream(paper_step, port)
+        r = stream(timed_path, port, "--speed", str(speed))
         assert r.returncode == 0, r.stderr
-        stats = received_equal_the_plan(paper_step, emu.result())
+        assert "jitter" in r.stdout
+        stats = received_equal_the_plan(timed_path, emu.result(), speed)
     finally:
         emu.stop()
-    for answered, mean, jitter in stats.values():
-        # a late answer skips a target, never shifts the plan's clock; CI runs another
-        # worker beside this one (docs/robot.md gives the figures of an idle machine)
+    for answered, mean, jitter, _ in stats.values():
         assert answered > 0.5, answered
         assert mean == pytest.approx(CYCLE, rel=0.05)
         print(f"answered {answered:.3f}, cycle {1000 * mean:.3f} ms, jitter {1000 * jitter:.3f} ms")
-    assert "jitter" in r.stdout
+    return stats
+
+
+def test_one_paper_step_streamed_into_the_emulator(paper_step, tmp_path):
+    streamed(paper_step, tmp_path)
 
 
 def test_half_speed_follows_the_same_path(paper_step, tmp_path):
-    port, _ = free_udp_ports(2)
-    emu = Emulator(tmp_path, port, "--start", str(paper_step), "--stop-when-idle", "0.3")
-    try:
-        r = stream(paper_step, port, "--speed", "0.5")
-        assert r.returncode == 0, r.stderr
-        received_equal_the_plan(paper_step, emu.result(), speed=0.5)
-    finally:
-        emu.stop()
+    streamed(paper_step, tmp_path, speed=0.5)
+
+
+def test_a_robot_stating_axis_7_among_its_joints_gets_its_targets_so(paper_step, tmp_path):
+    streamed(paper_step, tmp_path, "--seven-joints")
 
 
 def test_a_robot_away_from_the_start_is_refused(paper_step, tmp_path):
@@ -184,29 +192,47 @@ def test_ctrl_c_slows_to_rest_then_sends_nothing(paper_step, tmp_path):
     for arm in ARMS:
         q = urdf_order(np.array(record[arm.word]["q_deg"])) * DEGREE
         assert len(q) < len(plan_times(tracks[arm].duration, CYCLE, 1.0))  # stopped early
-        step = np.abs(np.diff(q, axis=0)).max(axis=1)
-        assert step[-1] < 1e-9 or step[-5:].max() < step[-60:-40].max() + 1e-9
+        step = np.abs(np.diff(q, axis=0)).max(axis=1)  # plan progress per target
+        assert step[-1] == 0.0  # the last target: at rest (the clock's rate reached 0)
+        # the stop ramp (plans/robot.yaml: 0.3 s) follows the plan's path: every target of
+        # it is the reference at some plan time (a 1 ms grid: within its speed times 0.5 ms)
+        grid = np.arange(0.0, tracks[arm].duration, 1e-3)
+        path = tracks[arm].at(grid)
+        speed = np.abs(np.diff(path, axis=0)).max() / 1e-3
+        for target in q[-int(0.3 / CYCLE) :]:
+            assert np.abs(path - target).max(axis=1).min() < speed * 5e-4 + 1e-6
     json.dumps(record)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("task", ["stacking", "shape"])
 def test_the_paper_plans_streamed_into_the_emulator(paper_plans, task, tmp_path):
-    port, _ = free_udp_ports(2)
-    path = paper_plans[task]
-    emu = Emulator(
-        tmp_path, port, "--start", str(path), "--stop-when-idle", "0.3", "--noise", "0.01"
+    streamed(paper_plans[task], tmp_path, "--noise", "0.01")
+
+
+def test_egm_messages_in_both_layouts_of_axis_7():
+    """ABB's egm.proto messages as built and read here: axes 1-6 in ``joints`` with axis 7
+    as the first external joint, or all seven in ``joints``."""
+    from foon_drake.robot.egm import (
+        axis7_in_joints,
+        egm_pb2,
+        feedback_joints,
+        robot_message,
+        sensor_message,
+        target_joints,
     )
-    try:
-        r = stream(path, port)
-        assert r.returncode == 0, r.stderr
-        stats = received_equal_the_plan(path, emu.result())
-    finally:
-        emu.stop()
-    for answered, mean, jitter in stats.values():
-        assert answered > 0.5, answered
-        assert mean == pytest.approx(CYCLE, rel=0.05)
-        print(
-            f"{task}: answered {answered:.3f}, cycle {1000 * mean:.3f} ms, "
-            f"jitter {1000 * jitter:.3f} ms"
-        )
+
+    q = np.array([1.0, -2.0, 3.0, -4.0, 5.0, -6.0, 7.0])
+    for seven in (False, True):
+        data = robot_message(3, 12, q, seven).SerializeToString()
+        assert axis7_in_joints(data) is seven
+        np.testing.assert_array_equal(feedback_joints(data), q)
+        msg = sensor_message(4, 16, q, 2 * q, seven)
+        parsed = egm_pb2().EgmSensor()
+        parsed.ParseFromString(msg.SerializeToString())
+        assert len(parsed.planned.joints.joints) == (7 if seven else 6)
+        assert len(parsed.planned.externalJoints.joints) == (0 if seven else 1)
+        seq, back = target_joints(msg.SerializeToString())
+        assert seq == 4
+        np.testing.assert_array_equal(back, q)
+    assert feedback_joints(b"not a message") is None

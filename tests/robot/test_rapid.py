@@ -125,12 +125,48 @@ def test_the_paper_plans_export_with_paired_sync_points(paper_plans, task, tmp_p
     syncs = programs[Arm.LEFT]["syncs"]
     if task == "stacking":  # both arms serve G1 and G5
         assert syncs, "two arms serving one cell meet at least once"
-    # the hand-over comments name cells the plan's grasps serve
+    # each meeting really hands the cell over: recomputed here with Drake's own forward
+    # kinematics, the first arm is out of the cell's column from its last visit before the
+    # meeting until the second arm's first visit after it, and the second arm too
     text = (tmp_path / "rapid" / MODULE_OF[Arm.LEFT]).read_text()
+    cells = re.findall(r"! (G\d): (\w+) arm out at [0-9.]+ s, (\w+) arm in", text)
+    assert len(cells) == len(syncs)
     timed = load_timed(paper_plans[task])
-    served = {g.to_cell for g in timed.grasps} | {g.from_cell for g in timed.grasps}
-    for cell in re.findall(r"! (G\d): \w+ arm out", text):
-        assert cell in served
+    inside = columns(timed)
+    for (cell, first, second), (_, when) in zip(cells, syncs, strict=True):
+        a, b = inside[Arm.parse(first)][cell], inside[Arm.parse(second)][cell]
+        k = int(np.searchsorted(timed.t, when - 1e-6))
+        last_a = max(i for i in range(k + 1) if a[i])  # the first arm's visit before
+        first_b = min(i for i in range(k, len(b)) if b[i])  # the second arm's visit after
+        assert not a[k:first_b].any() and not b[last_a + 1 : k + 1].any(), (cell, when)
+
+
+def columns(timed) -> dict:
+    """arm -> cell -> (N,) whether the arm's TCP is in the cell's column at each sample,
+    by Drake's ``CalcRelativeTransform`` (not the exporter's kinematics)."""
+    from foon_drake.workcell.layout import column_top, in_column, load_layout
+    from foon_drake.workcell.scene import build_planning_scene
+
+    layout = load_layout()
+    scene = build_planning_scene(layout)
+    plant = scene.plant
+    context = plant.CreateDefaultContext()
+    q = scene.home_positions()
+    top = column_top(layout)
+    out = {}
+    for arm in ARMS:
+        idx = scene.arm_position_indices(arm)
+        tcp = []
+        for row in timed.arm_q(arm):
+            q[idx] = row
+            plant.SetPositions(context, q)
+            frame = scene.tcp_frame(arm)
+            tcp.append(frame.CalcPoseInWorld(context).translation())
+        out[arm] = {
+            c.name: np.array([in_column(layout, c.name, p, top) for p in tcp])
+            for c in layout.grid.cells
+        }
+    return out
 
 
 def test_export_refuses_bad_input(tmp_path, paper_step):
@@ -144,3 +180,17 @@ def test_export_refuses_bad_input(tmp_path, paper_step):
     (tmp_path / "file").write_text("x")
     r = cli("export", paper_step, "--rapid", tmp_path / "file")
     assert r.returncode == 2 and "not a folder" in r.stderr
+
+
+def test_abb_axis_order_turns_the_home_pose_into_abbs_sync_pose():
+    """ABB's sync pose of the IRB 14000 is axes 1-6 = [0, -130, 30, 0, 40, 0] deg with axis 7
+    (``eax_a``) at -135 (right) / +135 (left) deg; the workcell's home pose is stated in URDF
+    order (shoulder to wrist: axes 1, 2, 7, 3, 4, 5, 6)."""
+    from foon_drake.robot.tracks import abb_order, urdf_order
+    from foon_drake.workcell.layout import load_layout
+
+    home = load_layout().robot.home
+    for arm, ax7 in ((Arm.RIGHT, -135.0), (Arm.LEFT, 135.0)):
+        abb = abb_order(np.array(home[arm])) / DEG
+        np.testing.assert_allclose(abb, [0, -130, 30, 0, 40, 0, ax7], atol=1e-9)
+        np.testing.assert_allclose(urdf_order(abb_order(np.array(home[arm]))), home[arm])
