@@ -21,6 +21,8 @@ from foon_drake.timed.results import (
 )
 from foon_drake.workcell.model import ARMS, all_finger_joint_names, arm_joint_names
 
+TIME_STEP = 1e-4  # s: the file states times to 4 decimals
+
 
 def _timeline(plan: TimedPlan) -> list[tuple[float, TimedSegment]]:
     out = []
@@ -45,7 +47,10 @@ def sample_plan(plan: TimedPlan, rate_hz: float) -> tuple[list[str], np.ndarray,
     n = int(np.floor(total * rate_hz + 1e-9)) + 1
     t = np.arange(n) / rate_hz
     if t[-1] < total - 1e-9:
-        t = np.append(t, total)
+        if total - t[-1] < TIME_STEP:  # the file's times are rounded to TIME_STEP: one
+            t[-1] = total  # sample at the end, not two that the file would make equal
+        else:
+            t = np.append(t, total)
     q = np.tile(plan.q_home, (len(t), 1))
     open0 = plan.layout.robot.home_finger_opening
     fingers = np.full((len(t), len(ARMS)), open0)

@@ -39,40 +39,46 @@ def setup():
     idx = arm_motion_limits("r").indices
     cps = np.tile(q_home, (CONTROL_POINTS, 1))
     cps[:, idx] += rng.normal(0.0, 0.3, (CONTROL_POINTS, len(idx)))
-    return load_motion_config(), cart, basis, q_home, idx, cps
+    # yield, not return: the scene cache owns the plant the limits point into (a plant
+    # whose diagram is freed crashes the next kinematics built from it)
+    yield load_motion_config(), cart, basis, q_home, idx, cps
+    del cache, world
 
 
-def _constraint_at(setup, u: float, duration: float):
-    from foon_drake.motion.segment.tcp_constraint import TcpLimitsAt, basis_weights
+SAMPLES = (0.13, 0.5, 0.87)
+
+
+def _constraint(setup, duration: float):
+    from foon_drake.motion.segment.tcp_constraint import TcpLimitsRun, basis_weights_all
 
     _cfg, cart, basis, q_home, idx, cps = setup
-    active, weights = basis_weights(basis, u)
-    c = TcpLimitsAt(cart, q_home, idx, weights, 1.0)
-    x = np.concatenate([np.concatenate([cps[j, idx] for j in active]), [duration]])
+    c = TcpLimitsRun(cart, q_home, idx, basis_weights_all(basis, SAMPLES), 1.0)
+    x = np.concatenate([cps[:, idx].reshape(-1), [duration]])
     return c, x
 
 
-@pytest.mark.parametrize("u", [0.13, 0.5, 0.87])
-def test_values_are_the_points_speed_and_acceleration_along_the_spline(setup, u) -> None:
+def test_values_are_the_points_speed_and_acceleration_along_the_spline(setup) -> None:
+    """Against Drake's own Jacobian and bias (timing.CartesianLimit.kinematics)."""
     from pydrake.trajectories import BsplineTrajectory
 
     _cfg, cart, basis, _q_home, _idx, cps = setup
     duration = 0.8
-    c, x = _constraint_at(setup, u, duration)
+    c, x = _constraint(setup, duration)
     path = BsplineTrajectory(basis, [row.reshape(-1, 1) for row in cps])
-    q = path.value(u).reshape(-1)
-    v = path.EvalDerivative(u, 1).reshape(-1) / duration
-    a = path.EvalDerivative(u, 2).reshape(-1) / duration**2
-    k = cart.kinematics(q, v, a)  # timing.CartesianLimit: (points, velocity | acceleration, 3)
-    want = np.ravel([[p[0] @ p[0], p[1] @ p[1]] for p in k])
-    np.testing.assert_allclose(c.values(x), want, rtol=1e-9)
+    want = []
+    for u in SAMPLES:
+        q = path.value(u).reshape(-1)
+        v = path.EvalDerivative(u, 1).reshape(-1) / duration
+        a = path.EvalDerivative(u, 2).reshape(-1) / duration**2
+        k = cart.kinematics(q, v, a)  # (points, velocity | acceleration, 3)
+        want += [[p[0] @ p[0], p[1] @ p[1]] for p in k]
+    np.testing.assert_allclose(c.values(x), np.ravel(want), rtol=1e-9)
 
 
-@pytest.mark.parametrize("u", [0.13, 0.5, 0.87])
-def test_gradient_matches_finite_differences_and_autodiff(setup, u) -> None:
+def test_gradient_matches_finite_differences_and_autodiff(setup) -> None:
     from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
 
-    c, x = _constraint_at(setup, u, 0.8)
+    c, x = _constraint(setup, 0.8)
     values, grad = c.gradient(x)
     np.testing.assert_allclose(values, c.values(x), rtol=1e-12)
     numeric = np.empty_like(grad)

@@ -162,12 +162,9 @@ class TcpAccelerationLimit:
         """(grid, 2, 3): the TCP's J q' and J q'' + J-dot q' at the grid points (its
         acceleration is (J q') s-ddot + (J q'' + J-dot q') s-dot^2)."""
         q, qs, qss = geo(grid), geo(grid, 1), geo(grid, 2)
-        return np.array(
-            [
-                _point_terms(self.plant, self.context, self.frame, _TCP, *x)[0]
-                for x in zip(q, qs, qss, strict=True)
-            ]
-        )
+        if self._chain is None:
+            self._chain = ArmChain(self.plant, self.frame)
+        return self._chain.terms(q, qs, qss, _TCP)[:, 0]
 
     def constraint(self, dof: int, geo: DrakePath, grid: np.ndarray):
         f, g = self.matrix()
@@ -286,7 +283,7 @@ class CartesianLimit:
         point give both the TOPPRA constraint and the check of a timing (one kinematics
         evaluation per grid point)."""
         q, qs, qss = geo(grid), geo(grid, 1), geo(grid, 2)
-        return np.array([self.kinematics(*x) for x in zip(q, qs, qss, strict=True)])
+        return self.kinematics_many(q, qs, qss)
 
     def constraint(self, dof: int, margin: float, grid: np.ndarray, terms: np.ndarray):
         """The limits as TOPPRA's second-order constraint on ``grid`` (``terms`` from
