@@ -195,7 +195,9 @@ def main() -> None:
         "plan*: the store the cold run filled; *warm, other plans*: a store filled by the other "
         "paper plan only. The warm plans' TIMED.json equal the cold ones' (checked). "
         "Makespans differ from before where the limits' carried-block points changed "
-        '(docs/motion.md, "ABB\'s Cartesian limits"); same TIMED.json as before: '
+        "(docs/motion.md, \"ABB's Cartesian limits\") and the optimisers' numerics moved "
+        "with the batched kinematics (docs/motion.md, \"ABB's Cartesian limits in the "
+        'optimiser"); same TIMED.json as before: '
         + ", ".join(f"{r['plan']} {'yes' if r['same_as_before'] else 'no'}" for r in rows)
         + ".\n\n"
         f"{table(rows)}\n"

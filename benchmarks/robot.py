@@ -131,8 +131,9 @@ def main() -> int:
     lines = [
         SECTION,
         "",
-        f"`python benchmarks/robot.py --write` ({platform.machine()}, 2 cores, "
-        f"{time.strftime('%Y-%m-%d')}): both paper plans with the two-arm schedule. RAPID: "
+        f"`python benchmarks/robot.py {' '.join(sys.argv[1:])}` ({platform.machine()}, 2 cores, "
+        f"{time.strftime('%Y-%m-%d')}): both paper plans with the two-arm schedule "
+        "(TIMED.json from `foon-drake motion` of this checkout, 2 workers). RAPID: "
         "`foon-drake export --rapid` with plans/robot.yaml (via points within 0.5 deg of the "
         "path), the modules replayed on their own clocks by tests/robot/test_rapid.py's reader "
         "(every check of that test holds). EGM: `foon-drake stream` into `foon-drake "

@@ -184,8 +184,27 @@ def arm_tracks(timed: TimedPlanFile) -> dict[Arm, ArmTrack]:
             q_lower=lim["q_lower"],
             q_upper=lim["q_upper"],
             v_upper=lim["v_upper"],
-            segments=segments,
+            segments=_snapped(segments, events),
         )
+    return out
+
+
+ROUNDING = 2e-4  # s: the file rounds each start and duration to 1e-4 s on its own
+
+
+def _snapped(segments: list[Motion], events: list[GripperEvent]) -> list[Motion]:
+    """Arm segments made to end where the next gripper event starts and to start where the
+    last one ended, where the file's rounding leaves them a step apart (a motion that
+    seemed to end 0.1 ms after the fingers start to open)."""
+    out = []
+    for m in segments:
+        t0, t1 = m.t0, m.t1
+        for e in events:
+            if 0 < t1 - e.t <= ROUNDING:
+                t1 = e.t
+            if 0 < e.done - t0 <= ROUNDING:
+                t0 = e.done
+        out.append(Motion(t0, t1))
     return out
 
 

@@ -194,3 +194,16 @@ def test_abb_axis_order_turns_the_home_pose_into_abbs_sync_pose():
         abb = abb_order(np.array(home[arm])) / DEG
         np.testing.assert_allclose(abb, [0, -130, 30, 0, 40, 0, ax7], atol=1e-9)
         np.testing.assert_allclose(urdf_order(abb_order(np.array(home[arm]))), home[arm])
+
+
+def test_segment_ends_rounded_past_a_gripper_event_are_snapped_to_it():
+    """TIMED.json rounds each start and duration to 1e-4 s on its own, so an arm segment may
+    seem to end 0.1 ms after its gripper starts to open (stacking's right arm did); the
+    motion then ends where the event starts, and the next one starts where it ended."""
+    from foon_drake.robot.tracks import GripperEvent, Motion, _snapped
+
+    opening = GripperEvent(3.4646, "release", 0.039, "O1", 1, 3.7946)
+    got = _snapped([Motion(2.8337, 3.4647), Motion(3.7945, 4.5845)], [opening])
+    assert got == [Motion(2.8337, 3.4646), Motion(3.7946, 4.5845)]
+    far = [Motion(0.0, 3.0), Motion(3.9, 4.5)]
+    assert _snapped(far, [opening]) == far
