@@ -27,6 +27,16 @@ sys.path.insert(0, str(REPO / "tests" / "motion" / "reference"))
 from benchmarks.motion import write_section  # noqa: E402
 
 SECTION = "## Where planning time goes"
+# what the table says, rewritten when the picture changes (docs/benchmarks.md keeps it)
+READ = (
+    "Read: since cde3350 batched the whole-run optimiser's Cartesian-limit constraint and "
+    "TOPPRA's path terms (docs/motion.md, \"ABB's Cartesian limits in the optimiser\"; the "
+    "whole-run stage was 25-35 % of planning on 235aa75), no stage dominates: TOPPRA (most of "
+    "it on the fused runs' grids of up to 3,500 points after the 4x re-time), the dense checks "
+    "(signed distances every <= 5 mm of TCP travel), the whole-run optimisation (SNOPT with "
+    "collision constraints), the rest-to-rest segments' optimiser and IK (both arms, every "
+    "slot and yaw) each take 10-27 %."
+)
 
 
 def measure() -> list[dict]:
@@ -96,8 +106,10 @@ def main() -> None:
         f"`python benchmarks/profile.py --write` ({platform.machine()}, "
         f"{time.strftime('%Y-%m-%d')}, one worker). Exclusive wall seconds per stage of "
         "foon_drake/motion/stage_clock.py (a stage nested in another is counted in the inner "
-        "one only), and their share of the plan's planning time.\n\n"
-        f"{table(rows)}\n"
+        "one only: the TOPPRA and checks inside the fusing are under toppra and checks), and "
+        "their share of the plan's planning time.\n\n"
+        f"{table(rows)}\n\n"
+        f"{READ}\n\n"
     )
     print(text)
     if args.write:
