@@ -162,7 +162,7 @@ def cmd_stream(args: argparse.Namespace) -> int:
         tracks, endpoint, config.egm, speed=args.speed, margin=args.joint_margin * DEGREE
     )
     if args.dry_run:
-        return _dry_run(tracks, config.egm.cycle, args.speed)
+        return _dry_run(streamer, config.egm.cycle, args.speed)
     if endpoint.host not in (LOOPBACK, "localhost", "::1"):
         sys.stderr.write(f"foon-drake: streaming to a robot on {endpoint.host} (named)\n")
     sys.stderr.write(f"waiting for the robot's EGM messages on {endpoint} ...\n")
@@ -181,16 +181,14 @@ def cmd_stream(args: argparse.Namespace) -> int:
     return EXIT_INTERRUPTED if report.ended == "interrupted" else 0
 
 
-def _dry_run(tracks, cycle: float, speed: float) -> int:
-    from foon_drake.robot.egm import plan_times
-    from foon_drake.robot.tracks import DEGREE, MECHANICAL_UNIT, abb_order
+def _dry_run(streamer, cycle: float, speed: float) -> int:
+    """Every target the streamer would send (its checked run), as CSV on stdout."""
+    from foon_drake.robot.tracks import MECHANICAL_UNIT
 
     out = sys.stdout
     out.write("cycle,unit,plan_time_s,ax1,ax2,ax3,ax4,ax5,ax6,ax7\n")
     count = 0
-    for arm, tr in tracks.items():
-        times = plan_times(tr.duration, cycle, speed)
-        q = abb_order(tr.at(times)) / DEGREE
+    for arm, (times, q, _) in streamer.targets.items():
         for k, (t, row) in enumerate(zip(times, q, strict=True)):
             out.write(f"{k},{MECHANICAL_UNIT[arm]},{t:.4f}," + ",".join(f"{v:.5f}" for v in row))
             out.write("\n")

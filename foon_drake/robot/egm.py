@@ -133,13 +133,17 @@ def feedback_joints(data: bytes) -> np.ndarray | None:
         msg.ParseFromString(data)
     except Exception:  # protobuf's DecodeError: not an EGM message
         return None
-    joints = list(msg.feedBack.joints.joints)
-    ext = list(msg.feedBack.externalJoints.joints)
+    return _axes(msg.feedBack.joints.joints, msg.feedBack.externalJoints.joints)
+
+
+def _axes(joints, external) -> np.ndarray | None:
+    """Axes 1..7 from a message's ``joints`` and ``externalJoints`` (either layout of axis
+    7), ``None`` when they are neither."""
     if len(joints) == 7:
         return np.array(joints, float)
-    if len(joints) != 6 or len(ext) < 1:
+    if len(joints) != 6 or len(external) < 1:
         return None
-    return np.array([*joints, ext[0]], float)
+    return np.array([*joints, external[0]], float)
 
 
 def axis7_in_joints(data: bytes) -> bool:
@@ -178,13 +182,8 @@ def target_joints(data: bytes) -> tuple[int, np.ndarray] | None:
         msg.ParseFromString(data)
     except Exception:
         return None
-    joints = list(msg.planned.joints.joints)
-    ext = list(msg.planned.externalJoints.joints)
-    if len(joints) == 7:
-        return msg.header.seqno, np.array(joints, float)
-    if len(joints) != 6 or len(ext) < 1:
-        return None
-    return msg.header.seqno, np.array([*joints, ext[0]], float)
+    q = _axes(msg.planned.joints.joints, msg.planned.externalJoints.joints)
+    return None if q is None else (msg.header.seqno, q)
 
 
 # ------------------------------------------------------------------ the streamer
@@ -201,11 +200,13 @@ def plan_times(duration: float, cycle: float, speed: float) -> np.ndarray:
     return t
 
 
-def check_targets(
+def run_targets(
     tracks: dict[Arm, ArmTrack], cycle: float, speed: float, margin: float
-) -> dict[Arm, np.ndarray]:
-    """Every target of the run (URDF order, rad) per arm, checked against the joint limits
-    less ``margin`` (rad) before anything is sent: an InputError names the first outside."""
+) -> dict[Arm, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Per arm the targets of an uninterrupted run: plan times, joint targets and speed
+    references (axes 1..7, degrees and degrees/s of wall time), every target checked against
+    the joint limits less ``margin`` (rad) before anything is sent: an InputError names the
+    first outside."""
     out = {}
     for arm in ARMS:
         tr = tracks[arm]
@@ -214,7 +215,7 @@ def check_targets(
         bad = limit_violation(tr, q, times, margin)
         if bad is not None:
             raise InputError(f"a target beyond a joint limit: {bad}; nothing was sent", "stream")
-        out[arm] = q
+        out[arm] = (times, abb_order(q) / DEGREE, abb_order(tr.at(times, 1)) * speed / DEGREE)
     return out
 
 
@@ -249,7 +250,8 @@ class EgmStreamer:
         self.speed, self.margin = speed, margin
         self.stop_requested = threading.Event()  # Ctrl-C, or a test standing in for it
         self.seven = {arm: False for arm in ARMS}  # the robot states axis 7 in joints
-        check_targets(tracks, settings.cycle, speed, margin)  # refuse before any socket
+        # refused before any socket is opened; the dry run prints these
+        self.targets = run_targets(tracks, settings.cycle, speed, margin)
 
     def run(self, on_start: Callable[[], None] | None = None) -> StreamReport:
         socks = {}
@@ -322,7 +324,7 @@ class EgmStreamer:
         import select
 
         cfg = self.settings
-        nominal = self._nominal()
+        nominal = self.targets
         count = {arm: 1 for arm in ARMS}  # robot messages so far (the first one included)
         answered = {arm: 0 for arm in ARMS}  # robot cycles answered up to
         tau = {arm: 0.0 for arm in ARMS}  # plan time of the last target sent
@@ -361,7 +363,7 @@ class EgmStreamer:
                     np.array([tau[arm]]),
                     self.margin,
                 )
-                if bad is not None:  # cannot happen after check_targets: never sent
+                if bad is not None:  # cannot happen after run_targets: never sent
                     raise EgmStopped(f"a target beyond a joint limit: {bad}; stopped")
                 data = sensor_message(k + 1, max(0, int(1000 * (now - t0))), q, v, self.seven[arm])
                 socks[arm].sendto(data.SerializeToString(), address[arm])
@@ -381,20 +383,6 @@ class EgmStreamer:
                     last_seen[arm], address[arm] = when, sender
                     if arm is ARMS[0]:
                         arrivals.append(when)
-
-    def _nominal(self) -> dict[Arm, tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """Per arm the uninterrupted run: plan times, targets and speed references (axes
-        1..7, degrees and degrees/s)."""
-        out = {}
-        for arm in ARMS:
-            tr = self.tracks[arm]
-            times = plan_times(tr.duration, self.settings.cycle, self.speed)
-            out[arm] = (
-                times,
-                abb_order(tr.at(times)) / DEGREE,
-                abb_order(tr.at(times, 1)) * self.speed / DEGREE,
-            )
-        return out
 
     def _target(self, arm, k, answered, nominal, tau, rate, ramp_from, now):
         """The target for the robot's k-th message (from 0), ``answered`` the cycles answered

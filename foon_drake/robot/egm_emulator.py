@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from foon_drake.robot.egm import LOOPBACK, Endpoint, robot_message, target_joints
-from foon_drake.robot.tracks import DEGREE, urdf_order
 from foon_drake.workcell.model import ARMS, Arm
 
 
@@ -141,10 +140,3 @@ class EgmEmulator:
                 rec.seqno.append(seqno)
                 rec.q.append(q)
                 self.target[arm] = q
-
-    def received_urdf(self, arm: Arm) -> np.ndarray:
-        """(n, 7) the targets ``arm`` received, in URDF order and radians."""
-        rec = self.received[arm]
-        if not rec.q:
-            return np.zeros((0, 7))
-        return urdf_order(np.array(rec.q)) * DEGREE

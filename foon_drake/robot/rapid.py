@@ -54,8 +54,7 @@ class Wait:
 
 @dataclass(frozen=True)
 class Gripper:
-    event: GripperEvent
-    until: float  # plan time at which the fingers are there (the end of the grip segment)
+    event: GripperEvent  # its ``done``: when the fingers are there (the grip segment's end)
 
 
 @dataclass(frozen=True)
@@ -133,7 +132,7 @@ def arm_program(track: ArmTrack, syncs: list[Sync], settings: RapidSettings) -> 
     for s in syncs:
         stations.append((s.hand_over.t, 1, s))
     for e in track.events:
-        stations.append((e.t, 2, Gripper(e, e.done)))
+        stations.append((e.t, 2, Gripper(e)))
     stations.sort(key=lambda x: (x[0], x[1]))
     program = ArmProgram(track.arm, track.q[0].copy(), float(2 * track.finger[0]))
     # every time rounded as the module states it (1e-4 s), so waits and moves add up exactly
@@ -144,7 +143,7 @@ def arm_program(track: ArmTrack, syncs: list[Sync], settings: RapidSettings) -> 
         if begin - cursor > MIN_WAIT:
             program.items.append(Wait(round(begin - cursor, 4)))
         program.items.append(item)
-        cursor = max(cursor, round(item.until, 4) if isinstance(item, Gripper) else end)
+        cursor = max(cursor, round(item.event.done, 4) if isinstance(item, Gripper) else end)
     if round(track.duration, 4) - cursor > MIN_WAIT:
         program.items.append(Wait(round(round(track.duration, 4) - cursor, 4)))
     return program

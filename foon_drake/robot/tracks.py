@@ -103,18 +103,13 @@ class ArmTrack:
         """(len(times), 7): the reference (or its ``derivative``) at ``times``, clipped to
         the trajectory's time span; positions are exactly the file's at its sample times."""
         times = np.clip(np.atleast_1d(np.asarray(times, float)), self.t[0], self.t[-1])
+        curve = self.spline if derivative == 0 else self.spline.derivative(derivative)
+        out = np.asarray(curve.vector_values(list(times))).T.reshape(len(times), 7)
         if derivative == 0:
-            exact = np.searchsorted(self.t, times)
-            out = np.empty((len(times), 7))
-            for k, tk in enumerate(times):
-                i = min(int(exact[k]), len(self.t) - 1)
-                if self.t[i] == tk:
-                    out[k] = self.q[i]
-                else:
-                    out[k] = self.spline.value(tk).ravel()
-            return out
-        d = self.spline.derivative(derivative)
-        return np.array([d.value(tk).ravel() for tk in times])
+            i = np.minimum(np.searchsorted(self.t, times), len(self.t) - 1)
+            exact = self.t[i] == times
+            out[exact] = self.q[i[exact]]
+        return out
 
     def motions(self) -> list[Motion]:
         """The pieces between rests, in time order: the plan's consecutive arm segments
@@ -179,7 +174,7 @@ def arm_tracks(timed: TimedPlanFile) -> dict[Arm, ArmTrack]:
             arm=arm,
             t=timed.t - timed.t[0],
             q=timed.arm_q(arm),
-            finger=timed.finger_q(arm),
+            finger=finger,
             events=events,
             q_lower=lim["q_lower"],
             q_upper=lim["q_upper"],

@@ -6,9 +6,10 @@ limits, the friction limit). Drake gives them one state at a time
 (``CalcJacobianTranslationalVelocity``, ``CalcBiasTranslationalAcceleration``), and the
 Python round trips cost ~60 us a state; these are the same quantities for all samples in
 a few numpy operations, from the plant's own joint data (the frames and axes of the chain
-from the world to the TCP: no second model of the robot). TOPPRA's constraints keep
-Drake's values: planned with these, equal to 1e-12, the plans changed in their last bits
-and the chaos of the optimisers made that up to +1.6 % on a makespan (shape, two arms).
+from the world to the TCP: no second model of the robot). Since cde3350 TOPPRA's path
+terms and the whole-run optimiser's Cartesian-limit constraint use them too: equal to
+Drake's to 1e-12, they moved the plans in their last bits (docs/motion.md, "ABB's Cartesian
+limits in the optimiser").
 
 For revolute joints i = 1..k with world axes a_i through origins o_i (joint velocities
 v_i = q-dot_i), a point P of the last body moves with

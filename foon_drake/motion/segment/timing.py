@@ -16,7 +16,8 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import toppra
@@ -65,9 +66,8 @@ _TCP = ((0.0, 0.0, 0.0),)  # the TCP itself, as the one point of a frame
 
 def _point_terms(plant, context, frame, points, q, v, a) -> np.ndarray:
     """(points, 2, 3): the world velocity J v and acceleration J a + J-dot v of points fixed
-    in ``frame`` (in its coordinates) at joint (q, v, a), by Drake (what TOPPRA plans with;
-    the checks measure many samples at once with motion/segment/arm_kinematics.py, equal to
-    1e-12: the plans' last bits follow Drake's)."""
+    in ``frame`` (in its coordinates) at joint (q, v, a), by Drake, one state at a time
+    (many states at once: motion/segment/arm_kinematics.py, equal to 1e-12)."""
     from pydrake.multibody.tree import JacobianWrtVariable
 
     plant.SetPositions(context, q)
@@ -122,14 +122,16 @@ class TcpAccelerationLimit:
     safety: float
     gravity: float
     sides: int = 8
-    _chain: ArmChain | None = field(default=None, repr=False, compare=False)
+
+    @cached_property
+    def chain(self) -> ArmChain:
+        """The arm's kinematic chain to the TCP, read once from the plant."""
+        return ArmChain(self.plant, self.frame)
 
     def accelerations(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """(N, 3): the TCP's world acceleration at the joint states (q, q-dot, q-ddot), each
         (N, positions), all at once (the dense check's samples)."""
-        if self._chain is None:
-            self._chain = ArmChain(self.plant, self.frame)
-        return self._chain.terms(q, v, a, _TCP)[:, 0, 1]
+        return self.chain.terms(q, v, a, _TCP)[:, 0, 1]
 
     def inv_dyn(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """TCP translational acceleration (world) for joint (q, q-dot, q-ddot)."""
@@ -162,9 +164,7 @@ class TcpAccelerationLimit:
         """(grid, 2, 3): the TCP's J q' and J q'' + J-dot q' at the grid points (its
         acceleration is (J q') s-ddot + (J q'' + J-dot q') s-dot^2)."""
         q, qs, qss = geo(grid), geo(grid, 1), geo(grid, 2)
-        if self._chain is None:
-            self._chain = ArmChain(self.plant, self.frame)
-        return self._chain.terms(q, qs, qss, _TCP)[:, 0]
+        return self.chain.terms(q, qs, qss, _TCP)[:, 0]
 
     def constraint(self, dof: int, geo: DrakePath, grid: np.ndarray):
         f, g = self.matrix()
@@ -243,19 +243,21 @@ class CartesianLimit:
     points: tuple[tuple[float, float, float], ...]  # in the TCP frame; (0, 0, 0) is the TCP
     max_speed: float
     max_acceleration: float
-    _chain: ArmChain | None = field(default=None, repr=False, compare=False)
+
+    @cached_property
+    def chain(self) -> ArmChain:
+        """The arm's kinematic chain to the TCP, read once from the plant."""
+        return ArmChain(self.plant, self.frame)
 
     def kinematics_many(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """(N, points, 2, 3): each point's world velocity and acceleration at the joint
         states (q, v, a), each (N, positions), all at once (motion/segment/arm_kinematics.py:
-        the dense check's samples)."""
-        if self._chain is None:
-            self._chain = ArmChain(self.plant, self.frame)
-        return self._chain.terms(q, v, a, self.points)
+        the dense check's samples, TOPPRA's path terms, the optimiser's constraint)."""
+        return self.chain.terms(q, v, a, self.points)
 
     def kinematics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
-        """(points, 2, 3): each point's world velocity and acceleration (Drake: what TOPPRA
-        plans with)."""
+        """(points, 2, 3): each point's world velocity and acceleration at one state, by
+        Drake (the reference the batched kinematics are tested against)."""
         return _point_terms(self.plant, self.context, self.frame, self.points, q, v, a)
 
     def inv_dyn(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
