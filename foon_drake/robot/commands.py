@@ -168,7 +168,9 @@ def cmd_stream(args: argparse.Namespace) -> int:
     sys.stderr.write(f"waiting for the robot's EGM messages on {endpoint} ...\n")
     try:
         with signalling_interrupts(streamer.stop_requested.set):
-            report = streamer.run()
+            report = streamer.run(
+                lambda: sys.stderr.write("the robot stands at the plan's start: streaming\n")
+            )
     except EgmStopped as exc:
         sys.stderr.write(f"foon-drake: {exc}\n")
         return EXIT_STOPPED

@@ -253,15 +253,15 @@ class EgmStreamer:
         # refused before any socket is opened; the dry run prints these
         self.targets = run_targets(tracks, settings.cycle, speed, margin)
 
-    def run(self, on_start: Callable[[], None] | None = None) -> StreamReport:
+    def run(self, on_streaming: Callable[[], None] | None = None) -> StreamReport:
+        """Listen, wait for the robot, check where it stands, stream; ``on_streaming`` is
+        called once the first target is about to go out."""
         socks = {}
         try:
             for arm in ARMS:
                 what = f"{MECHANICAL_UNIT[arm]} at {self.endpoint.host}:{self.endpoint.ports[arm]}"
                 socks[arm] = _bind(self.endpoint.host, self.endpoint.ports[arm], what)
-            if on_start is not None:
-                on_start()
-            return self._stream(socks)
+            return self._stream(socks, on_streaming)
         finally:
             for s in socks.values():
                 s.close()
@@ -278,7 +278,7 @@ class EgmStreamer:
                 continue
             out.append((data, address, time.perf_counter()))
 
-    def _stream(self, socks: dict[Arm, socket.socket]) -> StreamReport:
+    def _stream(self, socks: dict[Arm, socket.socket], on_streaming=None) -> StreamReport:
         import select
 
         cfg = self.settings
@@ -314,6 +314,8 @@ class EgmStreamer:
                     "to the start first; nothing was sent",
                     "stream",
                 )
+        if on_streaming is not None:
+            on_streaming()
         return self._loop(socks, latest, report)
 
     def _loop(self, socks, latest, report: StreamReport) -> StreamReport:

@@ -177,9 +177,9 @@ def test_ctrl_c_slows_to_rest_then_sends_nothing(paper_step, tmp_path):
         env={**os.environ, "PYTHONUNBUFFERED": "1"},
     )
     try:
-        while "waiting for the robot" not in (line := proc.stderr.readline()):
+        while "streaming" not in (line := proc.stderr.readline()):
             assert line, "stream ended early"
-        time.sleep(1.0)
+        time.sleep(0.8)  # into the plan (2.7 s), however long the emulator took to start
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=30)
         record = emu.result()
