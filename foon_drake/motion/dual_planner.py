@@ -32,16 +32,15 @@ from foon_drake.motion.schedule.model import (
     linked_successors,
     option_id,
 )
+from foon_drake.motion.schedule.option_bounds import bound_model, bound_options, with_entries
 from foon_drake.motion.schedule.options import (
     PlannedOption,
     SlotGroup,
-    bound_stand_ins,
     conservative_states,
     linked_option,
     option_from,
     plan_order_constraints,
     provisional_groups,
-    with_entries,
 )
 from foon_drake.motion.schedule.search import (
     Forbidden,
@@ -78,6 +77,7 @@ class StepOptions:
     options: list[list[PlannedOption]] = field(default_factory=list)
     everything: list[list[CandidateResult]] = field(default_factory=list)
     seconds: list[float] = field(default_factory=list)
+    candidates: list[list[Candidate]] = field(default_factory=list)  # every step's (the bound)
     # option id -> the slot group a provisional option stands for (steps taking a part type
     # that other steps take too: a slot group beyond each arm's fastest is planned only when
     # a schedule found uses it; docs/motion.md, "Two-arm schedule")
@@ -115,6 +115,7 @@ def plan_options(ctx: Planning, steps, q_home, initial_cells, base) -> StepOptio
             planned.append(_option(ctx, step, cand, res, out.tcp, out.indices))
         out.options.append(planned)
         out.everything.append(results)
+        out.candidates.append(list(cands))
         out.seconds.append(time.perf_counter() - t0)
         outer.update(1)
         if not planned:
@@ -134,6 +135,7 @@ class DualSearch:
         self.tcp, self.indices = planned.tcp, planned.indices
         self.options, self.everything = planned.options, planned.everything
         self.seconds, self.provisional = planned.seconds, planned.provisional
+        self.candidates = planned.candidates
         self.before = plan_order_constraints(steps)
         self.by_id = {option_id(p.option): p for opts in self.options for p in opts}
         self.forbidden: dict[tuple[str, str], list[Forbidden]] = {}
@@ -271,17 +273,18 @@ class DualSearch:
     def info(self, found: Schedule) -> ScheduleInfo:
         """How the schedule was found, its sequential figure and the makespan's lower bound."""
         base = [[p for p in opts if p.option.after is None] for opts in self.options]
-        # the bound covers every option the search had: slot groups never planned too
-        bounded = [[(p.option, p.candidate) for p in opts] for opts in base]
-        for group in self.provisional.values():
-            step = self.steps[group.option.step]
-            bounded[group.option.step] += bound_stand_ins(group, step, self.ctx.layout, self.tcp)
+        model = bound_model(self.ctx.config)
+        # the bound covers every candidate of every step, planned or not
+        bounded = [
+            bound_options(step, cands, self.ctx.layout, self.tcp, model)
+            for step, cands in zip(self.steps, self.candidates, strict=True)
+        ]
         return ScheduleInfo(
             ScheduleKind.DUAL,
             sequential_duration=sum(
                 self.by_id[base_id(s.option)].option.duration for s in found.steps
             ),
-            lower_bound=makespan_lower_bound(with_entries(bounded, self.tcp)),
+            lower_bound=makespan_lower_bound(with_entries(bounded, self.tcp, model)),
             optimal=found.optimal,
             nodes=found.nodes,
             rounds=self.rounds,

@@ -61,7 +61,3 @@ def test_slots_left_by_the_branch_and_bound_become_provisional_options():
     assert [x.name for x in three.todo] == ["slot 3, b", "slot 3, c"]
     assert three.known is results[1]
     assert math.isclose(nine.option.duration, 3.6) and nine.known is None
-    # the lower bound counts what may still be the slot's best: the best so far and every
-    # candidate still to plan whose lower bound is below its 3.4 s (not slot 3, c's 3.5 s)
-    assert sorted(x.name for x in three.may_be_best()) == ["slot 3, a", "slot 3, b"]
-    assert [x.name for x in nine.may_be_best()] == ["slot 9, a"]

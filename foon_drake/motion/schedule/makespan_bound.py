@@ -64,22 +64,31 @@ MAX_ASSIGNMENTS = 20_000
 
 @dataclass
 class _ArmBounds:
-    """The bounds of a step's one-arm options on one arm, one tuple per option: (between
-    its first and last gripper event, from home, to home, {step: from that step's last
-    opening})."""
+    """The bounds of a step's one-arm options on one arm, each option counted whole: the
+    least of (its time between its first and last gripper event + its way in) over the
+    options, with the way in from home (``from_home``) or from another step's last opening
+    (``from_step``), and the least way home after it (``tail``)."""
 
-    options: list[tuple[float, float, float, Mapping[int, float]]]
+    from_home: float
+    from_step: Mapping[int, float]
+    tail: float
 
-    @property
-    def tail(self) -> float:
-        return min(t for _, _, t, _ in self.options)
+    def entered(self, others) -> float:
+        """The least bound with the way in from home or from one of the steps ``others``."""
+        return min([self.from_home, *(self.from_step.get(i, math.inf) for i in others)])
 
 
 def _arm_bounds(opts: Sequence[Option], arm: Arm) -> _ArmBounds | None:
     mine = [o.bound for o in opts if o.arms == (arm,) and o.bound and o.bound.one_arm]
     if not mine:
         return None
-    return _ArmBounds([(b.total - b.head - b.tail, b.head, b.tail, b.from_steps) for b in mine])
+    cores = [b.total - b.head - b.tail for b in mine]
+    from_step: dict[int, float] = {}
+    for core, b in zip(cores, mine, strict=True):
+        for i, t in b.from_steps.items():
+            from_step[i] = min(from_step.get(i, math.inf), core + t)
+    from_home = min(core + b.head for core, b in zip(cores, mine, strict=True))
+    return _ArmBounds(from_home, from_step, min(b.tail for b in mine))
 
 
 def _arm_load(mine: Sequence[tuple[int, _ArmBounds]], whole: float) -> float:
@@ -89,16 +98,8 @@ def _arm_load(mine: Sequence[tuple[int, _ArmBounds]], whole: float) -> float:
     with one step (the first) from home, and one way home (after the last)."""
     if not mine:
         return whole
-    entered, from_home = [], []
-    for j, b in mine:
-        others = [i for i, _ in mine if i != j]
-        entered.append(
-            min(
-                core + min([head] + [f.get(i, head) for i in others])
-                for core, head, _, f in b.options
-            )
-        )
-        from_home.append(min(core + head for core, head, _, _ in b.options))
+    entered = [b.entered([i for i, _ in mine if i != j]) for j, b in mine]
+    from_home = [b.from_home for _, b in mine]
     load = whole + sum(entered)
     load += min(h - e for h, e in zip(from_home, entered, strict=True))  # the first from home
     return load + min(b.tail for _, b in mine)

@@ -18,25 +18,22 @@ The arms are checked against each other over time by :mod:`foon_drake.motion.sch
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
 
 from foon_drake.foon.order import cells_touched
-from foon_drake.motion.bounds import grip_duration, rest_to_rest_time, segment_lower_bound
 from foon_drake.motion.candidates.candidate import Candidate
 from foon_drake.motion.candidates.ops import OpKind
 from foon_drake.motion.candidates.situation import WorldState
 from foon_drake.motion.candidates.steps import MotionStep
 from foon_drake.motion.choice.evaluate import CandidateResult
 from foon_drake.motion.continuous.links import linked_result, without_way_home
-from foon_drake.motion.limits import arm_motion_limits
-from foon_drake.motion.schedule.model import CellBound, Option, OptionBound, base_id, option_id
+from foon_drake.motion.schedule.model import Option, base_id, option_id
 from foon_drake.workcell.blocks import PlacedBlock, block_pose_in_cell, cell_block_name
 from foon_drake.workcell.layout import Workcell, column_top, in_column
-from foon_drake.workcell.model import Arm, finger_limits, tcp_limits
+from foon_drake.workcell.model import Arm
 
 # Rate at which option trajectories are sampled for windows and arm tracks.
 TRACK_RATE_HZ = 100.0
@@ -168,9 +165,8 @@ def option_from(
             if inside
             else (0.0, res.duration)
         )
-    bound = option_bound(cand, layout, tcp_position, set(windows))
     key = option_key(cand.arms, cand.slot)
-    option = Option(step.index, key, cand.arms, res.duration, windows, cand.slot, bound)
+    option = Option(step.index, key, cand.arms, res.duration, windows, cand.slot, None)
     return PlannedOption(option, cand, res, tracks)
 
 
@@ -191,15 +187,6 @@ class SlotGroup:
     candidates: list[Candidate]  # all of the group's
     todo: list[Candidate]  # those still to plan
     known: CandidateResult | None  # the group's best valid result so far
-
-    def may_be_best(self) -> list[Candidate]:
-        """The candidates that may be the group's best valid one once planned: the best so
-        far and every candidate still to plan whose lower bound is below its duration."""
-        known = self.known
-        out = [c for c in self.todo if known is None or c.lower_bound < known.duration]
-        if known is not None:
-            out += [c for c in self.candidates if c.name == known.name]
-        return out
 
 
 def provisional_groups(
@@ -229,164 +216,6 @@ def provisional_groups(
         key = option_key(arms, slot)
         option = Option(step.index, key, arms, least, {}, slot, None, provisional=True)
         out.append(SlotGroup(option, mine, todo, known))
-    return out
-
-
-def _from_rest(d: float, v: float, a: float) -> float:
-    """Least time to cover ``d`` starting (or ending) at rest, with |v| <= v, |a| <= a."""
-    d = max(d, 0.0)
-    return math.sqrt(2 * d / a) if d <= v * v / (2 * a) else d / v + v / (2 * a)
-
-
-def _column_distance(layout: Workcell, cell: str, p: np.ndarray) -> float:
-    """How far a TCP position is from the column above ``cell`` (0 inside)."""
-    c = layout.cell(cell)
-    half = layout.grid.pitch / 2
-    dx = max(abs(p[0] - c.xy[0]) - half, 0.0)
-    dy = max(abs(p[1] - c.xy[1]) - half, 0.0)
-    dz = max(p[2] - column_top(layout), 0.0)
-    return float(math.sqrt(dx * dx + dy * dy + dz * dz))
-
-
-def option_bound(cand: Candidate, layout: Workcell, tcp_position, cells) -> OptionBound:
-    """Physical lower bounds of a candidate, valid for any path through the configurations
-    where its arms rest (the gripper events, the start and the end) - so for continuous
-    motions too: between two rest configurations each joint needs at least its
-    rest-to-rest bang-bang time; gripper moves take their exact time; near a cell the TCP
-    keeps ABB's Cartesian limits (docs/motion.md, "Lower bound")."""
-    fingers = finger_limits()
-    tcp = tcp_limits()
-    rests: list[tuple[int, float, float]] = []  # (op index, bound until the op, its time)
-    runs: list[float] = []
-    total = 0.0
-    run_arm, run_q0, q = None, cand.q_start, cand.q_start
-
-    def run_bound(arm: Arm, q0: np.ndarray, q1: np.ndarray) -> float:
-        return rest_run_bound(arm, q0, q1, tcp_position)
-
-    for i, op in enumerate(cand.ops):
-        if op.kind is OpKind.GRIP or op.arm is not run_arm:
-            if run_arm is not None:  # a run of one arm's moves ends at rest
-                runs.append(run_bound(run_arm, run_q0, q))
-                total += runs[-1]
-            run_arm, run_q0 = (None, q) if op.kind is OpKind.GRIP else (op.arm, q)
-        if op.kind is OpKind.GRIP:
-            d = grip_duration(
-                abs(op.finger_to - op.finger_from), fingers.velocity, fingers.acceleration
-            )
-            rests.append((i, total, d))
-            total += d
-        else:
-            q = op.q_end
-    if run_arm is not None:
-        runs.append(run_bound(run_arm, run_q0, q))
-        total += runs[-1]
-    v, a = tcp.max_speed, tcp.max_acceleration
-    top = column_top(layout)
-    out = {}
-    for cell in cells:
-        visits = [(c.close_op, c.arm) for c in cand.carries if c.from_cell == cell]
-        visits += [(c.open_op, c.arm) for c in cand.carries if c.to_cell == cell]
-        if not visits:
-            continue
-        inside = 0.0
-        for op_index, arm in visits:
-            q_grip = cand.ops[op_index].q_end
-            depth = top - float(tcp_position(arm, q_grip)[2])
-            grip = next(d for i, _, d in rests if i == op_index)
-            inside += grip + 2 * _from_rest(depth, v, a)
-        first_op, first_arm = min(visits)
-        _, last_arm = max(visits)
-        start = tcp_position(first_arm, cand.q_start)
-        end = tcp_position(last_arm, cand.ops[-1].q_end)
-        head = _from_rest(_column_distance(layout, cell, start), v, a)
-        earlier = [(i, t, d) for i, t, d in rests if i < first_op]
-        if earlier and cand.carries[0].from_cell != cell:  # it picks elsewhere first
-            i, t, d = earlier[0]
-            grasp = tcp_position(first_arm, cand.ops[i].q_end)
-            head = max(head, t + d + _from_rest(_column_distance(layout, cell, grasp), v, a))
-        tail = _from_rest(_column_distance(layout, cell, end), v, a)
-        out[cell] = CellBound(head, inside, tail)
-    if len(cand.arms) == 1 and len(runs) >= 2:  # home -> first grip ... last grip -> home
-        return OptionBound(total, out, one_arm=True, head=runs[0], tail=runs[-1])
-    return OptionBound(total, out)
-
-
-def rest_run_bound(arm: Arm, q0: np.ndarray, q1: np.ndarray, tcp_position) -> float:
-    """Least time for ``arm`` from rest at ``q0`` to rest at ``q1`` on any path: each joint's
-    bang-bang time, and the TCP's over the straight line at ABB's Cartesian limits."""
-    tcp = tcp_limits()
-    lim = arm_motion_limits(arm)
-    joints = segment_lower_bound(q0[lim.indices], q1[lim.indices], lim.velocity, lim.acceleration)
-    d = float(np.linalg.norm(tcp_position(arm, q1) - tcp_position(arm, q0)))
-    line = rest_to_rest_time(
-        np.array([d]), np.array([tcp.max_speed]), np.array([tcp.max_acceleration])
-    )
-    return max(joints, float(line[0]))
-
-
-def grip_configurations(cand: Candidate) -> tuple[np.ndarray, np.ndarray] | None:
-    """Where a one-arm candidate's gripper first closes and last opens (None otherwise)."""
-    grips = [op for op in cand.ops if op.kind is OpKind.GRIP]
-    if len(cand.arms) != 1 or not grips:
-        return None
-    return grips[0].q_end, grips[-1].q_end
-
-
-def with_entries(
-    options: Sequence[Sequence[tuple[Option, Candidate]]], tcp_position
-) -> list[list[Option]]:
-    """The options (each with its candidate) with each one-arm option's ``bound.from_steps``
-    set: the least bound from any other step's last gripper opening on the same arm to its
-    first gripper event (the lower bound then holds for linked steps,
-    schedule.makespan_lower_bound)."""
-    ends = []  # (step, arm, configuration of the last opening)
-    for opts in options:
-        for option, cand in opts:
-            g = grip_configurations(cand)
-            if g is not None:
-                ends.append((option.step, cand.arms[0], g[1]))
-    known: dict[tuple, float] = {}
-
-    def run_bound(arm: Arm, q0: np.ndarray, q1: np.ndarray) -> float:
-        key = (arm, q0.tobytes(), q1.tobytes())
-        if key not in known:
-            known[key] = rest_run_bound(arm, q0, q1, tcp_position)
-        return known[key]
-
-    out = []
-    for opts in options:
-        mine = []
-        for option, cand in opts:
-            b, g = option.bound, grip_configurations(cand)
-            if b is None or not b.one_arm or g is None:
-                mine.append(option)
-                continue
-            arm = cand.arms[0]
-            from_steps: dict[int, float] = {}
-            for step, a, q_open in ends:
-                if a is arm and step != option.step:
-                    t = run_bound(arm, q_open, g[0])
-                    from_steps[step] = min(from_steps.get(step, math.inf), t)
-            mine.append(replace(option, bound=replace(b, from_steps=from_steps)))
-        out.append(mine)
-    return out
-
-
-def bound_stand_ins(
-    group: SlotGroup, step: MotionStep, layout: Workcell, tcp_position
-) -> list[tuple[Option, Candidate]]:
-    """For the lower bound only: a slot group never planned gives its best valid candidate,
-    so each candidate that may be that one (:meth:`SlotGroup.may_be_best`) stands in with
-    its own physical bounds (:func:`option_bound`)."""
-    cells = sorted(cells_touched(step.motion))
-    out = []
-    for cand in group.may_be_best():
-        bound = option_bound(cand, layout, tcp_position, cells)
-        windows = {c: (0.0, 0.0) for c in cells}  # the cells it touches (the bound's keys)
-        key = f"{group.option.key}: {cand.name}"
-        option = Option(step.index, key, cand.arms, cand.lower_bound, windows, cand.slot, bound)
-        out.append((option, cand))
     return out
 
 
