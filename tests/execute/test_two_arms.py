@@ -17,10 +17,11 @@ from foon_drake.execute.clearance_report import ARM_ARM
 from foon_drake.foon.order import cells_touched
 from foon_drake.timed.reader import parse_timed
 from foon_drake.workcell.layout import load_layout
-from foon_drake.workcell.model import ARMS, tcp_limits
+from foon_drake.workcell.model import ARMS, Arm, tcp_limits
 
 from ..conftest import motion_of
 from ..motion.reference.make_reference import reference_cases
+from ..timed_kinematics import arm_positions, carried_tracks, tcp_frames, tcp_tracks
 
 pytestmark = [pytest.mark.drake, pytest.mark.slow]
 
@@ -149,8 +150,74 @@ def test_both_plans_build_their_goal_in_physics_with_both_arms(dual, task):
     goal_parts = [p for p in sim.outcome.parts if p.goal_part]
     assert goal_parts and all(p.position_error_mm < 5.0 for p in goal_parts)
     assert {g.arm for g in sim.grasps} == set(ARMS) or task == "stacking"
-    # ABB's Cartesian limits, from forward kinematics of the file's samples (central
-    # differences at 100 Hz: a little above the planner's dense figures)
+
+
+@pytest.mark.parametrize("task", ["stacking", "shape"])
+def test_tcps_and_carried_blocks_keep_abbs_limits_recomputed_from_the_file(dual, task):
+    """ABB's 1.5 m/s and 11 m/s^2 for both TCPs and every block they carry, by forward
+    kinematics of the file's samples and differences at its rate (within 2 %)."""
+    doc, _ = dual[task]
+    layout = load_layout()
+    frames = tcp_frames(layout, doc)
+    tracks = tcp_tracks(layout, doc, frames) + carried_tracks(layout, doc, frames)
+    assert len(tracks) == 2 + sum(
+        len(g.get("parts", [1])) for s in doc["steps"] for g in s["grasps"]
+    )
     tcp = tcp_limits()
-    assert sim.planned_tcp_speed.max() <= tcp.max_speed * 1.02
-    assert sim.planned_tcp_acceleration.max() <= tcp.max_acceleration * 1.10
+    for track in tracks:
+        speed, acc = track.peaks()
+        assert speed <= tcp.max_speed * 1.02, (task, track.name, speed)
+        assert acc <= tcp.max_acceleration * 1.02, (task, track.name, acc)
+
+
+@pytest.mark.parametrize("task", ["stacking", "shape"])
+def test_every_move_and_cell_visit_takes_at_least_its_bound_terms(dual, task):
+    """The bound's terms (docs/motion.md, "Lower bound") on the executed plans, recomputed
+    from the file: each arm's move between two rests (start, gripper events, end) at least
+    its joints' bang-bang time and the TCP's corridor term; at each grip in a cell, the time
+    since the TCP last entered the column and until it first leaves it at least the column
+    term; the gripper moves their exact times."""
+    from foon_drake.motion.config import load_motion_config
+    from foon_drake.motion.limits import arm_motion_limits
+    from foon_drake.motion.schedule.option_bounds import bound_model, column_of, joint_time
+    from foon_drake.motion.schedule.tcp_bounds import exit_time, run_time
+
+    doc, _ = dual[task]
+    layout = load_layout()
+    model = bound_model(load_motion_config())
+    t, q = arm_positions(doc)
+    frames = tcp_frames(layout, doc)
+    grasps = [g for s in doc["steps"] for g in s["grasps"]]
+    checked = 0
+    for arm in ARMS:
+        p, _ = frames[arm]
+        idx = arm_motion_limits(arm).indices
+        mine = sorted((g for g in grasps if Arm.parse(g["arm"]) is arm), key=lambda g: g["t_close"])
+        rests = [0.0] + [
+            x for g in mine for x in (g["t_close"], g["t_closed"], g["t_open"], g["t_opened"])
+        ]
+        rests.append(float(t[-1]))
+        for k in range(0, len(rests) - 1, 2):  # the moves: rest k to rest k + 1
+            k0, k1 = (int(np.argmin(np.abs(t - x))) for x in rests[k : k + 2])
+            if np.abs(q[k1, idx] - q[k0, idx]).max() < 1e-6:
+                continue  # it waits
+            joints = float(joint_time(arm, q[k0, idx], q[k1, idx], model)[0])
+            tcp = float(run_time(p[k0], p[k1], k > 0, k < len(rests) - 2, model)[0])
+            assert t[k1] - t[k0] >= max(joints, tcp) - 0.011, (task, arm, rests[k])
+            checked += 1
+        for g in mine:
+            for cell, t_in, t_out in (
+                (g.get("from_cell"), g["t_close"], g["t_closed"]),
+                (g.get("to_cell"), g["t_open"], g["t_opened"]),
+            ):
+                if cell is None:
+                    continue
+                column = column_of(layout, cell)
+                inside = np.array([column.distance(x) == 0.0 for x in p])
+                k_in, k_out = (int(np.argmin(np.abs(t - x))) for x in (t_in, t_out))
+                entered = t[np.nonzero(~inside[:k_in])[0].max() + 1]
+                left = t[k_out + np.nonzero(~inside[k_out:])[0].min()]
+                way = exit_time(column, p[k_in], model)
+                assert t_in - entered >= way - 0.011 and left - t_out >= way - 0.011, (task, cell)
+                checked += 1
+    assert checked >= 3 * len(doc["steps"])  # two moves and a cell visit at least, per step

@@ -12,6 +12,7 @@ import pytest
 from foon_drake.workcell.model import Arm
 
 from ..cli import cli
+from ..timed_kinematics import carried_tracks
 
 pytestmark = pytest.mark.drake
 REPO = Path(__file__).resolve().parents[2]
@@ -212,6 +213,9 @@ def recheck_timed(timed: dict) -> int:
     tcp_speed, tcp_acc = tcp_by_finite_differences(layout, t, q[:, :14])
     assert tcp_speed <= 1.5 * 1.02, tcp_speed  # ABB: 1.5 m/s
     assert tcp_acc <= 11.0 * 1.02, tcp_acc  # ABB: 11 m/s^2
+    for track in carried_tracks(layout, timed):  # and every block the grippers carry
+        speed, acc = track.peaks()
+        assert speed <= 1.5 * 1.02 and acc <= 11.0 * 1.02, (track.name, speed, acc)
     worlds = {}
     checked = 0
     for i, ti in enumerate(t):

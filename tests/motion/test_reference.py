@@ -9,6 +9,8 @@ within 8 %) and says how to record its own."""
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from .reference.make_reference import numerics, reference_cases, summarise
@@ -81,3 +83,24 @@ def test_every_sample_keeps_the_clearance_recomputed_from_timed_json(reference_p
     report = check_clearance(plan.layout, parse_timed(timed_document(plan), name))
     assert report.samples > 100
     assert report.ok, report.first_violation_line()
+
+
+@pytest.mark.parametrize("name", sorted(REFERENCE))
+def test_tcps_and_carried_blocks_keep_abbs_limits_recomputed_from_timed_json(reference_plans, name):
+    """ABB's 1.5 m/s and 11 m/s^2 (within 2 %) for both TCPs and every carried block of the
+    reference plans, by forward kinematics of their TIMED.json samples (tests/timed_kinematics)."""
+    from foon_drake.timed.writer import timed_document
+    from foon_drake.workcell.model import tcp_limits
+
+    from ..timed_kinematics import carried_tracks, tcp_frames, tcp_tracks
+
+    plan = reference_plans[name]
+    doc = json.loads(json.dumps(timed_document(plan)))
+    frames = tcp_frames(plan.layout, doc)
+    carried = carried_tracks(plan.layout, doc, frames)
+    assert carried
+    tcp = tcp_limits()
+    for track in tcp_tracks(plan.layout, doc, frames) + carried:
+        speed, acc = track.peaks()
+        assert speed <= tcp.max_speed * 1.02, (name, track.name, speed)
+        assert acc <= tcp.max_acceleration * 1.02, (name, track.name, acc)
