@@ -1,13 +1,17 @@
 """Schedule benchmark: the paper's optimal stacking and shape plans with one step at a time
-(``--schedule sequential``) and with both arms at once (``--schedule dual``), same run, same
-limits, against the lower bound of the makespan.
+(``--schedule sequential``), with one arm moving at a time and an arm's steps linked
+(``--schedule one-at-a-time``) and with both arms at once (``--schedule dual``), same run,
+same limits, against the lower bound of the makespan; then random pick-and-place tasks
+within the stock (:func:`random_tasks`: seeded, 2-4 cells, a neighbouring pair in each) with
+one-at-a-time and dual.
 
-    python benchmarks/schedule.py [--workers 2] [--write]
+    python benchmarks/schedule.py [--workers 2] [--random 20] [--seed 26] [--write]
 
 Prints a Markdown section; ``--write`` replaces the "## Two-arm schedule" section of
-docs/benchmarks.md (and nothing else in that file).  Targets (issue 11): shape <= 0.55x
-sequential, stacking <= 0.75x, both within 1.3x of the lower bound, planning <= 60 s per
-plan on 2 cores.
+docs/benchmarks.md (and nothing else in that file).  Targets (issue 26): the paper plans'
+two-arm makespans within 1.15x of the bound; on the random tasks the median within 1.3x,
+none above 1.5x, none slower than one at a time with links.  Nothing was tuned on the
+random tasks (the seed was fixed before their first run).
 """
 
 from __future__ import annotations
@@ -29,7 +33,7 @@ SECTION = "## Two-arm schedule"
 TARGETS = {"stacking": 0.75, "shape": 0.55}
 
 
-def run(workers: int) -> str:
+def run(workers: int, n_random: int, seed: int) -> str:
     from foon_drake.motion.planner import plan_motions
     from foon_drake.timed.results import ScheduleKind
     from foon_drake.workcell.layout import load_layout
@@ -40,7 +44,7 @@ def run(workers: int) -> str:
     for task in TASKS:
         goal, steps = task_plan(task)
         plans = {}
-        for kind in (ScheduleKind.SEQUENTIAL, ScheduleKind.DUAL):
+        for kind in (ScheduleKind.SEQUENTIAL, ScheduleKind.ONE_AT_A_TIME, ScheduleKind.DUAL):
             t0 = time.perf_counter()
             timed = plan_motions(
                 task, steps, layout, goal=goal, workers=workers, progress=False, schedule=kind
@@ -48,6 +52,7 @@ def run(workers: int) -> str:
             plans[kind] = (timed, time.perf_counter() - t0)
             assert timed.ok, timed.failure_line()
         seq, seq_wall = plans[ScheduleKind.SEQUENTIAL]
+        one, _ = plans[ScheduleKind.ONE_AT_A_TIME]
         dual, dual_wall = plans[ScheduleKind.DUAL]
         info = dual.schedule
         ratio = dual.total_duration / seq.total_duration
@@ -63,9 +68,10 @@ def run(workers: int) -> str:
                     acc[0] += seg.duration
                     acc[1] += seg.lower_bound
         rows.append(
-            f"| {task} | {seq.total_duration:.3f} | {dual.total_duration:.3f} | "
+            f"| {task} | {seq.total_duration:.3f} | {one.total_duration:.3f} "
+            f"({one.total_duration / info.lower_bound:.3f}) | {dual.total_duration:.3f} | "
             f"{ratio:.3f} (target <= {TARGETS[task]}) | {info.lower_bound:.3f} | "
-            f"{gap:.3f} (target <= 1.3) | {seq_wall:.1f} | {dual_wall:.1f} | "
+            f"{gap:.3f} (target <= 1.15) | {seq_wall:.1f} | {dual_wall:.1f} | "
             f"{info.options} ({info.late_slot_groups} late) | {len(info.delays)} | "
             f"{info.linked} of {info.links_planned} | "
             f"{info.nodes} | {arms} |"
@@ -116,8 +122,113 @@ def run(workers: int) -> str:
         "|---|---:|---:|---:|---:|---:|---:|",
         *weights,
         "",
+        *random_section(layout, workers, n_random, seed),
     ]
     return "\n".join(lines)
+
+
+def random_tasks(layout, n: int, seed: int) -> list[tuple[str, list]]:
+    """``n`` random pick-and-place tasks within the stock: 2-4 cells of the 3 x 3 grid, the
+    first two neighbours (sharing a side), stacks of 1-2 parts (at most 5 parts), parts drawn
+    from the stock without replacement, the steps a random order that builds each stack
+    bottom first. (name, motion steps)."""
+    import random
+
+    from foon_drake.foon.model import Action, AssemblyState, Motion
+    from foon_drake.motion.candidates.steps import MotionStep
+
+    rng = random.Random(seed)
+    grid = layout.grid.cells
+    out = []
+    for k in range(n):
+        first = rng.choice(grid)
+        neighbours = [c for c in grid if abs(c.row - first.row) + abs(c.col - first.col) == 1]
+        chosen = [first.name, rng.choice(neighbours).name]
+        chosen += rng.sample([c.name for c in grid if c.name not in chosen], rng.randint(0, 2))
+        stock = [s.part for s in layout.stock]
+        rng.shuffle(stock)
+        stacks: dict[str, list[str]] = {}
+        for i, c in enumerate(chosen):
+            room = 5 - sum(map(len, stacks.values())) - (len(chosen) - i - 1)
+            stacks[c] = [stock.pop() for _ in range(rng.randint(1, min(2, room)))]
+        todo = {c: list(p) for c, p in stacks.items()}
+        built: dict[str, list[str]] = {}
+        steps = []
+        while any(todo.values()):
+            cell = rng.choice([c for c, p in todo.items() if p])
+            part = todo[cell].pop(0)
+            before = AssemblyState.from_mapping(built)
+            onto = tuple(built.get(cell, ()))
+            built.setdefault(cell, []).append(part)
+            motion = Motion(Action.PICK_PLACE, (part,), "stock", cell, onto)
+            steps.append(MotionStep(len(steps), motion, before, AssemblyState.from_mapping(built)))
+        name = f"random {k + 1}: " + ", ".join(f"{c} {'+'.join(p)}" for c, p in stacks.items())
+        out.append((name, steps))
+    return out
+
+
+def random_section(layout, workers: int, n: int, seed: int) -> list[str]:
+    """The random tasks with one arm at a time (linked) and both arms, against the bound."""
+    import statistics
+    import tempfile
+
+    from foon_drake.motion.config import load_motion_config
+    from foon_drake.motion.planner import plan_motions
+    from foon_drake.motion.segment.store import TrajectoryStore
+    from foon_drake.timed.results import ScheduleKind
+
+    if n <= 0:
+        return []
+    rows, gaps, worse, failed = [], [], 0, []
+    with tempfile.TemporaryDirectory() as folder:  # the second schedule reuses the first's
+        store = TrajectoryStore(folder, layout, load_motion_config())
+        for name, steps in random_tasks(layout, n, seed):
+            got = {}
+            for kind in (ScheduleKind.ONE_AT_A_TIME, ScheduleKind.DUAL):
+                t0 = time.perf_counter()
+                timed = plan_motions(
+                    name,
+                    steps,
+                    layout,
+                    workers=workers,
+                    progress=False,
+                    schedule=kind,
+                    store=store,
+                )
+                got[kind] = (timed, time.perf_counter() - t0)
+            one, dual = got[ScheduleKind.ONE_AT_A_TIME][0], got[ScheduleKind.DUAL][0]
+            if not (one.ok and dual.ok):
+                failed.append(f"{name}: {(dual if not dual.ok else one).failure_line()}")
+                continue
+            bound = dual.schedule.lower_bound
+            gap = dual.total_duration / bound
+            gaps.append(gap)
+            worse += dual.total_duration > one.total_duration + 1e-6
+            rows.append(
+                f"| {name} | {len(steps)} | {one.total_duration:.3f} | "
+                f"{dual.total_duration:.3f} | {bound:.3f} | {gap:.3f} | "
+                f"{dual.total_duration / one.total_duration:.3f} | {len(dual.schedule.delays)} | "
+                f"{got[ScheduleKind.DUAL][1]:.1f} |"
+            )
+    summary = (
+        f"dual / bound: median {statistics.median(gaps):.3f} (target <= 1.3), "
+        f"max {max(gaps):.3f} (target <= 1.5); dual slower than one at a time: {worse} "
+        f"(target 0); not planned: {len(failed)} of {n}."
+        if gaps
+        else f"none of the {n} tasks planned."
+    )
+    return [
+        f"Random pick-and-place tasks within the stock (`--random {n} --seed {seed}`: "
+        "2-4 cells, the first two neighbours, stacks of 1-2 parts; benchmarks/schedule.py, "
+        "`random_tasks`). Nothing was tuned on them. " + summary,
+        "",
+        "| task | steps | one at a time, linked [s] | dual makespan [s] | lower bound [s] | "
+        "dual / bound | dual / one at a time | arm-arm delays | planning dual [s] |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
+        *rows,
+        *(["", "Not planned: " + "; ".join(failed)] if failed else []),
+        "",
+    ]
 
 
 def _move_kind(label: str) -> str:
@@ -170,9 +281,11 @@ def plan_units(task: str):
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--random", type=int, default=20, help="random tasks (0: none)")
+    parser.add_argument("--seed", type=int, default=26, help="of the random tasks")
     parser.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     args = parser.parse_args()
-    text = run(args.workers)
+    text = run(args.workers, args.random, args.seed)
     print(text)
     if args.write:
         write_section(text, heading=SECTION)

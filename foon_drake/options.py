@@ -17,7 +17,7 @@ from pathlib import Path
 from foon_drake.errors import InputError
 from foon_drake.limits import MAX_WORKERS
 
-SCHEDULES = ("dual", "sequential")
+SCHEDULES = ("dual", "one-at-a-time", "sequential")
 DEFAULT_LAYOUT_NAME = "plans/workcell.yaml"
 
 
@@ -26,7 +26,8 @@ def add_schedule_option(p: argparse.ArgumentParser) -> None:
         "--schedule",
         choices=SCHEDULES,
         default="dual",
-        help="dual: both arms at once, least makespan (default); sequential: one step at a "
+        help="dual: both arms at once, least makespan (default); one-at-a-time: one arm moves "
+        "at a time, an arm's consecutive steps linked (a baseline); sequential: one step at a "
         "time in plan order",
     )
 

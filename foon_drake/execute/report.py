@@ -182,14 +182,15 @@ def schedule_sentence(timed) -> str:
     """``6.41 s with both arms at once (the same steps one after another: 9.63 s; lower
     bound 4.83 s)``, or the sequential duration."""
     info = timed.schedule
-    if info is None or info.kind != "dual":
+    if info is None or info.kind not in ("dual", "one-at-a-time"):
         return f"{timed.total_duration:.2f} s, one step at a time"
     bound = f"; lower bound {info.lower_bound:.2f} s" if info.lower_bound is not None else ""
     linked = info.linked
     if linked:
         bound += f"; {linked} step{'s' if linked > 1 else ''} without a return home before it"
+    how = "with both arms at once" if info.kind == "dual" else "one arm moving at a time"
     return (
-        f"{timed.total_duration:.2f} s with both arms at once (the same steps one after "
+        f"{timed.total_duration:.2f} s {how} (the same steps one after "
         f"another: {info.sequential_duration:.2f} s{bound})"
     )
 

@@ -54,15 +54,15 @@ from foon_drake.workcell.model import ARMS
 MAX_SCHEDULE_ROUNDS = 40  # searches with arm-arm delays before one step at a time is used
 
 
-def plan_dual(ctx: Planning, steps, q_home, initial_cells, base, cache):
-    """(step results, ScheduleInfo) of the two-arm schedule of least makespan; a step
-    without any option ends it: ([its result], None)."""
+def plan_dual(ctx: Planning, steps, q_home, initial_cells, base, cache, kind=ScheduleKind.DUAL):
+    """(step results, ScheduleInfo) of the two-arm schedule of least makespan (``kind``
+    one-at-a-time: the least with one arm moving at a time); a step without any option ends
+    it: ([its result], None)."""
     options = plan_options(ctx, steps, q_home, initial_cells, base)
     if isinstance(options, StepResult):
         return [options], None
-    search = DualSearch(
-        ctx, steps, options, ArmArmChecker(cache, q_home, ctx.layout.clearance.check)
-    )
+    checker = ArmArmChecker(cache, q_home, ctx.layout.clearance.check)
+    search = DualSearch(ctx, steps, options, checker, kind)
     found = search.run()
     return search.step_results(found), search.info(found)
 
@@ -130,8 +130,15 @@ class DualSearch:
     """The schedule search over the steps' options, repeated until no arm-arm conflict,
     fusion or link is left to add (at most MAX_SCHEDULE_ROUNDS searches)."""
 
-    def __init__(self, ctx: Planning, steps, planned: StepOptions, checker: ArmArmChecker):
-        self.ctx, self.steps, self.checker = ctx, steps, checker
+    def __init__(
+        self,
+        ctx: Planning,
+        steps,
+        planned: StepOptions,
+        checker: ArmArmChecker,
+        kind: ScheduleKind = ScheduleKind.DUAL,
+    ):
+        self.ctx, self.steps, self.checker, self.kind = ctx, steps, checker, kind
         self.tcp, self.indices = planned.tcp, planned.indices
         self.options, self.everything = planned.options, planned.everything
         self.seconds, self.provisional = planned.seconds, planned.provisional
@@ -157,7 +164,11 @@ class DualSearch:
             if self.rounds > MAX_SCHEDULE_ROUNDS:  # give up overlapping: one step at a time
                 return sequential_schedule([[p.option for p in opts] for opts in self.options])
             found = schedule_resolving(
-                self.searched(), self.before, self.resolve, forbidden=self.forbidden
+                self.searched(),
+                self.before,
+                self.resolve,
+                forbidden=self.forbidden,
+                one_at_a_time=self.kind is ScheduleKind.ONE_AT_A_TIME,
             )
             as_run = _as_run(found, self.by_id)
             conflict = _first_arm_arm_conflict(found, as_run, self.checker)
@@ -280,7 +291,7 @@ class DualSearch:
             for step, cands in zip(self.steps, self.candidates, strict=True)
         ]
         return ScheduleInfo(
-            ScheduleKind.DUAL,
+            self.kind,
             sequential_duration=sum(
                 self.by_id[base_id(s.option)].option.duration for s in found.steps
             ),

@@ -94,8 +94,8 @@ def plan_motions(
     ctx = Planning(layout, config, taught, ik, planner, pool, workers, progress)
     info = None
     try:
-        if schedule is ScheduleKind.DUAL:
-            results, info = plan_dual(ctx, steps, q_home, initial_cells, base, cache)
+        if schedule is not ScheduleKind.SEQUENTIAL:
+            results, info = plan_dual(ctx, steps, q_home, initial_cells, base, cache, schedule)
         else:
             results = _plan_sequential(ctx, steps, state, q_home, stop_at_failure)
     finally:

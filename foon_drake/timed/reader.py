@@ -81,7 +81,7 @@ class TimedStep:
 class ScheduleSummary:
     """TIMED.json's ``schedule``: how the steps were put on the arms."""
 
-    kind: str  # "dual" | "sequential"
+    kind: str  # "dual" | "one-at-a-time" | "sequential"
     sequential_duration: float  # the same steps one after another
     lower_bound: float | None = None  # on the makespan (two-arm schedules)
     linked: int = 0  # steps that go on from their arm's previous step without home
@@ -243,8 +243,12 @@ def _schedule(data: Mapping, source: str) -> ScheduleSummary | None:
     if not isinstance(node, dict):
         raise _fail(source, "schedule", "expected an object")
     kind = node.get("kind")
-    if kind not in ("dual", "sequential"):
-        raise _fail(source, "schedule.kind", f"expected 'dual' or 'sequential', got {kind!r}")
+    if kind not in ("dual", "sequential", "one-at-a-time"):
+        raise _fail(
+            source,
+            "schedule.kind",
+            f"expected 'dual', 'one-at-a-time' or 'sequential', got {kind!r}",
+        )
     seq = _num(node, "sequential_duration", source, "schedule")
     bound = node.get("lower_bound")
     if bound is not None:

@@ -192,6 +192,8 @@ class ScheduleKind(enum.StrEnum):
 
     DUAL = "dual"  # both arms at once, the makespan minimised
     SEQUENTIAL = "sequential"  # one step at a time in plan order, the best arm per step
+    # one arm moves at a time, an arm's consecutive steps linked: a baseline (docs/motion.md)
+    ONE_AT_A_TIME = "one-at-a-time"
 
 
 @dataclass

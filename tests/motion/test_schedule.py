@@ -471,3 +471,53 @@ def test_links_keep_every_rule_and_never_slow_the_schedule_down(instance):
     assert len(slots) == len(set(slots))
     if without.optimal and result.optimal:
         assert result.makespan <= without.makespan + 1e-9
+
+
+def _robot_intervals(result: Schedule) -> list[tuple[float, float]]:
+    """When each step moves the robot: from its start to its end, or to its gripper's last
+    opening when the next step of its arm is linked to it (its way home is not run)."""
+    successors = linked_successors(result.steps)
+    out = []
+    for s in result.steps:
+        nxt = successors.get(s.option.step)
+        out.append((s.start, s.end - nxt.option.lead if nxt is not None else s.end))
+    return sorted(out)
+
+
+@settings(max_examples=60, deadline=None)
+@given(linked_instances())
+def test_one_at_a_time_moves_one_arm_at_a_time_and_is_between_the_others(instance):
+    """The baseline with linked steps: no two steps move at once, every rule holds, never
+    faster than both arms at once, never slower than one step at a time without links."""
+    options, before = instance
+    try:
+        plain = sequential_schedule(options)
+    except Exception:
+        return
+    one = schedule(options, before, one_at_a_time=True)
+    assert_runs(one, before)
+    for (_, end), (start, _) in itertools.pairwise(_robot_intervals(one)):
+        assert start >= end - 1e-9, "two steps move at once"
+    both = schedule(options, before)
+    if one.optimal and both.optimal:
+        assert both.makespan <= one.makespan + 1e-9
+        assert one.makespan <= plain.makespan + 1e-9
+
+
+def test_one_at_a_time_lets_an_arm_wait_where_it_opened():
+    """Right, left, right: the right arm waits where it opened (2.0 s) while the left arm
+    does its step, then its link goes on - 2.0 + 2.0 + 2.5 = 6.5 s - where going home in
+    between would take 3.0 + 2.0 + 3.0 = 8.0 s."""
+    first = Option(0, "right", (Arm.RIGHT,), 3.0, {"G1": (1.0, 1.8)}, 1)
+    middle = Option(1, "left", (Arm.LEFT,), 2.0, {"G7": (0.5, 1.5)}, 5)
+    last = Option(2, "right", (Arm.RIGHT,), 3.0, {"G2": (1.2, 2.0)}, 2)
+    link = _linked(last, first, 1.0, 2.5, windows={"G2": (0.8, 1.6)})
+    before = {0: frozenset(), 1: frozenset(), 2: frozenset()}
+    options = [[first], [middle], [last, link]]
+    one = schedule(options, before, one_at_a_time=True)
+    assert_runs(one, before)
+    assert [s.start for s in sorted(one.steps, key=lambda s: s.start)] == [0.0, 2.0, 4.0]
+    assert math.isclose(one.makespan, 6.5)
+    assert math.isclose(schedule(options, before).makespan, 4.5)  # both arms at once
+    no_link = schedule([[first], [middle], [last]], before, one_at_a_time=True)
+    assert math.isclose(no_link.makespan, 8.0)

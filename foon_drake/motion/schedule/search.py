@@ -106,17 +106,21 @@ def schedule(
     *,
     forbidden: Mapping[tuple[str, str], Sequence[Forbidden]] | None = None,
     max_nodes: int = MAX_NODES,
+    one_at_a_time: bool = False,
 ) -> Schedule:
     """The schedule of least makespan (see the module docstring).
 
     ``options[j]`` are step j's options; ``before[j]`` the steps that must precede j (sharing
     a cell, earlier in the plan).  ``forbidden[(id_x, id_y)]`` (ids by :func:`option_id`,
     ``id_x < id_y``): offsets ``start_y - start_x`` at which the two options must not run.
+    ``one_at_a_time``: one arm moves at a time (the baseline with linked steps, docs/motion.md
+    "Baselines"): a step starts once the one before it has ended - or has opened its gripper,
+    when its arm waits there for the link that continues it.
     """
     if any(not o for o in options):
         missing = next(j for j, o in enumerate(options) if not o)
         raise NoSchedule(f"step {missing + 1} has no option")
-    search = _DispatchSearch(options, before, forbidden or {}, max_nodes)
+    search = _DispatchSearch(options, before, forbidden or {}, max_nodes, one_at_a_time)
     search.visit(0.0, 0.0)
     if search.best is None:
         raise NoSchedule("no assignment of arms and stock slots does every step")
@@ -128,8 +132,13 @@ class _DispatchSearch:
     """The depth-first branch and bound over dispatch sequences, its partial schedule as
     state: the steps placed (``chosen``), when each arm is free, each arm's last step."""
 
-    def __init__(self, options, before, forbidden, max_nodes: int):
+    def __init__(self, options, before, forbidden, max_nodes: int, one_at_a_time: bool = False):
         self.options, self.before, self.max_nodes = options, before, max_nodes
+        self.one_at_a_time = one_at_a_time
+        self.busy: dict[int, float] = {}  # step -> until when it moves the robot (one at a time)
+        self.waiting: dict[Arm, Scheduled] = {}  # arm -> its step that waits for its link
+        # base option id -> how long before its end its gripper has opened (its linked options')
+        self.lead_of = {o.after: o.lead for opts in options for o in opts if o.after is not None}
         self.n = n = len(options)
         self.offsets = {k: list(v) for k, v in forbidden.items()}
         # the arm time an option takes at least (a linked one starts ``lead`` before the end
@@ -170,7 +179,11 @@ class _DispatchSearch:
         return b
 
     def linkable(self, o: Option) -> bool:
-        """A linked option only directly after the option it continues, on its arm."""
+        """A linked option only directly after the option it continues, on its arm; an arm
+        that waits where its gripper opened goes on only with the link that continues it."""
+        waits = [self.waiting[arm] for arm in o.arms if arm in self.waiting]
+        if waits and (len(o.arms) > 1 or o.after != base_id(waits[0].option)):
+            return False
         if o.after is None:
             return True
         prev = self.last[o.arms[0]]
@@ -186,6 +199,9 @@ class _DispatchSearch:
             t = max(last_start, continued.end - o.lead)
         else:
             t = max([last_start] + [self.free[arm] for arm in o.arms])
+        if self.one_at_a_time:  # after every step placed, except the way home this one skips
+            skipped = None if continued is None else continued.option.step
+            t = max([t] + [end for j, end in self.busy.items() if j != skipped])
         for i in self.before.get(o.step, ()):
             prev = self.chosen[i]
             if i in self.linked_ext:
@@ -236,8 +252,10 @@ class _DispatchSearch:
             out[cell] = max(out.get(cell, -math.inf), leave + wait)
         return out
 
-    def branches(self, last_start: float) -> list[tuple[float, float, int, Option]]:
-        """(end, start, step, option) of every option that can be dispatched next."""
+    def branches(self, last_start: float) -> list[tuple[float, float, int, Option, bool]]:
+        """(end, start, step, option, waits) of every option that can be dispatched next
+        (``waits``: one at a time, its arm waits where it opens for a link that continues it,
+        so the next step may start then)."""
         out = []
         for j in range(self.n):
             if j in self.chosen or not self.before.get(j, frozenset()) <= self.chosen.keys():
@@ -247,14 +265,18 @@ class _DispatchSearch:
                     continue
                 start = self.earliest(o, last_start)
                 if start is not None:
-                    out.append((start + o.duration, start, j, o))
+                    out.append((start + o.duration, start, j, o, False))
+                    if self.one_at_a_time and base_id(o) in self.lead_of and len(o.arms) == 1:
+                        out.append((start + o.duration, start, j, o, True))
                 if self.may_extend and not o.after:
                     later = self.earliest(o, last_start, extended=True)
                     if later is not None and start is not None and later > start + 1e-9:
-                        out.append((later + o.duration, later, j, o))
+                        out.append((later + o.duration, later, j, o, False))
         return out
 
     def visit(self, last_start: float, makespan: float) -> None:
+        if len(self.chosen) == self.n and self.waiting:
+            return  # an arm waits for a link that never comes
         if len(self.chosen) == self.n:
             if makespan < self.best_makespan - 1e-9:
                 self.best_makespan = makespan
@@ -266,18 +288,24 @@ class _DispatchSearch:
             return
         if self.bound(last_start, makespan) >= self.best_makespan - 1e-9:
             return
-        for _end, start, j, o in sorted(
-            self.branches(last_start), key=lambda b: (b[0], b[1], b[2])
+        for _end, start, j, o, waits in sorted(
+            self.branches(last_start), key=lambda b: (b[0], b[1], b[2], b[4])
         ):
-            saved, saved_last = dict(self.free), dict(self.last)
-            self._place(j, o, start)
+            saved, saved_last, saved_waiting = dict(self.free), dict(self.last), dict(self.waiting)
+            self._place(j, o, start, waits)
             self.visit(start, max(makespan, start + o.duration))
             self._unplace(j, o, saved, saved_last)
+            self.waiting = saved_waiting
             if self.stopped:
                 return
 
-    def _place(self, j: int, o: Option, start: float) -> None:
+    def _place(self, j: int, o: Option, start: float, waits: bool = False) -> None:
         self.chosen[j] = Scheduled(o, start)
+        self.busy[j] = start + o.duration - (self.lead_of[base_id(o)] if waits else 0.0)
+        for arm in o.arms:
+            self.waiting.pop(arm, None)  # a link continues it
+            if waits:
+                self.waiting[arm] = self.chosen[j]
         for arm in o.arms:
             self.free[arm] = start + o.duration
             if o.after is not None:
@@ -289,6 +317,7 @@ class _DispatchSearch:
 
     def _unplace(self, j: int, o: Option, saved, saved_last) -> None:
         del self.chosen[j]
+        del self.busy[j]
         self.free.update(saved)
         if o.after is not None:
             del self.linked_ext[saved_last[o.arms[0]].option.step]
@@ -305,6 +334,7 @@ def schedule_resolving(
     *,
     forbidden: Mapping[tuple[str, str], Sequence[Forbidden]] | None = None,
     max_nodes: int = MAX_NODES,
+    one_at_a_time: bool = False,
 ) -> Schedule:
     """The schedule of least makespan when some options are provisional: search; while the
     schedule found uses provisional options, ``resolve(them)`` gives the planned option of
@@ -320,7 +350,9 @@ def schedule_resolving(
     start), so with them this holds only as far as the search itself is optimal."""
     current = [list(opts) for opts in options]
     while True:
-        found = schedule(current, before, forbidden=forbidden, max_nodes=max_nodes)
+        found = schedule(
+            current, before, forbidden=forbidden, max_nodes=max_nodes, one_at_a_time=one_at_a_time
+        )
         pending = [s.option for s in found.steps if s.option.provisional]
         if not pending:
             return found
