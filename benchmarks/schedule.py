@@ -83,17 +83,21 @@ def run(workers: int, n_random: int, seed: int) -> str:
         f"({platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
         f"{time.strftime('%Y-%m-%d')}). One run, the same limits for both schedules.",
         "",
-        "| task | sequential [s] | dual makespan [s] | dual / sequential | lower bound [s] | "
-        "dual / bound | planning seq. [s] | planning dual [s] | options (late slots) | "
-        "arm-arm delays | linked steps (of links planned) | search nodes | step:arm@start |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
+        "| task | sequential [s] | one at a time, linked [s] (/ bound) | dual makespan [s] | "
+        "dual / sequential | lower bound [s] | dual / bound | planning seq. [s] | "
+        "planning dual [s] | options (late slots) | arm-arm delays | "
+        "linked steps (of links planned) | search nodes | step:arm@start |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|",
         *rows,
         "",
         "*sequential*: `--schedule sequential`, one step at a time in plan order, each step's "
-        "fastest candidate in the world the plan leaves (the behaviour before the two-arm "
-        'schedule). *dual*: `--schedule dual` (docs/motion.md, "Two-arm schedule"). *lower '
-        "bound*: on the makespan of any schedule of the same step primitives (docs/motion.md, "
-        '"Lower bound"; valid for linked steps, counting the stock slots never planned). '
+        "fastest candidate in the world the plan leaves, home between steps (the behaviour "
+        "before the two-arm schedule). *one at a time, linked*: `--schedule one-at-a-time`, "
+        "the two-arm planner with one arm moving at a time - the gain of linking steps alone "
+        '(docs/motion.md, "Baselines"). *dual*: `--schedule dual` (docs/motion.md, "Two-arm '
+        'schedule"). *lower bound*: on the makespan of any execution of the steps through '
+        "the rest configurations of any of their candidates, in any schedule, linked or not "
+        '(docs/motion.md, "Lower bound", which says exactly what it covers). '
         "*options*: (step, arm, stock slot) planned, each arm's fastest slot up front, others "
         'only when a schedule used them (*late slots*; docs/motion.md, "Two-arm schedule"). '
         "*linked steps*: steps that go on from their arm's previous step without home "
@@ -167,7 +171,7 @@ def random_tasks(layout, n: int, seed: int) -> list[tuple[str, list]]:
     return out
 
 
-def random_section(layout, workers: int, n: int, seed: int) -> list[str]:
+def random_section(layout, workers: int, n: int, seed: int, only=()) -> list[str]:
     """The random tasks with one arm at a time (linked) and both arms, against the bound."""
     import statistics
     import tempfile
@@ -179,10 +183,13 @@ def random_section(layout, workers: int, n: int, seed: int) -> list[str]:
 
     if n <= 0:
         return []
+    print(f"random tasks: {n} (seed {seed})", file=sys.stderr)
     rows, gaps, worse, failed = [], [], 0, []
     with tempfile.TemporaryDirectory() as folder:  # the second schedule reuses the first's
         store = TrajectoryStore(folder, layout, load_motion_config())
-        for name, steps in random_tasks(layout, n, seed):
+        for k, (name, steps) in enumerate(random_tasks(layout, n, seed)):
+            if only and k + 1 not in only:
+                continue
             got = {}
             for kind in (ScheduleKind.ONE_AT_A_TIME, ScheduleKind.DUAL):
                 t0 = time.perf_counter()
@@ -197,6 +204,8 @@ def random_section(layout, workers: int, n: int, seed: int) -> list[str]:
                 )
                 got[kind] = (timed, time.perf_counter() - t0)
             one, dual = got[ScheduleKind.ONE_AT_A_TIME][0], got[ScheduleKind.DUAL][0]
+            line = f"{name}: {one.total_duration:.3f} / {dual.total_duration:.3f} s"
+            print(line, file=sys.stderr)
             if not (one.ok and dual.ok):
                 failed.append(f"{name}: {(dual if not dual.ok else one).failure_line()}")
                 continue
@@ -213,7 +222,7 @@ def random_section(layout, workers: int, n: int, seed: int) -> list[str]:
     summary = (
         f"dual / bound: median {statistics.median(gaps):.3f} (target <= 1.3), "
         f"max {max(gaps):.3f} (target <= 1.5); dual slower than one at a time: {worse} "
-        f"(target 0); not planned: {len(failed)} of {n}."
+        f"(target 0); not planned: {len(failed)} of {len(gaps) + len(failed)}."
         if gaps
         else f"none of the {n} tasks planned."
     )
@@ -283,8 +292,17 @@ def main() -> int:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--random", type=int, default=20, help="random tasks (0: none)")
     parser.add_argument("--seed", type=int, default=26, help="of the random tasks")
+    parser.add_argument(
+        "--only", default="", help="only these random tasks (1-based, comma list), no paper plans"
+    )
     parser.add_argument("--write", action="store_true", help="update docs/benchmarks.md")
     args = parser.parse_args()
+    if args.only:
+        from foon_drake.workcell.layout import load_layout
+
+        only = {int(x) for x in args.only.split(",")}
+        print("\n".join(random_section(load_layout(), args.workers, args.random, args.seed, only)))
+        return 0
     text = run(args.workers, args.random, args.seed)
     print(text)
     if args.write:

@@ -51,7 +51,9 @@ from foon_drake.motion.schedule.search import (
 from foon_drake.timed.results import ScheduleInfo, ScheduleKind, StepResult
 from foon_drake.workcell.model import ARMS
 
-MAX_SCHEDULE_ROUNDS = 40  # searches with arm-arm delays before one step at a time is used
+# searches before both arms at once gives way to one arm at a time (linked), and that to one
+# step at a time (docs/motion.md, "Two-arm schedule", step 4)
+MAX_SCHEDULE_ROUNDS = 40
 
 
 def plan_dual(ctx: Planning, steps, q_home, initial_cells, base, cache, kind=ScheduleKind.DUAL):
@@ -139,6 +141,7 @@ class DualSearch:
         kind: ScheduleKind = ScheduleKind.DUAL,
     ):
         self.ctx, self.steps, self.checker, self.kind = ctx, steps, checker, kind
+        self.max_rounds = MAX_SCHEDULE_ROUNDS
         self.tcp, self.indices = planned.tcp, planned.indices
         self.options, self.everything = planned.options, planned.everything
         self.seconds, self.provisional = planned.seconds, planned.provisional
@@ -161,7 +164,11 @@ class DualSearch:
         while True:
             raise_if_interrupted()
             self.rounds += 1
-            if self.rounds > MAX_SCHEDULE_ROUNDS:  # give up overlapping: one step at a time
+            if self.rounds > self.max_rounds:
+                if self.kind is ScheduleKind.DUAL:  # overlaps never settled: one arm at a time
+                    self.kind = ScheduleKind.ONE_AT_A_TIME
+                    self.max_rounds += MAX_SCHEDULE_ROUNDS
+                    continue
                 return sequential_schedule([[p.option for p in opts] for opts in self.options])
             found = schedule_resolving(
                 self.searched(),
