@@ -120,12 +120,22 @@ def schedule(
     if any(not o for o in options):
         missing = next(j for j, o in enumerate(options) if not o)
         raise NoSchedule(f"step {missing + 1} has no option")
-    search = _DispatchSearch(options, before, forbidden or {}, max_nodes, one_at_a_time)
-    search.visit(0.0, 0.0)
-    if search.best is None:
+    modes = [True] if one_at_a_time else [False, True]
+    found = []
+    for mode in modes:
+        search = _DispatchSearch(options, before, forbidden or {}, max_nodes, mode)
+        search.visit(0.0, 0.0)
+        if search.best is not None:
+            best = search.best
+            found.append(
+                Schedule(best, run_makespan(best), optimal=not search.stopped, nodes=search.nodes)
+            )
+    if not found:
         raise NoSchedule("no assignment of arms and stock slots does every step")
-    best = search.best
-    return Schedule(best, run_makespan(best), optimal=not search.stopped, nodes=search.nodes)
+    # Both arms at once: the better of its own search and the one-at-a-time one, whose waits
+    # at a gripper opening (a later start than the earliest) it does not try itself
+    # (docs/motion.md, "Baselines")
+    return min(found, key=lambda f: f.makespan + 1e-9 * (f is not found[0]))
 
 
 class _DispatchSearch:
@@ -137,8 +147,13 @@ class _DispatchSearch:
         self.one_at_a_time = one_at_a_time
         self.busy: dict[int, float] = {}  # step -> until when it moves the robot (one at a time)
         self.waiting: dict[Arm, Scheduled] = {}  # arm -> its step that waits for its link
-        # base option id -> how long before its end its gripper has opened (its linked options')
-        self.lead_of = {o.after: o.lead for opts in options for o in opts if o.after is not None}
+        # base option id -> how long before its end its gripper has opened (its linked options'
+        # lead, the same for all of them in the planner; the least, should they differ)
+        self.lead_of: dict[str, float] = {}
+        for opts in options:
+            for o in opts:
+                if o.after is not None:
+                    self.lead_of[o.after] = min(self.lead_of.get(o.after, math.inf), o.lead)
         self.n = n = len(options)
         self.offsets = {k: list(v) for k, v in forbidden.items()}
         # the arm time an option takes at least (a linked one starts ``lead`` before the end
