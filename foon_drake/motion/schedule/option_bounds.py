@@ -31,7 +31,6 @@ from foon_drake.motion.schedule.tcp_bounds import (
     exit_time,
     exit_time_via_rest,
     from_rest,
-    rest_to_rest,
     run_time,
 )
 from foon_drake.workcell.layout import Workcell, column_top
@@ -85,15 +84,12 @@ class _Run:
         at_end = self.before_grip and self.ops[-1].kind is OpKind.LINE
         p0, p1 = tcp_position(self.arm, self.q0), tcp_position(self.arm, q1)
         fused = float(run_time(p0, p1, at_start, at_end, model)[0])
-        unfused, q = 0.0, self.q0
+        unfused, q, p = 0.0, self.q0, p0
         for op in self.ops:
-            line = rest_to_rest(
-                np.linalg.norm(tcp_position(self.arm, op.q_end) - tcp_position(self.arm, q)),
-                model.v,
-                model.a,
-            )
+            p_end = tcp_position(self.arm, op.q_end)
+            line = float(rest_to_rest_time(np.linalg.norm(p_end - p), model.v, model.a))
             unfused += max(float(joint_time(self.arm, q[idx], op.q_end[idx], model)[0]), line)
-            q = op.q_end
+            q, p = op.q_end, p_end
         return max(joints, min(fused, unfused))
 
 

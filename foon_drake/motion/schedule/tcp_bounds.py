@@ -20,6 +20,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from foon_drake.motion.bounds import rest_to_rest_time
+
 
 @dataclass(frozen=True)
 class VerticalCorridor:
@@ -72,12 +74,6 @@ def from_rest(d, v: float, a: float):
     return np.where(d <= v * v / (2 * a), np.sqrt(2 * d / a), d / v + v / (2 * a))
 
 
-def rest_to_rest(d, v: float, a: float):
-    """Least time to cover a path of length ``d`` from rest to rest (half of it speeding up,
-    half braking, by symmetry)."""
-    return 2 * from_rest(np.asarray(d, float) / 2, v, a)
-
-
 def between_speeds(d, u0, u1, v: float, a: float):
     """Least time to cover ``d`` along one direction, starting at a speed of at most ``u0``
     and ending at a speed of at most ``u1`` along it (both <= ``v``): full acceleration from
@@ -112,7 +108,7 @@ def run_time(p0, p1, corridor_at_start: bool, corridor_at_end: bool, model: Boun
     terms need the two corridors apart (no point within the tolerance of both lines)."""
     p0, p1 = np.atleast_2d(np.asarray(p0, float)), np.asarray(p1, float)
     v, a, c = model.v, model.a, model.corridor
-    straight = rest_to_rest(np.linalg.norm(p1 - p0, axis=-1), v, a)
+    straight = rest_to_rest_time(np.linalg.norm(p1 - p0, axis=-1), v, a)
     if c is None or not (corridor_at_start or corridor_at_end):
         return straight
     h0, h1 = (c.height if corridor_at_start else 0.0), (c.height if corridor_at_end else 0.0)
@@ -121,7 +117,7 @@ def run_time(p0, p1, corridor_at_start: bool, corridor_at_end: bool, model: Boun
     apart = np.linalg.norm(p1[..., :2] - p0[..., :2], axis=-1) - tol0 - tol1
     rise = np.array([0.0, 0.0, h1 - h0])
     tops = np.linalg.norm(p1 - p0 + rise, axis=-1) - tol0 - tol1
-    via_tops = rest_to_rest(h0 + np.maximum(tops, 0.0) + h1, v, a)
+    via_tops = rest_to_rest_time(h0 + np.maximum(tops, 0.0) + h1, v, a)
     u = corridor_exit_speed(c.tolerance, a)
     phases = from_rest(h0, v, a) * corridor_at_start + from_rest(h1, v, a) * corridor_at_end
     phases = phases + between_speeds(
@@ -161,4 +157,4 @@ def exit_time_via_rest(column: Column, pose, rest, model: BoundModel) -> float:
     ``rest`` (inside the column) on the way - an unfused path, whose vertical line is a
     move of its own: that move rest to rest, then out of the column from rest."""
     d = float(np.linalg.norm(np.asarray(rest, float) - np.asarray(pose, float)))
-    return float(rest_to_rest(d, model.v, model.a)) + exit_time(column, rest, model, False)
+    return float(rest_to_rest_time(d, model.v, model.a)) + exit_time(column, rest, model, False)
