@@ -199,3 +199,25 @@ def test_the_report_says_how_many_steps_had_no_return_home():
     )
     assert sentence(1).endswith("; 1 step without a return home before it)")
     assert sentence(2).endswith("; 2 steps without a return home before it)")
+
+
+def test_the_report_and_the_reader_know_one_arm_at_a_time():
+    """A TIMED.json of `--schedule one-at-a-time` reads back with its kind, and the report
+    says one arm moved at a time; an unknown kind is refused naming the three."""
+    from types import SimpleNamespace
+
+    from foon_drake.errors import InputError
+    from foon_drake.execute.report import schedule_sentence
+    from foon_drake.timed.reader import ScheduleSummary, _schedule
+
+    node = {"kind": "one-at-a-time", "sequential_duration": 8.058, "lower_bound": 3.829}
+    summary = _schedule({"schedule": node}, "t.json")
+    assert summary.kind == "one-at-a-time"
+    text = schedule_sentence(SimpleNamespace(schedule=summary, total_duration=6.421))
+    assert text.startswith("6.42 s one arm moving at a time (the same steps one after another")
+    dual = ScheduleSummary("dual", 8.058, 3.829, 0)
+    assert "both arms at once" in schedule_sentence(
+        SimpleNamespace(schedule=dual, total_duration=4.585)
+    )
+    with pytest.raises(InputError, match="'dual', 'one-at-a-time' or 'sequential', got 'both'"):
+        _schedule({"schedule": dict(node, kind="both")}, "t.json")
