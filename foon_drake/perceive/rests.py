@@ -238,22 +238,26 @@ def drop_swapped(
 ) -> dict[str, list[Rest]]:
     """Drop the still runs that are a tracker's identity swap: a short run of a part where
     another part of its type stands, seen there right before and right after (two parts
-    cannot be in one place; the tracker gave the other part this one's name for a moment)."""
-    out = {}
-    for name, rs in runs.items():
-        kept = []
-        for run in rs:
-            other = _swapped_with(name, run, runs, geo, th)
-            if other is None:
-                kept.append(run)
-                continue
-            notes.append(
-                f"{name} seen where {other} stands at {run.place.label} from "
-                f"t={run.t_start:.2f} to t={run.t_end:.2f}: the tracker swapped their names "
-                "for a moment (ignored)"
-            )
-        out[name] = kept
-    return out
+    cannot be in one place; the tracker gave the other part this one's name for a moment).
+    Runs are judged in the order they began, and a run found to be a swap is no evidence for
+    a later one: the parts' true rests after a swap are not swaps of the swapped names."""
+    left = {name: list(rs) for name, rs in runs.items()}
+    dropped: set[int] = set()
+    for _, name, run in sorted(
+        ((run.t_start, name, run) for name, rs in runs.items() for run in rs),
+        key=lambda x: (x[0], x[1]),
+    ):
+        other = _swapped_with(name, run, left, geo, th)
+        if other is None:
+            continue
+        dropped.add(id(run))
+        left[name] = [r for r in left[name] if r is not run]
+        notes.append(
+            f"{name} seen where {other} stands at {run.place.label} from "
+            f"t={run.t_start:.2f} to t={run.t_end:.2f}: the tracker swapped their names "
+            "for a moment (ignored)"
+        )
+    return {name: [r for r in rs if id(r) not in dropped] for name, rs in runs.items()}
 
 
 def _swapped_with(

@@ -224,6 +224,7 @@ FOUND_WHILE_TUNING = [
     ("wide", 1033, "a late start keeps the first stock rest in view"),
     ("wide,hands=0", 633, "an unsupported still run in the stock is held"),
     ("wide,hands=0", 1951, "unseen parts hold a part only at the top of a possible stack"),
+    ("wide,hands=0", 1132, "runs found to be swaps are no evidence that later runs are"),
 ]
 
 
