@@ -169,6 +169,7 @@ class DualSearch:
                     self.kind = ScheduleKind.ONE_AT_A_TIME
                     self.max_rounds += MAX_SCHEDULE_ROUNDS
                     continue
+                self.kind = ScheduleKind.SEQUENTIAL  # what TIMED.json then says it is
                 return sequential_schedule([[p.option for p in opts] for opts in self.options])
             found = schedule_resolving(
                 self.searched(),
