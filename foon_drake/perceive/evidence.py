@@ -34,6 +34,10 @@ class Thresholds:
 
     still_window: float = 0.15  # s each side
     still_distance: float = 0.010  # smoothed motion within the window for "still"
+    # a still run takes in the samples right before and after it that are this close to its
+    # median: the part arrived there (the window either side makes the first still_window
+    # of a rest look like motion; a rest seen 0.3 s after its arrival is still a rest)
+    settle_distance: float = 0.005
     join_distance: float = 0.015  # consecutive still samples farther apart start a new rest
     split_gap: float = 0.3  # s without samples also starts a new rest
     min_rest_duration: float = 0.2  # s

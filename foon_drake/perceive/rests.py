@@ -129,7 +129,11 @@ def find_still_runs(
     ends = np.append(starts[1:], n)
     runs = []
     pieces = _joined_across_gaps(starts, ends, still, t, p, th, hands)
-    for a, b, drifting in _drift_pieces(pieces, s, th):
+    pieces = _drift_pieces(pieces, s, th)
+    for k, (a, b, drifting) in enumerate(pieces):
+        lo = pieces[k - 1][1] if k else 0
+        hi = pieces[k + 1][0] if k + 1 < len(pieces) else n
+        a, b = _settled_ends(a, b, lo, hi, t, s, th)
         if b - a < th.min_rest_samples:
             continue
         if t[b - 1] - t[a] < th.min_rest_duration:
@@ -147,6 +151,25 @@ def find_still_runs(
             )
         )
     return runs
+
+
+def _settled_ends(
+    a: int, b: int, lo: int, hi: int, t: np.ndarray, s: np.ndarray, th: Thresholds
+) -> tuple[int, int]:
+    """``[a, b)`` widened over the neighbouring samples (within ``[lo, hi)``, no gap) whose
+    smoothed position is within ``settle_distance`` of the run's median: the moments right
+    after the part arrived and before it left, which the still test's window either side
+    counts as motion."""
+    centre = np.median(s[a:b], axis=0)
+    while a > lo and t[a] - t[a - 1] <= th.split_gap:
+        if np.linalg.norm(s[a - 1] - centre) > th.settle_distance:
+            break
+        a -= 1
+    while b < hi and t[b] - t[b - 1] <= th.split_gap:
+        if np.linalg.norm(s[b] - centre) > th.settle_distance:
+            break
+        b += 1
+    return a, b
 
 
 def _without_drift(s: np.ndarray, a: int, b: int, th: Thresholds) -> list[tuple[int, int]]:
@@ -239,34 +262,51 @@ def drop_swapped(
     """Drop the still runs that are a tracker's identity swap: a short run of a part where
     another part of its type stands, seen there right before and right after (two parts
     cannot be in one place; the tracker gave the other part this one's name for a moment).
-    Runs are judged in the order they began, and a run found to be a swap is no evidence for
-    a later one: the parts' true rests after a swap are not swaps of the swapped names."""
+    Runs are judged in the order they began, passes repeated until none is dropped: a run
+    found to be a swap is no evidence that the other part stood somewhere (the parts' true
+    rests after a swap are not swaps of the swapped names; it still counts as the twin of a
+    run swapped at the same time), and dropping it may uncover the evidence for another."""
     left = {name: list(rs) for name, rs in runs.items()}
-    dropped: set[int] = set()
-    for _, name, run in sorted(
+    order = sorted(
         ((run.t_start, name, run) for name, rs in runs.items() for run in rs),
         key=lambda x: (x[0], x[1]),
-    ):
-        other = _swapped_with(name, run, left, geo, th)
-        if other is None:
-            continue
-        dropped.add(id(run))
-        left[name] = [r for r in left[name] if r is not run]
+    )
+    dropped: list[tuple[str, Rest, str]] = []
+    changed = True
+    while changed:
+        changed = False
+        for _, name, run in order:
+            if not any(r is run for r in left[name]):
+                continue
+            other = _swapped_with(name, run, left, runs, geo, th)
+            if other is None:
+                continue
+            left[name] = [r for r in left[name] if r is not run]
+            dropped.append((name, run, other))
+            changed = True
+    for name, run, other in sorted(dropped, key=lambda d: (d[1].t_start, d[0])):
         notes.append(
             f"{name} seen where {other} stands at {run.place.label} from "
             f"t={run.t_start:.2f} to t={run.t_end:.2f}: the tracker swapped their names "
             "for a moment (ignored)"
         )
-    return {name: [r for r in rs if id(r) not in dropped] for name, rs in runs.items()}
+    return left
 
 
 def _swapped_with(
-    name: str, run: Rest, runs: Mapping[str, list[Rest]], geo: Geometry, th: Thresholds
+    name: str,
+    run: Rest,
+    runs: Mapping[str, list[Rest]],
+    every: Mapping[str, list[Rest]],
+    geo: Geometry,
+    th: Thresholds,
 ) -> str | None:
     """The part of ``name``'s type whose place ``run`` is, if ``run`` is a swap: a short run
-    where the other part is seen last before and next after it; or where the other was last
+    where the other part is seen last before and next after it (or last before, at the end
+    of the recording); or where the other was last
     or is next seen, this part being back where it was right after; or a short run at the
-    other's place while the other is seen at this part's place at the same time."""
+    other's place while the other is seen at this part's place at the same time. ``runs``
+    are the runs not found to be swaps so far, ``every`` all (the twins)."""
     if run.place is None or run.duration > th.swap_max:
         return None
     mine = runs[name]
@@ -277,16 +317,20 @@ def _swapped_with(
         prev, nxt = _neighbours(rs, run)
         if _same_spot(prev, run, geo, th) and _same_spot(nxt, run, geo, th):
             return other
+        # the recording ends in the swap: the other was last seen standing right here
+        if run is mine[-1] and rs and prev is rs[-1] and _same_spot(prev, run, geo, th):
+            return other
         # away and back within moments, to where the other was or is next seen
         if (
             before is not None
             and after is not None
             and (_same_spot(prev, run, geo, th) or _same_spot(nxt, run, geo, th))
             and _same_spot(before, after, geo, th)
+            and not _same_spot(before, run, geo, th)  # away from its own place, not at it
             and after.t_start - before.t_end <= th.swap_max + 2 * th.swap_window
         ):
             return other
-        for twin in rs:
+        for twin in every[other]:
             overlap = min(twin.t_end, run.t_end) - max(twin.t_start, run.t_start)
             if twin.place is None or twin.duration > th.swap_max or overlap <= 0:
                 continue
@@ -315,15 +359,21 @@ def _same_spot(r: Rest | None, run: Rest, geo: Geometry, th: Thresholds) -> bool
 
 
 def supported_rests(
-    runs: Mapping[str, Sequence[Rest]], geo: Geometry, th: Thresholds, source: str
+    runs: Mapping[str, Sequence[Rest]],
+    geo: Geometry,
+    th: Thresholds,
+    source: str,
+    tracks: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None,
 ) -> dict[str, list[Rest]]:
     """Which located still runs are rests, by physical evidence first. A run standing on the
     bench, or on a part resting just below it at the time (until that part's next run), is
     a rest wherever the hands are. One in mid-air (above no place, or above nothing known to
     be there) is the part held still if a hand stayed at it or the part was seen being
     carried into or out of it; otherwise it stands on something unseen, which the replay
-    infers or reports (docs/recordings.md, "Segmentation")."""
-    sup = _Support(runs, geo, th)
+    infers or reports (docs/recordings.md, "Segmentation"). ``tracks`` (part -> its cleaned
+    times and smoothed positions) tell when a part was seen leaving a rest: it supports
+    nothing after that."""
+    sup = _Support(runs, geo, th, tracks or {})
     left = sup.settle(sup.located)
     unseen_support = [
         (n, r)
@@ -352,12 +402,22 @@ class _Support:
     """The fixed point of physical support over the located still runs: which are accepted
     as rests, and what each stands on ("bench" or a part)."""
 
-    def __init__(self, runs: Mapping[str, Sequence[Rest]], geo: Geometry, th: Thresholds):
+    def __init__(
+        self,
+        runs: Mapping[str, Sequence[Rest]],
+        geo: Geometry,
+        th: Thresholds,
+        tracks: Mapping[str, tuple[np.ndarray, np.ndarray]],
+    ):
         self.geo, self.th = geo, th
-        self.ends: dict[int, float] = {}  # id(run) -> when its part may have left (next run)
-        for rs in runs.values():
+        # id(run) -> when its part may have left: seen leaving, else its next run began
+        self.ends: dict[int, float] = {}
+        for name, rs in runs.items():
             for r, nxt in itertools.zip_longest(rs, rs[1:]):
-                self.ends[id(r)] = nxt.t_start if nxt is not None else math.inf
+                end = nxt.t_start if nxt is not None else math.inf
+                if name in tracks:
+                    end = min(end, _seen_leaving(*tracks[name], r, th))
+                self.ends[id(r)] = end
         self.accepted: set[int] = set()
         # a part stands on at most MAX_LEVEL - 1 others, seen or not: the tops of such stacks
         tops = {0.0}
@@ -413,6 +473,14 @@ class _Support:
         above = r.xyz[2] - self.geo.height(n) / 2 - self.geo.bench_top
         tol = self.th.level_tolerance * self.geo.height(n)
         return min(abs(above - top) for top in self.stack_tops) <= tol
+
+
+def _seen_leaving(t: np.ndarray, s: np.ndarray, run: Rest, th: Thresholds) -> float:
+    """When the part was first seen ``join_distance`` away from ``run`` after it (inf if
+    never): from then on it is not there to hold up another part, whatever comes next."""
+    i = int(np.searchsorted(t, run.t_end, side="right"))
+    away = np.flatnonzero(np.linalg.norm(s[i:] - np.asarray(run.xyz), axis=1) > th.join_distance)
+    return float(t[i + away[0]]) if len(away) else math.inf
 
 
 def _hand_visited(t0, t1, xyz, hands, th: Thresholds) -> bool:

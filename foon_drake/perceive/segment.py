@@ -108,7 +108,8 @@ def segment(
     rests_of: dict[str, tuple[Rest, ...]] = {}
     transits: list[Transit] = []
     runs = drop_swapped(runs, geo, th, notes)
-    for name, rests in supported_rests(runs, geo, th, source).items():
+    tracks = {name: (t, s) for name, (t, _, s) in cleaned.items()}
+    for name, rests in supported_rests(runs, geo, th, source, tracks).items():
         track = recording.parts[name]
         if not rests:
             raise InputError(

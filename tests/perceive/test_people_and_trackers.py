@@ -225,6 +225,13 @@ FOUND_WHILE_TUNING = [
     ("wide,hands=0", 633, "an unsupported still run in the stock is held"),
     ("wide,hands=0", 1951, "unseen parts hold a part only at the top of a possible stack"),
     ("wide,hands=0", 1132, "runs found to be swaps are no evidence that later runs are"),
+    ("wide", 283, "a run swapped at the same time is still a swap's twin"),
+    ("wide,hands=0", 557, "dropping a swap uncovers the evidence for another (passes)"),
+    ("wide,hands=0", 627, "a same-type switch at the end is not a swap at the end"),
+    ("wide,hands=0", 2205, "a recording that ends in a swap"),
+    ("wide,hands=0", 2380, "a part seen leaving a rest holds up nothing after it"),
+    ("wide,hands=0", 2605, "a rest seen 0.3 s from its arrival at the end is found"),
+    ("wide,hands=0", 2777, "a rest's first moments after arrival count towards its 0.2 s"),
 ]
 
 
