@@ -47,12 +47,12 @@ from foon_drake.perceive.evidence import (
 from foon_drake.perceive.replay import Replay, manipulations
 from foon_drake.perceive.rests import (
     clean_track,
-    drop_swapped,
     find_still_runs,
     locate,
     merge_rests,
     supported_rests,
 )
+from foon_drake.perceive.swaps import drop_swapped
 from foon_drake.perceive.tracks import Recording, part_type
 from foon_drake.workcell.layout import Workcell
 
