@@ -58,14 +58,20 @@ def build_parser() -> argparse.ArgumentParser:
         importlib.import_module(name).register(subparsers)
     # the task level's commands read recordings with perception's reader, handed down here
     # (foon_drake.foon imports no perception: docs/recordings.md)
-    parser.set_defaults(read_recording=read_recording)
+    parser.set_defaults(read_recording=read_recording, load_layout=load_layout)
     return parser
+
+
+def load_layout(path):
+    """The workcell of a task-level command's ``--layout`` (foon_drake.workcell.layout)."""
+    from foon_drake.workcell.layout import load_layout as load
+
+    return load(path)
 
 
 def read_recording(path, layout):
     """foon_drake.perceive.learn.read_recording, imported when a recording is read; in the
-    shipped workcell when the command names none (the task level's commands have no
-    ``--layout``)."""
+    shipped workcell when the command names none (``--layout``)."""
     from foon_drake.perceive.learn import read_recording as read
     from foon_drake.workcell.layout import load_layout
 

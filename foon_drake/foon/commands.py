@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from foon_drake.errors import InputError, NoPlanError
+from foon_drake.foon.model import PAPER
 from foon_drake.outputs import check_output, check_output_dir, staged_dir, write_output
 
 
@@ -25,11 +26,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--weights", help="weight table shown per unit (default plans/weights/paper.yaml)"
     )
+    _layout_option(p)
     p.set_defaults(func=cmd_learn)
 
     p = subparsers.add_parser("convert", help="convert a FOON between file formats")
     p.add_argument("input")
     p.add_argument("output")
+    _layout_option(p)
     p.set_defaults(func=cmd_convert)
 
     p = subparsers.add_parser("show", help="draw a demonstration's subgraph or a FOON")
@@ -37,6 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("-o", "--output", required=True, help="figure file (.svg or .png)")
     p.add_argument("--no-assembly", action="store_true", help="hide assembly-state nodes")
     p.add_argument("--title")
+    _layout_option(p)
     p.set_defaults(func=cmd_show)
 
     p = subparsers.add_parser("plan", help="retrieve the best assembly process for a goal")
@@ -56,6 +60,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--json", action="store_true", help="print exactly one JSON object")
     p.add_argument("-o", "--output", help="also write the JSON plan to this file")
+    _layout_option(p)
     p.set_defaults(func=cmd_plan)
 
     p = subparsers.add_parser("reproduce", help="the paper's task-level experiment, Tables I-III")
@@ -64,6 +69,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--weights", help="weight table (default plans/weights/paper.yaml)")
     p.add_argument("--method", choices=("exact", "paper"), default="exact")
     p.set_defaults(func=cmd_reproduce)
+
+
+def _layout_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--layout",
+        default=None,
+        help="workcell YAML whose part types and cells the inputs use (default "
+        "plans/workcell.yaml, the paper's)",
+    )
+
+
+def _workcell(args: argparse.Namespace):
+    """(the workcell of ``--layout`` or None, its names): the layout is read by the reader the
+    CLI hands down (``args.load_layout``; foon_drake.foon imports no workcell code)."""
+    if not getattr(args, "layout", None):
+        return None, PAPER
+    layout = args.load_layout(args.layout)
+    return layout, layout.vocabulary
 
 
 def _weights(path: str | None):
@@ -82,7 +105,8 @@ def cmd_learn(args: argparse.Namespace) -> int:
 
     if args.output:
         _check_foon_output(args.output, WRITE_SUFFIXES)
-    foon = load_and_merge(args.inputs, read_recording=args.read_recording)
+    layout, _ = _workcell(args)
+    foon = load_and_merge(args.inputs, layout=layout, read_recording=args.read_recording)
     weights = _weights(args.weights)
     if args.output:
         save_foon(foon, args.output)
@@ -121,7 +145,8 @@ def cmd_convert(args: argparse.Namespace) -> int:
     from foon_drake.foon.io import WRITE_SUFFIXES, load_foon, save_foon
 
     _check_foon_output(args.output, WRITE_SUFFIXES)
-    save_foon(load_foon(args.input, read_recording=args.read_recording), args.output)
+    layout, _ = _workcell(args)
+    save_foon(load_foon(args.input, layout=layout, read_recording=args.read_recording), args.output)
     return 0
 
 
@@ -138,7 +163,8 @@ def cmd_show(args: argparse.Namespace) -> int:
     if Path(args.output).suffix.lower() not in (".svg", ".png"):
         raise InputError("the figure must be .svg or .png", args.output)
     check_output(args.output)
-    foon = load_and_merge(args.inputs, read_recording=args.read_recording)
+    layout, _ = _workcell(args)
+    foon = load_and_merge(args.inputs, layout=layout, read_recording=args.read_recording)
     title = args.title or ", ".join(Path(p).stem for p in args.inputs)
     draw_foon(foon, args.output, title=title, show_assembly=not args.no_assembly)
     return 0
@@ -154,12 +180,13 @@ def cmd_plan(args: argparse.Namespace) -> int:
         check_output(args.output)
     if args.max_trees is not None and args.max_trees < 1:
         raise InputError(f"--max-trees must be at least 1, not {args.max_trees}")
-    goal = load_goal(args.goal)
+    layout, vocab = _workcell(args)
+    goal = load_goal(args.goal, vocab)
     weights = _weights(args.weights)
     foon = (
-        load_and_merge(args.demos, read_recording=args.read_recording)
+        load_and_merge(args.demos, layout=layout, read_recording=args.read_recording)
         if args.demos
-        else load_foon(args.foon, read_recording=args.read_recording)
+        else load_foon(args.foon, layout=layout, read_recording=args.read_recording)
     )
     limits = {"max_trees": args.max_trees} if args.method == "paper" and args.max_trees else {}
     result = retrieve(foon, goal.state, weights, args.method, **limits)

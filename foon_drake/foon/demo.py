@@ -27,15 +27,15 @@ import yaml
 from foon_drake.errors import InputError
 from foon_drake.foon.graph import Foon
 from foon_drake.foon.model import (
-    CELLS,
-    PARTS,
+    PAPER,
     Action,
     AssemblyState,
     FunctionalUnit,
     Observation,
+    Vocabulary,
 )
 from foon_drake.foon.world import StepImpossible, observe_step
-from foon_drake.limits import MAX_DEMO_STEPS, MAX_STACK_HEIGHT
+from foon_drake.limits import MAX_DEMO_STEPS
 from foon_drake.readers import parse_yaml, read_yaml, yaml_child, yaml_line
 
 # Keys each action takes (besides ``action``): required, then optional.
@@ -95,36 +95,45 @@ def _line(node: yaml.Node | None) -> int | None:
     return node.start_mark.line + 1 if node is not None else None
 
 
-_HEIGHT_RULE = (
-    f"a stack is at most {MAX_STACK_HEIGHT} parts high (the workcell's stack levels "
-    f"1-{MAX_STACK_HEIGHT})"
-)
+def _height_rule(vocab: Vocabulary) -> str:
+    h = vocab.max_height
+    return f"a stack is at most {h} parts high (the workcell's stack levels 1-{h})"
 
 
 # -- goals -----------------------------------------------------------------------------------
 
 
-def parse_goal(value: Any, source: str, node: yaml.Node | None = None) -> AssemblyState:
-    """Validate a ``goal:`` mapping (cell -> list of parts, bottom to top)."""
+def parse_goal(
+    value: Any, source: str, node: yaml.Node | None = None, vocab: Vocabulary = PAPER
+) -> AssemblyState:
+    """Validate a ``goal:`` mapping (cell -> list of parts, bottom to top) against the
+    workcell's names."""
     if not isinstance(value, Mapping) or not value:
         raise InputError("'goal' must be a non-empty mapping cell -> [parts]", source, _at(node))
     grid: dict[str, tuple[str, ...]] = {}
     for cell, parts in value.items():
         where = _at(_child(node, str(cell))) or _at(node)
-        if cell not in CELLS:
-            raise InputError(f"goal: unknown cell {cell!r} (cells are G1-G9)", source, where)
+        if cell not in vocab.cells:
+            raise InputError(
+                f"goal: unknown cell {cell!r} (cells are {vocab.cells_text()}{vocab.where()})",
+                source,
+                where,
+            )
         if isinstance(parts, str):
             parts = [parts]
         if not isinstance(parts, list) or not parts:
             raise InputError(f"goal: {cell} must list at least one part", source, where)
         for part in parts:
-            if part not in PARTS:
+            if part not in vocab.parts:
                 raise InputError(
-                    f"goal: unknown part {part!r} at {cell} (parts are O1-O5)", source, where
+                    f"goal: unknown part {part!r} at {cell} (parts are "
+                    f"{vocab.parts_text()}{vocab.where()})",
+                    source,
+                    where,
                 )
-        if len(parts) > MAX_STACK_HEIGHT:
+        if len(parts) > vocab.max_height:
             raise InputError(
-                f"goal: {cell} stacks {len(parts)} parts; {_HEIGHT_RULE}", source, where
+                f"goal: {cell} stacks {len(parts)} parts; {_height_rule(vocab)}", source, where
             )
         grid[cell] = tuple(parts)
     return AssemblyState.from_mapping(grid)
@@ -143,8 +152,8 @@ def _require_mapping(data: Any, source: str, what: str) -> Mapping:
     return data
 
 
-def load_goal(path: str | os.PathLike[str]) -> Goal:
-    """Read a goal file (``task:`` and ``goal:``)."""
+def load_goal(path: str | os.PathLike[str], vocab: Vocabulary = PAPER) -> Goal:
+    """Read a goal file (``task:`` and ``goal:``) in the workcell of ``vocab``."""
     data, node, source = (*read_yaml(path), str(path))
     data = _require_mapping(data, source, "'task' and 'goal'")
     unknown = sorted(set(data) - {"task", "goal", "steps"})
@@ -154,7 +163,7 @@ def load_goal(path: str | os.PathLike[str]) -> Goal:
         raise InputError("missing key 'goal'", source)
     return Goal(
         _task_name(data, source, node),
-        parse_goal(data["goal"], source, _child(node, "goal")),
+        parse_goal(data["goal"], source, _child(node, "goal"), vocab),
         source,
     )
 
@@ -162,7 +171,9 @@ def load_goal(path: str | os.PathLike[str]) -> Goal:
 # -- demonstrations --------------------------------------------------------------------------
 
 
-def _parse_step(raw: Any, index: int, source: str, node: yaml.Node | None) -> Step:
+def _parse_step(
+    raw: Any, index: int, source: str, node: yaml.Node | None, vocab: Vocabulary
+) -> Step:
     where = f"line {_line(node)}, step {index}" if node is not None else f"step {index}"
     if not isinstance(raw, Mapping):
         raise InputError(
@@ -191,16 +202,23 @@ def _parse_step(raw: Any, index: int, source: str, node: yaml.Node | None) -> St
     _check_annotations(raw, source, where)
     part = raw.get("part")
     if action is Action.PICK_PLACE:
-        if part not in PARTS:
-            raise InputError(f"unknown part {part!r} (parts are O1-O5)", source, where)
+        if part not in vocab.parts:
+            raise InputError(
+                f"unknown part {part!r} (parts are {vocab.parts_text()}{vocab.where()})",
+                source,
+                where,
+            )
         if raw.get("from", "stock") != "stock":
             raise InputError(
                 f"pick_place takes parts from 'stock', not {raw['from']!r}", source, where
             )
     for key in ("from", "to", "at"):
-        if key in raw and key in required and raw[key] not in CELLS:
+        if key in raw and key in required and raw[key] not in vocab.cells:
             raise InputError(
-                f"unknown cell {raw[key]!r} for {key!r} (cells are G1-G9)", source, where
+                f"unknown cell {raw[key]!r} for {key!r} (cells are "
+                f"{vocab.cells_text()}{vocab.where()})",
+                source,
+                where,
             )
     return Step(
         action=action,
@@ -230,8 +248,12 @@ def _check_annotations(raw: Mapping, source: str, where: str) -> None:
 
 
 def parse_demonstration(
-    data: Any, source: str = "<string>", node: yaml.Node | None = None
+    data: Any,
+    source: str = "<string>",
+    node: yaml.Node | None = None,
+    vocab: Vocabulary = PAPER,
 ) -> Demonstration:
+    """A demonstration from parsed YAML, checked against the names of ``vocab``'s workcell."""
     data = _require_mapping(data, source, "'task', 'goal' and 'steps'")
     unknown = sorted(set(data) - {"task", "goal", "steps"})
     if unknown:
@@ -239,7 +261,7 @@ def parse_demonstration(
     task = _task_name(data, source, node)
     if "goal" not in data:
         raise InputError("missing key 'goal'", source)
-    goal = parse_goal(data["goal"], source, _child(node, "goal"))
+    goal = parse_goal(data["goal"], source, _child(node, "goal"), vocab)
     steps_node = _child(node, "steps")
     raw_steps = data.get("steps")
     if not isinstance(raw_steps, list) or not raw_steps:
@@ -254,15 +276,15 @@ def parse_demonstration(
         )
     item_nodes = steps_node.value if isinstance(steps_node, yaml.SequenceNode) else []
     steps = tuple(
-        _parse_step(raw, i + 1, source, item_nodes[i] if i < len(item_nodes) else None)
+        _parse_step(raw, i + 1, source, item_nodes[i] if i < len(item_nodes) else None, vocab)
         for i, raw in enumerate(raw_steps)
     )
-    _check_heights(steps, source)
+    _check_heights(steps, source, vocab)
     name = Path(source).stem if source != "<string>" else task
     return Demonstration(task, goal, steps, source, name)
 
 
-def _check_heights(steps: tuple[Step, ...], source: str) -> None:
+def _check_heights(steps: tuple[Step, ...], source: str, vocab: Vocabulary) -> None:
     """No step of a demonstration file stacks higher than the workcell allows (counting
     parts only: an impossible step is :func:`replay`'s to report)."""
     heights: dict[str, int] = {}
@@ -276,24 +298,26 @@ def _check_heights(steps: tuple[Step, ...], source: str) -> None:
             moved = below if step.action is Action.MOVE else min(below, 1)
             heights[step.source] = below - moved
         heights[step.target] = heights.get(step.target, 0) + moved
-        if heights[step.target] > MAX_STACK_HEIGHT:
+        if heights[step.target] > vocab.max_height:
             where = f"line {step.line}, step {index}" if step.line else f"step {index}"
             raise InputError(
                 f"{step.action.value}: {step.target} would hold {heights[step.target]} parts; "
-                f"{_HEIGHT_RULE}",
+                f"{_height_rule(vocab)}",
                 source,
                 where,
             )
 
 
-def load_demonstration(path: str | os.PathLike[str]) -> Demonstration:
+def load_demonstration(path: str | os.PathLike[str], vocab: Vocabulary = PAPER) -> Demonstration:
     data, node, source = (*read_yaml(path), str(path))
-    return parse_demonstration(data, source, node)
+    return parse_demonstration(data, source, node, vocab)
 
 
-def demonstration_from_yaml(text: str, source: str = "<string>") -> Demonstration:
+def demonstration_from_yaml(
+    text: str, source: str = "<string>", vocab: Vocabulary = PAPER
+) -> Demonstration:
     data, node = parse_yaml(text, source)
-    return parse_demonstration(data, source, node)
+    return parse_demonstration(data, source, node, vocab)
 
 
 # -- automatic subgraph creation -------------------------------------------------------------

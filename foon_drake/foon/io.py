@@ -19,6 +19,7 @@ from foon_drake.errors import InputError
 from foon_drake.foon import jsonformat, jsonwriter
 from foon_drake.foon.demo import Demonstration, load_demonstration, subgraph
 from foon_drake.foon.graph import Foon, merge
+from foon_drake.foon.model import PAPER
 from foon_drake.limits import MAX_FOON_BYTES
 from foon_drake.outputs import write_output
 from foon_drake.readers import read_text
@@ -63,7 +64,9 @@ def load_foon(
     """Read one input as a FOON (a demonstration becomes its subgraph).
 
     A recording is read by ``read_recording`` in ``layout`` (default plans/workcell.yaml) and
-    ``report`` receives the lines saying which steps were inferred (``None``: silent).
+    ``report`` receives the lines saying which steps were inferred (``None``: silent). Every
+    input must name only the layout's part types and cells (a FOON learned in another
+    workcell is refused, naming what this one lacks).
     """
     p = Path(path)
     suffix = p.suffix.lower()
@@ -74,14 +77,15 @@ def load_foon(
         if report is not None:
             report(lines)
         return subgraph(demonstration)
+    vocab = layout.vocabulary if layout is not None else PAPER
     if suffix in (".yaml", ".yml"):
-        return subgraph(load_demonstration(p))
+        return subgraph(load_demonstration(p, vocab))
     if suffix == ".json":
-        return jsonformat.loads(_read_text(p), str(p))
+        return jsonformat.loads(_read_text(p), str(p), vocab)
     if suffix == ".txt":
         from foon_drake.foon.textformat import loads_text
 
-        return loads_text(_read_text(p), str(p))
+        return loads_text(_read_text(p), str(p), vocab)
     raise InputError(
         f"unknown input type {suffix or '(none)'!r} (expected {', '.join(READ_SUFFIXES)})", str(p)
     )

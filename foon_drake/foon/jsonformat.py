@@ -44,10 +44,10 @@ from typing import Any
 from foon_drake.errors import InputError
 from foon_drake.foon.gcpause import paused_gc
 from foon_drake.foon.graph import Foon, Observations, Stored, merge
+from foon_drake.foon.jsonpatterns import ReaderPatterns, reader_patterns
 from foon_drake.foon.model import (
-    CELLS,
-    LOCATIONS,
-    PARTS,
+    CELL_NAME,
+    PAPER,
     STOCK,
     Action,
     AssemblyState,
@@ -55,6 +55,7 @@ from foon_drake.foon.model import (
     Motion,
     ObjectState,
     Observation,
+    Vocabulary,
     make_motion,
     make_unit,
 )
@@ -70,13 +71,6 @@ READ_VERSIONS = (1, 2)
 # its objects are left out of later garbage collections (foon_drake.foon.gcpause).
 LONG_LIVED_TEXT = 20_000_000
 _ACTIONS = {a.value: a for a in Action}
-_PARTS = frozenset(PARTS)
-_LOCATIONS = frozenset(LOCATIONS)
-_PART = "(?:" + "|".join(re.escape(p) for p in PARTS) + ")"
-# Occupied cells in cell order, each once, separated by one space; "" is the empty grid.
-_GRID_LABEL = re.compile(
-    "".join(rf"(?:{re.escape(c)}:{_PART}(?:,{_PART})*(?: (?=\S)|\Z))?" for c in CELLS) + r"\Z"
-)
 
 
 def grid_label(state: AssemblyState) -> str:
@@ -85,7 +79,7 @@ def grid_label(state: AssemblyState) -> str:
 
 
 def _grid_from_label(label: str) -> AssemblyState:
-    """Inverse of :func:`grid_label` for a label that matched ``_GRID_LABEL``."""
+    """Inverse of :func:`grid_label` for a label that matched ``ReaderPatterns.grid_label``."""
     cells = []
     for item in label.split():
         cell, _, comp = item.partition(":")
@@ -96,8 +90,9 @@ def _grid_from_label(label: str) -> AssemblyState:
 class _Reader:
     """One file's reader; object states, motions' parts and grids are interned while reading."""
 
-    def __init__(self, source: str):
-        self.source = source
+    def __init__(self, source: str, vocab: Vocabulary = PAPER):
+        self.source, self.vocab = source, vocab
+        self.pat = reader_patterns(vocab)
         self.nodes: dict[str, ObjectState] = {}
         self.grids: dict[str, AssemblyState] = {}
 
@@ -105,18 +100,32 @@ class _Reader:
         return InputError(message, self.source, where)
 
     def parts(self, value: Any, where: str) -> tuple[str, ...]:
-        if type(value) is not list or not _PARTS.issuperset(value):
-            raise self.fail(f"expected a list of parts O1-O5, got {value!r}", where)
+        if type(value) is not list or not self.pat.parts.issuperset(value):
+            vocab = self.vocab
+            raise self.fail(
+                f"expected a list of parts {vocab.parts_text()}{vocab.where()}, got {value!r}",
+                where,
+            )
         return tuple(value)
 
     def node(self, text: Any, where: str) -> ObjectState:
         node = self.nodes.get(text) if type(text) is str else None
         if node is None:
             try:
-                node = self.nodes[text] = ObjectState.parse(text)
+                node = ObjectState.parse(text)
             except (ValueError, AttributeError, TypeError):
                 raise self.fail(f"bad object state {text!r}", where) from None
+            if node.location not in self.pat.locations:
+                raise self.fail(
+                    f"bad object state {text!r}: {self.unknown_cell(node.location)}", where
+                )
+            self.parts(list(node.component), where)
+            self.nodes[text] = node
         return node
+
+    def unknown_cell(self, cell: str) -> str:
+        vocab = self.vocab
+        return f"no cell {cell!r}{vocab.where()} (cells are {vocab.cells_text()})"
 
     def motion(self, m: Any, where: str) -> Motion:
         if type(m) is not dict:
@@ -125,8 +134,11 @@ class _Reader:
         if action is None:
             raise self.fail(f"bad value ({m['action']!r} is not a valid Action)", where)
         source, target = m["from"], m["to"]
-        if source not in _LOCATIONS or target not in _LOCATIONS:
-            raise self.fail(f"unknown location in motion {m!r}", where)
+        for loc in (source, target):
+            if loc not in self.pat.locations:
+                if type(loc) is str and CELL_NAME.match(loc):
+                    raise self.fail(f"{self.unknown_cell(loc)} in motion {m!r}", where)
+                raise self.fail(f"unknown location in motion {m!r}", where)
         return Motion(
             action,
             self.parts(m["parts"], where),
@@ -158,7 +170,7 @@ class _Reader:
 
     # version 1: observations as objects with grids as mappings ---------------------------
     def grid_v1(self, value: Any, where: str) -> AssemblyState:
-        if type(value) is not dict or any(c not in CELLS for c in value):
+        if type(value) is not dict or any(c not in self.vocab.cells for c in value):
             raise self.fail(f"bad assembly state {value!r}", where)
         return AssemblyState.from_mapping({c: self.parts(p, where) for c, p in value.items()})
 
@@ -191,7 +203,7 @@ class _Reader:
             for label in (before, after):
                 state = grids.get(label) if type(label) is str else None
                 if state is None:
-                    if type(label) is not str or not _GRID_LABEL.match(label):
+                    if type(label) is not str or not self.pat.grid_label.match(label):
                         raise self.fail(f"bad assembly state {label!r}", where)
                     state = grids[label] = _grid_from_label(label)
                 pair.append(state)
@@ -202,29 +214,11 @@ class _Reader:
 # The writer's own layout of version 2 (jsonwriter.dumps): the fast path of :func:`loads`.
 _UNITS_START = ',\n "units": [\n'
 _UNITS_END = "\n]}\n"
-# a list's items: strings without escapes or newlines (so a line's head is on the line)
-_STRINGS = r'(?:"[^"\\\n]+"(?:, "[^"\\\n]+")*)?'
-_ACTION = "(" + "|".join(re.escape(a.value) for a in Action) + ")"
-_LOCATION = "(" + "|".join(re.escape(loc) for loc in LOCATIONS) + ")"
-_HEAD = (  # a unit's line up to its observations
-    rf'\{{"motion": \{{"action": "{_ACTION}", '
-    rf'"parts": \[({_STRINGS})\], "from": "{_LOCATION}", "to": "{_LOCATION}", '
-    rf'"onto": \[({_STRINGS})\], "kind": "[^"\\\n]*"\}}, '
-    rf'"inputs": \[({_STRINGS})\], "outputs": \[({_STRINGS})\], "observations": \['
-)
-_UNIT_HEAD = re.compile(_HEAD)
-# Whole lines, each from a line's start through its newline: ``]},`` ends every unit's line
-# but the last, which ends ``]}``; any other line is matched by the alternative, its text
-# the last group (so every line is one match, and a row with that group is a line to refuse).
-_UNIT_LINE = re.compile("^(?:" + _HEAD + r"[^\n]*\]\},\n|([^\n]*\n))", re.MULTILINE)
-_LAST_LINE = re.compile("^(?:" + _HEAD + r"[^\n]*\]\}\n|([^\n]*\n))", re.MULTILINE)
-# An object state's label as ObjectState.parse reads it (given no newline, as in a line)
-_STATE = re.compile(rf"(O[1-9][0-9]*(?:,O[1-9][0-9]*)*)@{_LOCATION}")
 _CHUNK = 1 << 20  # characters of lines matched at once (bounds the rows held at a time)
 
 
 def _strings(items: str) -> list[str]:
-    """The strings of a list's items matched by ``_STRINGS`` (``"a", "b"`` -> a, b)."""
+    """The strings of a list's items matched by ``jsonpatterns.STRINGS`` (``"a", "b"`` -> a, b)."""
     return items[1:-1].split('", "') if items else []
 
 
@@ -248,7 +242,7 @@ class _LazyObservations:
             self.starts = starts
         start = self.starts[index - 1]
         stop = text.find("\n", start)  # the line's newline: "]}," before it ("]}" at the end)
-        head = _UNIT_HEAD.match(text, start)
+        head = reader.pat.unit_head.match(text, start)
         assert head is not None  # the line matched when the file was read
         try:
             raw = parse_json(
@@ -290,14 +284,14 @@ def _fast_units(text: str, reader: _Reader) -> dict[FunctionalUnit, Stored] | No
     if head.get("version") != 2 or type(head.get("version")) is not int:
         return None
     last = text.rfind("\n", first, end) + 1 or first  # where the last unit's line starts
-    nodes = _Interned(_state)  # a label -> its object state
+    nodes = _Interned(partial(_state, reader.pat.state))  # a label -> its object state
     lists = _Interned(lambda items: frozenset(map(nodes.__getitem__, items[1:-1].split('", "'))))
     parts = _Interned(partial(_parts, reader))  # a list's text -> its parts, their label
     stored: dict[FunctionalUnit, Stored] = {}
     observations = _LazyObservations(reader, text, first, end).at
     actions, index = _ACTIONS, 0
     try:
-        for rows in _line_chunks(text, first, last, end):
+        for rows in _line_chunks(text, first, last, end, reader.pat):
             if index + len(rows) > MAX_FOON_UNITS:
                 return None
             for action, moved, source, target, onto, inputs, outputs, other in rows:
@@ -332,17 +326,17 @@ class _Interned(dict):
         return value
 
 
-def _state(label: str) -> ObjectState:
+def _state(pattern: re.Pattern, label: str) -> ObjectState:
     """An object state's label as ``ObjectState.parse`` reads it (for a line's text, which
     holds no newline); ValueError if it is not one."""
-    m = _STATE.fullmatch(label)
+    m = pattern.fullmatch(label)
     if m is None:
         raise ValueError(label)
     return ObjectState(tuple(m[1].split(",")), m[2])
 
 
 def _parts(reader: _Reader, items: str) -> tuple[tuple[str, ...], str]:
-    """A list of parts matched by ``_STRINGS``, checked, with its label (``O1,O2``)."""
+    """A list of parts matched by ``jsonpatterns.STRINGS``, checked, with its label (``O1,O2``)."""
     value = reader.parts(_strings(items), "")
     return value, ",".join(value)
 
@@ -420,20 +414,23 @@ def _written_consistent(
     )
 
 
-def _line_chunks(text: str, first: int, last: int, end: int) -> Iterator[list[tuple[str, ...]]]:
+def _line_chunks(
+    text: str, first: int, last: int, end: int, pat: ReaderPatterns
+) -> Iterator[list[tuple[str, ...]]]:
     """The fast path's lines from ``first``, a chunk of whole lines at a time, as rows of
-    ``_UNIT_LINE``'s groups, the line at ``last`` (ending at ``end``) the last."""
+    ``pat.unit_line``'s groups, the line at ``last`` (ending at ``end``) the last."""
     at = first
     while at < last:
         stop = min(text.find("\n", at + _CHUNK) + 1 or last, last)
-        yield _UNIT_LINE.findall(text, at, stop)
+        yield pat.unit_line.findall(text, at, stop)
         at = stop
-    yield _LAST_LINE.findall(text, last, end + 1)
+    yield pat.last_line.findall(text, last, end + 1)
 
 
-def loads(text: str, source: str = "<string>") -> Foon:
-    """Read a FOON file's text (version 1 or 2); ``source`` names it in errors."""
-    reader = _Reader(source)
+def loads(text: str, source: str = "<string>", vocab: Vocabulary = PAPER) -> Foon:
+    """Read a FOON file's text (version 1 or 2); ``source`` names it in errors. Every part
+    and cell must be one of ``vocab``'s workcell (a FOON learned in another is refused)."""
+    reader = _Reader(source, vocab)
     with paused_gc(long_lived=len(text) >= LONG_LIVED_TEXT):
         stored = _fast_units(text, reader)
         if stored is None:

@@ -19,17 +19,71 @@ from __future__ import annotations
 
 import enum
 import re
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 
+from foon_drake.limits import MAX_STACK_HEIGHT
+
 STOCK = "stock"
+# The paper's workcell (plans/workcell.yaml); another workcell's names come from its file as a
+# Vocabulary (foon_drake.workcell.layout.Workcell.vocabulary).
 PARTS: tuple[str, ...] = ("O1", "O2", "O3", "O4", "O5")
 CELLS: tuple[str, ...] = tuple(f"G{i}" for i in range(1, 10))
 LOCATIONS: tuple[str, ...] = (STOCK, *CELLS)
 
 Component = tuple[str, ...]
 
-_PART_RE = re.compile(r"^O[1-9][0-9]*$")
+# a part type's name: an identifier ("-" names an instance in recordings, "," and "@" are the
+# labels' separators)
+PART_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+_PART_RE = PART_NAME
+CELL_NAME = re.compile(r"^G[1-9][0-9]*$")  # G1 .. Gn, numbered as docs/workcell.md says
+
+
+def names_text(names: Sequence[str]) -> str:
+    """``O1-O5`` for a numbered run of names, else the names separated by commas."""
+    m = [re.fullmatch(r"([A-Za-z_]+)([1-9][0-9]*)", n) for n in names]
+    if len(names) > 2 and all(m) and len({x.group(1) for x in m}) == 1:
+        numbers = [int(x.group(2)) for x in m]
+        if numbers == list(range(numbers[0], numbers[0] + len(numbers))):
+            return f"{names[0]}-{names[-1]}"
+    return ", ".join(names)
+
+
+@dataclass(frozen=True)
+class Vocabulary:
+    """The names the task level accepts, from one workcell: its part types, its grid cells
+    (G1..Gn in the documented order) and how many parts a stack may hold. Demonstrations,
+    goals and FOON files naming anything else are refused, naming it and the workcell."""
+
+    parts: tuple[str, ...] = PARTS
+    cells: tuple[str, ...] = CELLS
+    max_height: int = MAX_STACK_HEIGHT
+    workcell: str = field(default="plans/workcell.yaml", compare=False)  # named in messages
+
+    def __post_init__(self) -> None:
+        bad = [p for p in self.parts if not PART_NAME.match(p)]
+        if bad or not self.parts:
+            raise ValueError(f"part type names must be identifiers, got {bad or 'none'}")
+        if STOCK in self.cells or not self.cells:
+            raise ValueError("a grid needs cells, none named 'stock'")
+
+    @property
+    def locations(self) -> tuple[str, ...]:
+        return (STOCK, *self.cells)
+
+    def parts_text(self) -> str:
+        return names_text(self.parts)
+
+    def cells_text(self) -> str:
+        return names_text(self.cells)
+
+    def where(self) -> str:
+        """`` in plans/workcell_bricks.yaml`` for a message; nothing for the paper's names."""
+        return "" if self == PAPER else f" in {self.workcell}"
+
+
+PAPER = Vocabulary()
 
 
 def paper_name(component: Component) -> str:
@@ -79,7 +133,7 @@ class ObjectState:
     def parse(cls, text: str) -> ObjectState:
         """Inverse of :attr:`label`."""
         comp, sep, loc = text.partition("@")
-        if not sep or not comp or loc not in LOCATIONS:
+        if not sep or not comp or not (loc == STOCK or CELL_NAME.match(loc)):
             raise ValueError(f"not an object state label: {text!r}")
         parts = tuple(comp.split(","))
         if not all(_PART_RE.match(p) for p in parts):

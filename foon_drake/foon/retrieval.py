@@ -56,7 +56,7 @@ from foon_drake.foon.graph import Foon
 from foon_drake.foon.model import AssemblyState, FunctionalUnit, ObjectState
 from foon_drake.foon.process import NotExecutable, Plan, goal_nodes, replay_process
 from foon_drake.foon.weights import WeightTable
-from foon_drake.foon.world_search import EMPTY_GRID, SearchProblem, relevant_units
+from foon_drake.foon.world_search import SearchProblem, relevant_units
 
 __all__ = [
     "RetrievalResult",
@@ -98,7 +98,7 @@ def retrieve_exact(
     """The best assembly process for ``goal`` in ``foon`` (exact; see the module doc)."""
     started = time.perf_counter()
     problem = SearchProblem(foon, goal, weights)
-    start = EMPTY_GRID
+    start = problem.empty
     h0 = problem.heuristic(start)
     expansions = 0
     if h0 == math.inf:

@@ -23,10 +23,12 @@ def random_goal(
     max_height: int = 3,
     max_parts: int = 5,
     parts: tuple[str, ...] = PARTS,
+    cells: tuple[str, ...] = CELLS,
 ) -> AssemblyState:
-    """A random goal: 1..max_stacks stacks of 1..max_height parts, at most max_parts parts."""
+    """A random goal: 1..max_stacks stacks of 1..max_height parts, at most max_parts parts,
+    on ``cells`` (a workcell's, default the paper's)."""
     stacks = rng.randint(1, max_stacks)
-    cells = rng.sample(CELLS, stacks)
+    cells = rng.sample(cells, stacks)
     grid: dict[str, Component] = {}
     left = max_parts
     for i, cell in enumerate(cells):
@@ -146,7 +148,11 @@ def synthetic_foon(
 
 
 def random_walk_demonstration(
-    rng: random.Random, steps: int, name: str = "walk", parts: tuple[str, ...] = PARTS
+    rng: random.Random,
+    steps: int,
+    name: str = "walk",
+    parts: tuple[str, ...] = PARTS,
+    cells: tuple[str, ...] = CELLS,
 ) -> Demonstration:
     """Random possible manipulations from the empty grid; the goal is wherever it ends.
 
@@ -164,7 +170,7 @@ def random_walk_demonstration(
             options.append(Action.SWITCH)
         action = rng.choice(options)
         if action is Action.PICK_PLACE:
-            part, cell = rng.choice(parts), rng.choice(CELLS)
+            part, cell = rng.choice(parts), rng.choice(cells)
             out.append(Step(action, part=part, source="stock", target=cell))
             grid[cell] = (*grid.get(cell, ()), part)
         elif action is Action.SWITCH:
@@ -174,7 +180,7 @@ def random_walk_demonstration(
             out.append(Step(action, source=cell, target=cell))
         else:
             source = rng.choice(sorted(grid))
-            target = rng.choice([c for c in CELLS if c != source])
+            target = rng.choice([c for c in cells if c != source])
             stack = grid.pop(source)
             top_only = action is Action.MOVE_TOP and len(stack) > 1
             moved = stack[-1:] if top_only else stack

@@ -65,9 +65,7 @@ from dataclasses import dataclass, field
 from foon_drake.errors import InputError
 from foon_drake.foon.graph import Foon
 from foon_drake.foon.model import (
-    CELLS,
-    LOCATIONS,
-    PARTS,
+    PAPER,
     STOCK,
     Action,
     AssemblyState,
@@ -76,7 +74,9 @@ from foon_drake.foon.model import (
     Motion,
     ObjectState,
     Observation,
+    Vocabulary,
 )
+from foon_drake.foon.textlex import TIME_RE, action_name, is_float, split_fields, unescape
 from foon_drake.foon.world import StepImpossible, observe_step, rebuild_unit
 from foon_drake.limits import MAX_FOON_UNITS
 
@@ -86,27 +86,9 @@ ENTITY = "Robot"
 
 # -- reading ---------------------------------------------------------------------------------
 
-_UNESCAPES = {"\\": "\\", "t": "\t", "n": "\n", "r": "\r"}
-
-
-def _unescape(text: str) -> str:
-    out: list[str] = []
-    chars = iter(text)
-    for ch in chars:
-        if ch != "\\":
-            out.append(ch)
-            continue
-        nxt = next(chars, None)
-        if nxt not in _UNESCAPES:
-            raise ValueError(f"bad escape '\\{nxt or ''}' in demo name")
-        out.append(_UNESCAPES[nxt])
-    return "".join(out)
-
-
 _TAG_RE = re.compile(r"^([OSM])([0-9]*)$")
 _STATE_RE = re.compile(r"^(?P<label>[^{\[]*?)\s*(?P<extra>[{\[].*)?$")
 _PAPER_NAME_RE = re.compile(r"^(?:O[0-9]+)+$")
-_TIME_RE = re.compile(r"^(?:[0-9]+:[0-9]+(?:[.:][0-9]+)?|<[^<>]*>|Assumed)$", re.IGNORECASE)
 _PART_LIKE_RE = re.compile(r"^O[0-9]+$")
 _CELL_LIKE_RE = re.compile(r"^G[0-9]+$")
 NOT_ASSEMBLY = "not an assembly FOON"
@@ -115,21 +97,7 @@ _MOVE_LABEL_RE = re.compile(
     r"(?:\s+onto\s+(?P<onto>\S+))?$"
 )
 _SWITCH_LABEL_RE = re.compile(r"^(?P<action>\S+)\s+(?P<parts>\S+)\s+at\s+(?P<source>\S+)$")
-_ACTION_ALIASES: dict[str, Action] = {
-    "pick_place": Action.PICK_PLACE,
-    "pick_and_place": Action.PICK_PLACE,
-    "pickplace": Action.PICK_PLACE,
-    "move": Action.MOVE,
-    "move_top": Action.MOVE_TOP,
-    "move_top_part": Action.MOVE_TOP,
-    "switch": Action.SWITCH,
-    "swap": Action.SWITCH,
-}
 _LOCATION_STATES = ("at", "in", "on")
-
-
-def _action_name(text: str) -> Action | None:
-    return _ACTION_ALIASES.get(re.sub(r"[\s\-]+", "_", text.strip().lower()))
 
 
 @dataclass
@@ -160,8 +128,8 @@ class _Unit:
 class _TextReader:
     """One pass over the lines; ``self.line`` is the current line for error messages."""
 
-    def __init__(self, source: str):
-        self.source = source
+    def __init__(self, source: str, vocab: Vocabulary = PAPER):
+        self.source, self.vocab = source, vocab
         self.line = 0
         self.units: dict[FunctionalUnit, set[Observation]] = {}
         self.weights: dict[FunctionalUnit, float] = {}
@@ -174,20 +142,24 @@ class _TextReader:
         names = tuple(p.strip() for p in text.split(",") if p.strip())
         if not names:
             raise self.fail(f"{what}: no parts listed")
+        vocab = self.vocab
         for name in names:
-            if name not in PARTS:
-                if not _PART_LIKE_RE.match(name):
-                    raise self.fail(f"{NOT_ASSEMBLY}: {what} holds {name!r}, not a part O1-O5")
-                raise self.fail(f"{what}: unknown part {name!r} (parts are O1-O5)")
+            if name not in vocab.parts:
+                known = f"{vocab.parts_text()}{vocab.where()}"
+                if not _PART_LIKE_RE.match(name) and vocab == PAPER:
+                    raise self.fail(f"{NOT_ASSEMBLY}: {what} holds {name!r}, not a part {known}")
+                raise self.fail(f"{what}: unknown part {name!r} (parts are {known})")
         return names
 
     def location(self, text: str, what: str) -> str:
-        if text not in LOCATIONS:
+        vocab = self.vocab
+        if text not in vocab.locations:
+            known = f"stock, {vocab.cells_text()}{vocab.where()}"
             if not _CELL_LIKE_RE.match(text):
                 raise self.fail(
-                    f"{NOT_ASSEMBLY}: {what} is at [{text}], not at a grid location (stock, G1-G9)"
+                    f"{NOT_ASSEMBLY}: {what} is at [{text}], not at a grid location ({known})"
                 )
-            raise self.fail(f"{what}: unknown cell {text!r} (locations are stock, G1-G9)")
+            raise self.fail(f"{what}: unknown cell {text!r} (locations are {known})")
         return text
 
     def grid(self, text: str) -> AssemblyState:
@@ -199,8 +171,11 @@ class _TextReader:
             cell, sep, parts = item.partition(":")
             if not sep:
                 raise self.fail(f"observed: bad grid entry {item!r} (expected G5:O1,O2)")
-            if cell not in CELLS:
-                raise self.fail(f"observed: unknown cell {cell!r} (cells are G1-G9)")
+            if cell not in self.vocab.cells:
+                raise self.fail(
+                    f"observed: unknown cell {cell!r} (cells are "
+                    f"{self.vocab.cells_text()}{self.vocab.where()})"
+                )
             if cell in grid:
                 raise self.fail(f"observed: cell {cell} listed twice")
             grid[cell] = self.parts(parts, "observed")
@@ -215,7 +190,7 @@ class _TextReader:
                 "before, after separated by tabs)"
             )
         try:
-            demo = _unescape(fields[1])
+            demo = unescape(fields[1])
             step = int(fields[2])
         except ValueError as exc:
             raise self.fail(f"garbled observed line ({exc})") from None
@@ -290,16 +265,16 @@ class _TextReader:
             raise self.fail("motion line without a label")
         tokens = " ".join(fields[2:]).split()
         times = 0
-        while tokens and times < 2 and _TIME_RE.match(tokens[0]):
+        while tokens and times < 2 and TIME_RE.match(tokens[0]):
             tokens.pop(0)
             times += 1
         rate: float | None = None
-        if len(tokens) > 2 or (len(tokens) == 2 and not _is_float(tokens[1])):
+        if len(tokens) > 2 or (len(tokens) == 2 and not is_float(tokens[1])):
             raise self.fail(
                 f"garbled motion line: unexpected {' '.join(tokens)!r} "
                 "(expected times, then an entity and a success rate)"
             )
-        if tokens and _is_float(tokens[-1]):
+        if tokens and is_float(tokens[-1]):
             rate = float(tokens[-1])
             if not 0.0 <= rate <= 1.0:
                 raise self.fail(f"success rate {tokens[-1]} is not in [0, 1]")
@@ -311,11 +286,11 @@ class _TextReader:
     def motion(self, unit: _Unit, inputs: dict[str, Component]) -> Motion | None:
         """The motion a full label names, or ``None`` for a bare action name."""
         label = unit.motion_label or ""
-        if _action_name(label) is not None:
+        if action_name(label) is not None:
             return None
         what = f"motion {label!r}"
         match = _SWITCH_LABEL_RE.match(label) or _MOVE_LABEL_RE.match(label)
-        action = _action_name(match["action"]) if match else None
+        action = action_name(match["action"]) if match else None
         if match is None or action is None:
             known = ", ".join(a.value for a in Action)
             raise self.fail(
@@ -382,7 +357,7 @@ class _TextReader:
         self.line = unit.motion_line
         motion = self.motion(unit, grid)
         if motion is None:
-            action = _action_name(unit.motion_label)
+            action = action_name(unit.motion_label)
             rebuilt = self.infer(action, grid, outputs) if action is not None else None
             picked = rebuilt.motion.parts if rebuilt is not None else None
         else:
@@ -442,7 +417,9 @@ class _TextReader:
                     self.finish(unit)
                 unit = _Unit(self.line + 1)
                 continue
-            fields = [f for f in raw.split("\t") if f.strip()] if "\t" in raw else _split(stripped)
+            fields = (
+                [f for f in raw.split("\t") if f.strip()] if "\t" in raw else split_fields(stripped)
+            )
             tag = _TAG_RE.match(fields[0].strip().strip("!"))
             if tag is None:
                 shown = stripped if len(stripped) <= 40 else stripped[:37] + "..."
@@ -457,26 +434,8 @@ class _TextReader:
             )
 
 
-def _split(line: str) -> list[str]:
-    """Fields of a line without tabs (not the format, but seen): split at spaces, except
-    that a motion label runs up to the first time (``M pick_place O1 stock->G1 0:00 0:05``)."""
-    tokens = line.split()
-    if len(tokens) < 3 or not tokens[0].strip("!").startswith("M"):
-        return tokens
-    end = next((i for i, t in enumerate(tokens) if i > 1 and _TIME_RE.match(t)), len(tokens))
-    return [tokens[0], " ".join(tokens[1:end]), *tokens[end:]]
-
-
-def _is_float(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
-
-
-def _read(text: str, source: str) -> _TextReader:
-    reader = _TextReader(source)
+def _read(text: str, source: str, vocab: Vocabulary = PAPER) -> _TextReader:
+    reader = _TextReader(source, vocab)
     try:
         reader.read(text)
     except InputError:
@@ -486,9 +445,10 @@ def _read(text: str, source: str) -> _TextReader:
     return reader
 
 
-def loads_text(text: str, source: str = "<string>") -> Foon:
-    """Read a FOON in the public text format (tolerantly; see the module docstring)."""
-    return Foon(_read(text, source).units)
+def loads_text(text: str, source: str = "<string>", vocab: Vocabulary = PAPER) -> Foon:
+    """Read a FOON in the public text format (tolerantly; see the module docstring), its
+    parts and cells those of ``vocab``'s workcell."""
+    return Foon(_read(text, source, vocab).units)
 
 
 def read_text_weights(text: str, source: str = "<string>") -> dict[FunctionalUnit, float]:

@@ -19,8 +19,15 @@ from foon_drake.foon.process import goal_nodes
 from foon_drake.foon.weights import WeightTable
 
 COST_SCALE = 1e9  # integer cost units per unit of -log W
-CELL_INDEX = {cell: i for i, cell in enumerate(CELLS)}
-EMPTY_GRID: tuple[Component, ...] = ((),) * len(CELLS)
+
+
+def cell_index(cell: str) -> int:
+    """``G5`` -> 4: a grid state's index of a cell (cells are G1 .. Gn, docs/workcell.md)."""
+    return int(cell[1:]) - 1
+
+
+def cell_name(index: int) -> str:
+    return f"G{index + 1}"
 
 
 def relevant_units(foon: Foon, goal: AssemblyState) -> list[FunctionalUnit]:
@@ -75,11 +82,11 @@ class CompiledUnit:
 
 
 def compile_unit(unit: FunctionalUnit, rank: int, cost: int, node_id: dict) -> CompiledUnit:
-    needs = tuple(sorted((CELL_INDEX[n.location], n.component) for n in unit.grid_inputs))
+    needs = tuple(sorted((cell_index(n.location), n.component) for n in unit.grid_inputs))
     need_cells = {c for c, _ in needs}
     writes = {c: () for c in need_cells}
     for n in unit.outputs:
-        writes[CELL_INDEX[n.location]] = n.component
+        writes[cell_index(n.location)] = n.component
     empties = tuple(sorted(c for c in writes if c not in need_cells))
     stock = [n.component[0] for n in unit.inputs if n.in_stock]
     return CompiledUnit(
@@ -100,9 +107,19 @@ class SearchProblem:
 
     def __init__(self, foon: Foon, goal: AssemblyState, weights: WeightTable):
         self.goal = goal
-        self.goal_state = state_of(goal)
         self.budget = Counter(goal.part_counts())
         units = relevant_units(foon, goal)
+        # a state holds every cell the units or the goal name (at least the paper's nine)
+        used = [cell_index(c) + 1 for c, _ in goal.cells]
+        used += [
+            cell_index(n.location) + 1
+            for u in units
+            for n in (*u.grid_inputs, *u.outputs)
+            if not n.in_stock
+        ]
+        self.width = max([len(CELLS), *used])
+        self.empty: tuple[Component, ...] = ((),) * self.width
+        self.goal_state = state_of(goal, self.width)
         nodes = sorted(
             {n for u in units for n in (*u.grid_inputs, *u.outputs)} | set(goal_nodes(goal))
         )
@@ -199,7 +216,7 @@ class SearchProblem:
         present = []
         for cell, comp in enumerate(state):
             if comp:
-                node = self.node_id.get(ObjectState(comp, CELLS[cell]))
+                node = self.node_id.get(ObjectState(comp, cell_name(cell)))
                 if node is None or (node not in self.goal_ids and not self.consumers[node]):
                     return None
                 present.append(node)
@@ -258,10 +275,11 @@ class SearchProblem:
             yield op, tuple(new)
 
 
-def state_of(grid: AssemblyState) -> tuple[Component, ...]:
-    state = list(EMPTY_GRID)
+def state_of(grid: AssemblyState, width: int = len(CELLS)) -> tuple[Component, ...]:
+    """A grid as the search's state: one component per cell, ``()`` for an empty one."""
+    state: list[Component] = [()] * width
     for cell, comp in grid.cells:
-        state[CELL_INDEX[cell]] = comp
+        state[cell_index(cell)] = comp
     return tuple(state)
 
 

@@ -176,7 +176,7 @@ class Geometry:
     cells: tuple[tuple[str, float, float], ...]
     slots: tuple[tuple[int, float, float], ...]
     grid_centre: tuple[float, float]
-    grid_half: float
+    grid_half: tuple[float, float]  # along x and y
 
     @classmethod
     def of(cls, layout: Workcell) -> Geometry:
@@ -187,7 +187,7 @@ class Geometry:
             tuple((c.name, *c.xy) for c in layout.grid.cells),
             tuple((s.index, *s.xy) for s in layout.stock),
             layout.grid.centre_xy,
-            layout.grid.half_extent(),
+            layout.grid.half_extents(),
         )
 
     def height(self, part: str) -> float:
@@ -204,4 +204,4 @@ class Geometry:
 
     def in_grid_area(self, x: float, y: float) -> bool:
         gx, gy = self.grid_centre
-        return abs(x - gx) <= self.grid_half and abs(y - gy) <= self.grid_half
+        return abs(x - gx) <= self.grid_half[0] and abs(y - gy) <= self.grid_half[1]

@@ -117,10 +117,10 @@ def _draw_scene(ax, layout: Workcell, grid, moved: set[str], title: str) -> None
             )
         if stack:
             ax.text(y, -x - 0.022, ",".join(stack), fontsize=5.5, ha="center", va="top")
-    half = 1.5 * pitch
+    half_x, half_y = layout.grid.half_extents()
     gx, gy = layout.grid.centre_xy
-    ax.set_xlim(gy - half - 0.01, gy + half + 0.01)
-    ax.set_ylim(-gx - half - 0.01, -gx + half + 0.01)
+    ax.set_xlim(gy - half_y - 0.01, gy + half_y + 0.01)
+    ax.set_ylim(-gx - half_x - 0.01, -gx + half_x + 0.01)
     ax.set_aspect("equal")
     ax.set_xticks([])
     ax.set_yticks([])

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
 
+from foon_drake.foon.model import PART_NAME, Vocabulary
 from foon_drake.limits import MAX_STACK_HEIGHT, MAX_STOCK_SLOTS
 from foon_drake.paths import plans_dir
 from foon_drake.readers import parse_yaml, read_text
@@ -34,6 +35,7 @@ from foon_drake.workcell.model import Arm
 DEFAULT_LAYOUT = plans_dir() / "workcell.yaml"
 GRID_ROWS = 3
 GRID_COLS = 3
+MAX_GRID_SIDE = 10  # rows or columns of a grid (cells G1 .. G100)
 MAX_LEVEL = MAX_STACK_HEIGHT  # stack levels 1-3 (foon_drake/limits.py)
 
 # Gripper facts (models/yumi): two fingers of 0..25 mm stroke each, so the jaw opens 50 mm.
@@ -109,6 +111,10 @@ class PartType:
     friction: float = setting(0.8)
 
     def validate(self) -> None:
+        if not PART_NAME.match(self.name):
+            raise SettingError(
+                "", f"part type {self.name!r}: a name is letters, digits and '_' (not first)"
+            )
         if min(self.size[0], self.size[1]) > MAX_BLOCK_WIDTH + 1e-12:
             raise SettingError(
                 "size",
@@ -135,30 +141,40 @@ class Cell:
 
 @dataclass(frozen=True)
 class Grid:
-    """The 3x3 assembly grid: its centre (G5), the cells' pitch and the colour of its lines."""
+    """The assembly grid: ``rows`` x ``columns`` cells (the paper's 3x3 by default) around
+    its centre (G5 of the paper's), the cells' pitch and the colour of its lines."""
 
     centre_xy: Vec2 = setting(length=2, lo=None)
     pitch: float = setting()
     line_colour: Colour = setting(length=4, lo=0.0, open_lo=False, hi=1.0)  # RGBA
     numbering: str | None = setting(None)  # a note for the reader of the file
+    rows: int = setting(GRID_ROWS, lo=1, open_lo=False, hi=MAX_GRID_SIDE)  # along x
+    columns: int = setting(GRID_COLS, lo=1, open_lo=False, hi=MAX_GRID_SIDE)  # along y
 
     @cached_property
     def cells(self) -> tuple[Cell, ...]:
-        """G1 .. G9: row 1 nearest the robot (smallest x), col 1 on its right (-y)."""
+        """G1 .. Gn: row 1 nearest the robot (smallest x), col 1 on its right (-y), numbered
+        row by row."""
         cx, cy = self.centre_xy
+        mid_row, mid_col = (self.rows + 1) / 2, (self.columns + 1) / 2
         return tuple(
             Cell(
-                f"G{(row - 1) * GRID_COLS + col}",
+                f"G{(row - 1) * self.columns + col}",
                 row,
                 col,
-                (cx + (row - 2) * self.pitch, cy + (col - 2) * self.pitch),
+                (cx + (row - mid_row) * self.pitch, cy + (col - mid_col) * self.pitch),
             )
-            for row in range(1, GRID_ROWS + 1)
-            for col in range(1, GRID_COLS + 1)
+            for row in range(1, self.rows + 1)
+            for col in range(1, self.columns + 1)
         )
 
+    def half_extents(self) -> Vec2:
+        """Half the grid's size along x (rows) and y (columns)."""
+        return (self.rows * self.pitch / 2, self.columns * self.pitch / 2)
+
     def half_extent(self) -> float:
-        return 1.5 * self.pitch
+        """The larger half size (a square around the grid's centre holding it)."""
+        return max(self.half_extents())
 
 
 @dataclass(frozen=True)
@@ -240,7 +256,17 @@ class Workcell:
         for c in self.grid.cells:
             if c.name == name:
                 return c
-        raise KeyError(f"no grid cell {name!r} (cells are G1 .. G9)")
+        raise KeyError(f"no grid cell {name!r} (cells are G1 .. G{len(self.grid.cells)})")
+
+    @cached_property
+    def vocabulary(self) -> Vocabulary:
+        """The names the task level accepts in this workcell: its part types and cells."""
+        return Vocabulary(
+            tuple(self.part_types),
+            tuple(c.name for c in self.grid.cells),
+            MAX_LEVEL,
+            self.source,
+        )
 
     def slot(self, index: int) -> StockSlot:
         for s in self.stock:
@@ -313,9 +339,9 @@ def _footprint(part: PartType, yaw: float) -> Vec2:
 
 def _check_geometry(cell: Workcell) -> None:
     bench, grid = cell.workbench, cell.grid
-    half = grid.half_extent()
-    if not bench.contains(*grid.centre_xy, half, half):
-        raise SettingError("grid", "the 3x3 grid does not fit on the bench")
+    half_x, half_y = grid.half_extents()
+    if not bench.contains(*grid.centre_xy, half_x, half_y):
+        raise SettingError("grid", f"the {grid.rows}x{grid.columns} grid does not fit on the bench")
     rx, ry, _ = cell.robot.base_xyz
     yaw = cell.robot.base_yaw
 
@@ -328,7 +354,7 @@ def _check_geometry(cell: Workcell) -> None:
         x0, x1, y0, y1 = ROBOT_FOOTPRINT
         return x0 - rad < lx < x1 + rad and y0 - rad < ly < y1 + rad
 
-    if in_robot_foot(*grid.centre_xy, half, half):
+    if in_robot_foot(*grid.centre_xy, half_x, half_y):
         raise SettingError("grid", "the grid overlaps the robot's foot")
     boxes: list[tuple[int, float, float, float, float]] = []
     for i, slot in enumerate(cell.stock):
@@ -340,7 +366,7 @@ def _check_geometry(cell: Workcell) -> None:
         if in_robot_foot(x, y, hx, hy):
             raise SettingError(key, f"slot {slot.index} overlaps the robot's foot")
         gx, gy = grid.centre_xy
-        if abs(x - gx) < half + hx and abs(y - gy) < half + hy:
+        if abs(x - gx) < half_x + hx and abs(y - gy) < half_y + hy:
             raise SettingError(key, f"slot {slot.index} overlaps the assembly grid")
         for j, ox, oy, ohx, ohy in boxes:
             if abs(x - ox) < hx + ohx and abs(y - oy) < hy + ohy:

@@ -191,23 +191,23 @@ def _fixed_frame(plant, body: RigidBody, name: str, xy, x_wt: RigidTransform, ya
 def _grid_lines(plant, body: RigidBody, layout: Workcell, x_wt: RigidTransform) -> None:
     """Visual-only grid lines and slot patches on the bench top."""
     g = layout.grid
-    half = g.half_extent()
+    half_x, half_y = g.half_extents()
     colour = np.array(g.line_colour)
     gx, gy = np.array(g.centre_xy) - x_wt.translation()[:2]
     w, h = 0.003, 0.0006
-    for i in range(4):
-        off = -half + i * g.pitch
+    for i in range(g.rows + 1):  # lines across the bench (constant x) between the rows
         plant.RegisterVisualGeometry(
             body,
-            RigidTransform([gx + off, gy, h / 2]),
-            Box(w, 2 * half + w, h),
+            RigidTransform([gx - half_x + i * g.pitch, gy, h / 2]),
+            Box(w, 2 * half_y + w, h),
             f"grid_x{i}",
             colour,
         )
+    for i in range(g.columns + 1):
         plant.RegisterVisualGeometry(
             body,
-            RigidTransform([gx, gy + off, h / 2]),
-            Box(2 * half + w, w, h),
+            RigidTransform([gx, gy - half_y + i * g.pitch, h / 2]),
+            Box(2 * half_x + w, w, h),
             f"grid_y{i}",
             colour,
         )
