@@ -58,7 +58,8 @@ def _swapped_with(
 ) -> str | None:
     """The part of ``name``'s type whose place ``run`` is, if ``run`` is a swap: a short run
     where the other part is seen last before and next after it (or last before, at the end
-    of the recording); or where the other was last
+    of the recording), or seen standing at the same time for longer; or where the other was
+    last
     or is next seen, this part being back where it was right after; or a short run at the
     other's place while the other is seen at this part's place at the same time. ``runs``
     are the runs not found to be swaps so far, ``every`` all (the twins)."""
@@ -71,6 +72,14 @@ def _swapped_with(
             continue
         prev, nxt = _neighbours(rs, run)
         if _same_spot(prev, run, geo, th) and _same_spot(nxt, run, geo, th):
+            return other
+        # the other is seen standing right here at the same time, and longer
+        if any(
+            r.duration > run.duration
+            and min(r.t_end, run.t_end) > max(r.t_start, run.t_start)
+            and _same_spot(r, run, geo, th)
+            for r in rs
+        ):
             return other
         # the recording ends in the swap: the other was last seen standing right here
         if run is mine[-1] and rs and prev is rs[-1] and _same_spot(prev, run, geo, th):

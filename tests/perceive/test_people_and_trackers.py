@@ -232,6 +232,7 @@ FOUND_WHILE_TUNING = [
     ("wide,hands=0", 2380, "a part seen leaving a rest holds up nothing after it"),
     ("wide,hands=0", 2605, "a rest seen 0.3 s from its arrival at the end is found"),
     ("wide,hands=0", 2777, "a rest's first moments after arrival count towards its 0.2 s"),
+    ("wide,hands=0", 3994, "the other part seen standing at the same spot, longer: a swap"),
 ]
 
 
