@@ -57,12 +57,13 @@ def cmd_record(args: argparse.Namespace) -> int:
     out = Path(args.output)
     if out.suffix.lower() in (".yaml", ".yml", ".json", ".txt"):
         raise InputError("the recording must be a .csv file or a bag directory", str(out))
-    demo = load_demonstration(args.demo)
+    layout = load_layout_option(args.layout)[0]
+    demo = load_demonstration(args.demo, layout.vocabulary)
     if args.camera is not None:
         return _record_camera(args, demo, noise, out)
     if args.bag or args.fps is not None:
         raise InputError("--bag and --fps need --camera", str(out))
-    recording, log = record(demo, load_layout_option(args.layout)[0], noise, args.seed, str(out))
+    recording, log = record(demo, layout, noise, args.seed, str(out))
     save_recording(recording, out, args.storage)
     kind = "CSV" if out.suffix.lower() == ".csv" else f"ROS 2 bag ({args.storage})"
     print(

@@ -233,16 +233,15 @@ def _check_run_inputs(args: argparse.Namespace, goal: str | None, demos: list[st
     out = Path(args.output_dir)
     check_output_dir(out)
 
+    layout = load_layout(getattr(args, "layout", None) or DEFAULT_LAYOUT)
     if goal is not None:
         from foon_drake.foon.demo import load_goal
         from foon_drake.foon.weights import load_weight_table
         from foon_drake.perceive.learn import load_inputs
 
-        load_goal(goal)
+        load_goal(goal, layout.vocabulary)
         if args.weights:
             load_weight_table(args.weights)
-    layout = load_layout(getattr(args, "layout", None) or DEFAULT_LAYOUT)
-    if goal is not None:
         load_inputs(demos, layout=layout, report=None)  # reported when run learns them
     sim = load_sim_config(args.sim_config)
     workers = checked_workers(args.workers)

@@ -148,7 +148,7 @@ def run_goal(
 
     wall0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
-    goal = load_goal(goal_path)
+    goal = load_goal(goal_path, layout.vocabulary)
     table = load_weight_table(weights) if weights else paper_weights()
     foon = load_inputs(demos, layout=layout)  # recordings are segmented on this workcell
     first, res = _executable_plan(

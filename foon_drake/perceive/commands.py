@@ -83,7 +83,7 @@ def cmd_segment(args: argparse.Namespace) -> int:
             sys.stdout.flush()
         raise
     text = format_segmented(seg, recording)
-    subgraph(demonstration_from_yaml(text, str(out)))  # what we write must learn as is
+    subgraph(demonstration_from_yaml(text, str(out), layout.vocabulary))  # learns as is
     write_text_atomic(out, text)
     for line in describe_inferred(seg):
         print(line)

@@ -211,7 +211,10 @@ class ReachEntry:
         return bool(self.yaws_ok)
 
 
-CELL_PART_FOR_REACH = "O1"  # block type stacked in a cell when checking its levels
+def reach_part(layout: Workcell) -> str:
+    """The part type stacked in a cell when its levels are checked: the tallest (the highest
+    top a level can have), the first in the file among equals (the paper's: O1)."""
+    return max(layout.part_types.values(), key=lambda p: p.size[2]).name
 
 
 def target_obstacles(layout: Workcell, target: str, level: int = 1) -> list[PlacedBlock]:
@@ -220,14 +223,14 @@ def target_obstacles(layout: Workcell, target: str, level: int = 1) -> list[Plac
     stock = stock_blocks(layout)
     if target.startswith("slot_"):
         return stock
-    return stock + stack_blocks(layout, target, [CELL_PART_FOR_REACH] * level)
+    return stock + stack_blocks(layout, target, [reach_part(layout)] * level)
 
 
 def target_grasps(layout: Workcell, target: str, level: int = 1) -> list[Grasp]:
     """Top-down grasps of the block in slot ``target`` or on top of the stack in a cell."""
     if target.startswith("slot_"):
         return slot_grasps(layout, int(target.removeprefix("slot_")))
-    return cell_grasps(layout, target, level, CELL_PART_FOR_REACH)
+    return cell_grasps(layout, target, level, reach_part(layout))
 
 
 def all_targets(layout: Workcell) -> list[tuple[str, int]]:
