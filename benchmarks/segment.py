@@ -45,11 +45,17 @@ from foon_drake.perceive.segment import segment
 from foon_drake.workcell.layout import MAX_LEVEL, load_layout
 
 # First recording index of the held-out split. 1_000_000 was held out first, run once midway
-# (98.4 % exact) and retired because its failure messages were read; 2_000_000 was reported
-# on 2026-12-20 and retired the same way; 3_000_000 has not been looked at (docs/benchmarks.md,
-# "Segmentation").
-HELD_OUT = 3_000_000
-SPLITS = {"tune": 0, "held-out": HELD_OUT, "retired": 1_000_000, "retired-2": 2_000_000}
+# (98.4 % exact) and retired because its failure messages were read; 2_000_000 (reported on
+# 2026-12-20) and 3_000_000 (run once on 2026-12-25 midway) were retired the same way;
+# 4_000_000 has not been looked at (docs/benchmarks.md, "Segmentation").
+HELD_OUT = 4_000_000
+SPLITS = {
+    "tune": 0,
+    "held-out": HELD_OUT,
+    "retired": 1_000_000,
+    "retired-2": 2_000_000,
+    "retired-3": 3_000_000,
+}
 
 
 def accuracy(count: int, first: int, noise: Noise) -> dict:

@@ -20,6 +20,7 @@ import tempfile
 from pathlib import Path
 
 from foon_drake.errors import InputError
+from foon_drake.foon.model import PARTS
 from foon_drake.perceive.tracks import HANDS, Recording, TrackBuilder
 
 PARTS_TOPIC = "/demo/parts/"
@@ -48,16 +49,18 @@ def _typestore():
 def _track_of_topic(topic: str) -> tuple[str, bool] | None:
     if topic.startswith(PARTS_TOPIC):
         name = topic[len(PARTS_TOPIC) :]
-        if "-" not in name and "_" in name:
-            name = name.replace("_", "-", 1)
+        if "-" not in name and "_" in name:  # O3_2, green_plate_2: the last "_"
+            head, _, tail = name.rpartition("_")
+            name = f"{head}-{tail}"
         return name, False
     if topic.startswith(HANDS_TOPIC):
         return topic[len(HANDS_TOPIC) :], True
     return None
 
 
-def read_bag(path: str | os.PathLike[str]) -> Recording:
-    """Read and check a ROS 2 bag; a damaged or truncated bag is an InputError."""
+def read_bag(path: str | os.PathLike[str], types: tuple[str, ...] = PARTS) -> Recording:
+    """Read and check a ROS 2 bag of parts of ``types`` (the workcell's part types); a
+    damaged or truncated bag is an InputError."""
     source = str(path)
     p = Path(path)
     if not p.exists():
@@ -68,7 +71,7 @@ def read_bag(path: str | os.PathLike[str]) -> Recording:
     from rosbags.rosbag2.errors import ReaderError
 
     store = _typestore()
-    builder = TrackBuilder(source, ordered_globally=False)
+    builder = TrackBuilder(source, ordered_globally=False, types=types)
     read = 0
     expected = 0
     try:

@@ -20,13 +20,15 @@ from pathlib import Path
 
 from foon_drake.atomic import write_text_atomic
 from foon_drake.errors import InputError
+from foon_drake.foon.model import PARTS
 from foon_drake.perceive.tracks import HAND_PREFIX, HANDS, Recording, TrackBuilder, track_label
 
 HEADER = ("t", "part", "x", "y", "z", "qw", "qx", "qy", "qz")
 
 
-def read_csv(path: str | os.PathLike[str]) -> Recording:
-    """Read and check a CSV recording; every problem names the file and the line."""
+def read_csv(path: str | os.PathLike[str], types: tuple[str, ...] = PARTS) -> Recording:
+    """Read and check a CSV recording of parts of ``types`` (the workcell's part types); every
+    problem names the file and the line."""
     source = str(path)
     try:
         text = Path(path).read_text(encoding="utf-8")
@@ -34,12 +36,12 @@ def read_csv(path: str | os.PathLike[str]) -> Recording:
         raise InputError("file not found", source) from None
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read file ({exc.__class__.__name__})", source) from None
-    return parse_csv(text, source)
+    return parse_csv(text, source, types)
 
 
-def parse_csv(text: str, source: str = "<string>") -> Recording:
+def parse_csv(text: str, source: str = "<string>", types: tuple[str, ...] = PARTS) -> Recording:
     rows = csv.reader(io.StringIO(text))
-    builder = TrackBuilder(source, ordered_globally=True)
+    builder = TrackBuilder(source, ordered_globally=True, types=types)
     header_seen = False
     for row in rows:
         line = rows.line_num

@@ -38,12 +38,13 @@ def load_recording(path: str | os.PathLike[str], layout: Workcell) -> Recording:
         from foon_drake.perceive.tracker import track_camera
 
         return track_camera(read_camera(p), layout).recording
+    types = tuple(layout.part_types)
     if p.suffix.lower() == ".csv":
-        return read_csv(p)
+        return read_csv(p, types)
     if p.suffix.lower() in BAG_FILE_SUFFIXES and p.is_file():
-        return read_bag(p.parent)
+        return read_bag(p.parent, types)
     if p.is_dir():
-        return read_bag(p)
+        return read_bag(p, types)
     if not p.exists():
         raise InputError("recording not found", str(p))
     raise InputError("not a recording (expected a .csv file or a ROS 2 bag directory)", str(p))

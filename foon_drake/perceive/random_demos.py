@@ -6,7 +6,7 @@ from __future__ import annotations
 import random
 
 from foon_drake.foon.demo import Demonstration, Step
-from foon_drake.foon.model import CELLS, STOCK, Action, AssemblyState
+from foon_drake.foon.model import STOCK, Action, AssemblyState
 from foon_drake.workcell.layout import MAX_LEVEL, Workcell
 
 
@@ -20,18 +20,19 @@ def random_recordable_demonstration(
         stock[slot.part] = stock.get(slot.part, 0) + 1
     grid: dict[str, list[str]] = {}
     out: list[Step] = []
+    cells = tuple(c.name for c in layout.grid.cells)
     for _ in range(steps):
         options: list[tuple[Action, str, str, str]] = []
         for part, left in sorted(stock.items()):
             if left:
                 options += [
                     (Action.PICK_PLACE, part, STOCK, c)
-                    for c in CELLS
+                    for c in cells
                     if len(grid.get(c, [])) < MAX_LEVEL
                 ]
         moves, tops, switches = [], [], []
         for src, stack in sorted(grid.items()):
-            for dst in CELLS:
+            for dst in cells:
                 if dst == src:
                     continue
                 height = len(grid.get(dst, []))

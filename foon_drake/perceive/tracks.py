@@ -21,11 +21,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from foon_drake.errors import InputError
-from foon_drake.foon.model import PARTS
+from foon_drake.foon.model import PARTS, names_text
 
 HANDS: tuple[str, ...] = ("left", "right")
 HAND_PREFIX = "hand_"
-PART_NAME_RE = re.compile(r"^(O[0-9]+)-([1-9][0-9]*)$")
+PART_NAME_RE = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)-([1-9][0-9]*)$")
 # Two samples of one part at the same instant farther apart than this: two places at once.
 SAME_INSTANT_DISTANCE = 0.010
 # A quaternion whose norm is farther from 1 than this is not a unit quaternion.
@@ -37,16 +37,18 @@ def part_type(name: str) -> str:
     return name.split("-", 1)[0]
 
 
-def check_part_name(name: str, when: str = "") -> str | None:
-    """``None`` if ``name`` is a valid part instance name, else what is wrong with it."""
+def check_part_name(name: str, when: str = "", types: tuple[str, ...] = PARTS) -> str | None:
+    """``None`` if ``name`` is a valid instance name of one of ``types`` (the workcell's part
+    types, default the paper's), else what is wrong with it."""
     match = PART_NAME_RE.match(name)
     if match is None:
         return (
             f"unknown part {name!r}{when} (expected <type>-<instance> like O3-2, "
             "or hand_left/hand_right)"
         )
-    if match.group(1) not in PARTS:
-        return f"unknown part type {match.group(1)!r} in {name!r}{when} (types are O1-O5)"
+    if match.group(1) not in types:
+        known = names_text(types)
+        return f"unknown part type {match.group(1)!r} in {name!r}{when} (types are {known})"
     return None
 
 
@@ -116,9 +118,10 @@ class TrackBuilder:
     input (a CSV file); otherwise only within each track (one bag topic per track).
     """
 
-    def __init__(self, source: str, ordered_globally: bool):
+    def __init__(self, source: str, ordered_globally: bool, types: tuple[str, ...] = PARTS):
         self.source = source
         self.ordered_globally = ordered_globally
+        self.types = types  # the workcell's part types
         self._samples: dict[tuple[str, bool], list[tuple[float, float, float, float, ...]]] = {}
         self._last_t: float | None = None
 
@@ -136,7 +139,7 @@ class TrackBuilder:
     ) -> None:
         """One sample; ``quat`` ``None`` means unknown (hands only); ``where`` is "line 7"."""
         label = track_label(name, is_hand)
-        if not is_hand and (problem := check_part_name(name, f" at t={t:.3f}")):
+        if not is_hand and (problem := check_part_name(name, f" at t={t:.3f}", self.types)):
             raise self.fail(problem, where)
         if not math.isfinite(t):
             raise self.fail(f"{label}: time is not a finite number ({t})", where)
