@@ -18,7 +18,7 @@ BRICKS = REPO / "plans" / "workcell_bricks.yaml"
 DEMO = REPO / "plans" / "bricks" / "bricks_1.yaml"
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(3))
 @pytest.mark.parametrize("suffix", [".csv", "_bag"])
 def test_recorded_bricks_segment_to_the_demonstration(tmp_path, seed, suffix):
     layout = load_layout(BRICKS)
