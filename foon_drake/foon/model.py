@@ -36,7 +36,6 @@ Component = tuple[str, ...]
 # a part type's name: an identifier ("-" names an instance in recordings, "," and "@" are the
 # labels' separators)
 PART_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-_PART_RE = PART_NAME
 CELL_NAME = re.compile(r"^G[1-9][0-9]*$")  # G1 .. Gn, numbered as docs/workcell.md says
 
 
@@ -136,7 +135,7 @@ class ObjectState:
         if not sep or not comp or not (loc == STOCK or CELL_NAME.match(loc)):
             raise ValueError(f"not an object state label: {text!r}")
         parts = tuple(comp.split(","))
-        if not all(_PART_RE.match(p) for p in parts):
+        if not all(PART_NAME.match(p) for p in parts):
             raise ValueError(f"not an object state label: {text!r}")
         return cls(parts, loc)
 
