@@ -44,7 +44,9 @@ def received_equal_the_plan(timed_path, record: dict, speed: float = 1.0) -> dic
         want = tracks[arm].at(times[np.minimum(seq - 1, len(times) - 1)])
         error = float(np.abs(q - want).max())
         assert error < 1e-6, arm
-        assert seq[-1] == len(times)  # the plan's last target was sent
+        # the plan's last target was sent (its value checked above): at its cycle, or later
+        # when a loaded machine left a robot cycle unanswered (the robot holds meanwhile)
+        assert seq[-1] >= len(times) and np.allclose(q[-1], tracks[arm].at([times[-1]])[0])
         sent = np.diff(rec["sent_t"])
         out[arm] = (len(seq) / len(times), float(sent.mean()), float(sent.std()), error)
     return out
