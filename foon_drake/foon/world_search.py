@@ -119,6 +119,7 @@ class SearchProblem:
         ]
         self.width = max([len(CELLS), *used])
         self.empty: tuple[Component, ...] = ((),) * self.width
+        self.cell_names = tuple(cell_name(i) for i in range(self.width))  # per state: a lookup
         self.goal_state = state_of(goal, self.width)
         nodes = sorted(
             {n for u in units for n in (*u.grid_inputs, *u.outputs)} | set(goal_nodes(goal))
@@ -216,7 +217,7 @@ class SearchProblem:
         present = []
         for cell, comp in enumerate(state):
             if comp:
-                node = self.node_id.get(ObjectState(comp, cell_name(cell)))
+                node = self.node_id.get(ObjectState(comp, self.cell_names[cell]))
                 if node is None or (node not in self.goal_ids and not self.consumers[node]):
                     return None
                 present.append(node)
